@@ -1,0 +1,5 @@
+//! Benchmark: product (filled in by its issue).
+
+fn main() {
+    println!("no product benchmark yet");
+}

@@ -1,0 +1,5 @@
+//! Benchmark: solver (filled in by its issue).
+
+fn main() {
+    println!("no solver benchmark yet");
+}

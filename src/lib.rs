@@ -1,0 +1,44 @@
+//! # Pomcheck: quantitative LTL model checking for POMDPs
+//!
+//! Given a partially observable Markov decision process whose states carry
+//! atomic-proposition labels and an LTL formula φ over those labels, Pomcheck
+//! computes a belief-state policy and certified bounds `[lower, upper]` on
+//! `Pr^max(b0 ⊨ φ)`, following Bouton, Tumova and Kochenderfer, *Point-Based
+//! Methods for Model Checking in Partially Observable Markov Decision
+//! Processes* (AAAI 2020).
+//!
+//! ## The pipeline, and where each stage lives
+//!
+//! 1. [`ltl`]: parse φ (Spot's syntax) into a [`ltl::Formula`].
+//! 2. [`automaton`]: translate φ into a complete deterministic Rabin automaton
+//!    ([`automaton::Dra`]).
+//! 3. [`model`]: the sparse [`model::Pomdp`], its file formats and the paper's
+//!    three domains.
+//! 4. [`product`]: the product POMDP `S × Q`, its maximal end components
+//!    ([`graph`]), the success states and the reachability problem at
+//!    discount 1, with sound fully observable MDP values.
+//! 5. [`solver`]: SARSOP (lower and upper bounds), QMDP, FIB and Lovejoy's grid.
+//! 6. [`policy`]: α-vector policies, belief updates and Monte Carlo estimates.
+//!
+//! The front ends are adapters: `cli` (native only) and `wasm` (only on
+//! `wasm32`). They are the only modules that know JSON files, the terminal or
+//! JavaScript; everything else is plain Rust data and pure functions.
+#![deny(missing_docs)]
+
+pub mod automaton;
+pub mod graph;
+pub mod ltl;
+pub mod model;
+pub mod policy;
+pub mod product;
+pub mod props;
+pub mod solver;
+
+#[cfg(not(target_arch = "wasm32"))]
+pub mod cli;
+
+#[cfg(target_arch = "wasm32")]
+pub mod wasm;
+
+/// The version of this crate, as `pomcheck --version` prints it.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
