@@ -4,7 +4,9 @@
 //! **Architecture invariant.** `model` knows nothing about LTL or automata:
 //! labels are plain proposition names.
 
+pub mod drn;
 pub mod pomdp;
+pub mod prism;
 pub mod sparse;
 
 pub use pomdp::{Distribution, Labels, Pomdp};
