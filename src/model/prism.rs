@@ -43,7 +43,7 @@
 pub mod explicit;
 mod explore;
 mod expr;
-mod lexer;
+pub(crate) mod lexer;
 mod syntax;
 
 use thiserror::Error;

@@ -1,0 +1,169 @@
+//! PRISM-style properties become Spot-syntax LTL text plus the labels their
+//! comparisons need.
+
+use pomcheck::model::prism::{self, PrismModel};
+use pomcheck::props::{self, ModelView, PropsErrorKind};
+
+fn model(name: &str) -> PrismModel {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/prism/").to_string() + name;
+    prism::parse(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn names(m: &PrismModel, states: &[u32]) -> Vec<String> {
+    let mut v: Vec<String> = states
+        .iter()
+        .map(|&s| m.pomdp.states[s as usize].clone())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn labels_and_the_disabled_sink() {
+    let m = model("tiger.prism");
+    let p = props::parse_property("Pmax=? [ F \"won\" ]", &m).unwrap();
+    assert_eq!(p.ltl, "(F(\"won\")) & G !\"__disabled\"");
+    assert!(p.extra_labels.is_empty());
+    assert_eq!(p.name, None);
+    // The grid has no sink: the formula is left alone.
+    let g = model("grid.prism");
+    let p = props::parse_property("\"safe\": Pmax=? [ !\"trap\" U \"goal\" ]", &g).unwrap();
+    assert_eq!(p.ltl, "(!(\"trap\")) U (\"goal\")");
+    assert_eq!(p.name.as_deref(), Some("safe"));
+}
+
+#[test]
+fn comparisons_become_labels() {
+    let m = model("grid.prism");
+    let p = props::parse_property("Pmax=? [ G (s!=4) & F (o>=2 & 7<=s) ]", &m).unwrap();
+    assert_eq!(p.ltl, "(G(\"s!=4\")) & (F((\"o>=2\") & (\"7<=s\")))");
+    let get = |n: &str| {
+        p.extra_labels
+            .iter()
+            .find(|(x, _)| x == n)
+            .unwrap()
+            .1
+            .clone()
+    };
+    assert_eq!(names(&m, &get("s!=4")).len(), 8);
+    assert_eq!(
+        names(&m, &get("o>=2")),
+        vec!["s=6,o=2", "s=7,o=2", "s=8,o=2"]
+    );
+    assert_eq!(names(&m, &get("7<=s")), vec!["s=7,o=2", "s=8,o=2"]);
+    // A variable against a variable; the same comparison twice gives one label.
+    let p = props::parse_property("Pmax=? [ F s=o | X s=o ]", &m).unwrap();
+    assert_eq!(p.extra_labels.len(), 1);
+    assert_eq!(names(&m, &p.extra_labels[0].1), vec!["s=0,o=0"]);
+    // On the tiger the sink has no valuation and satisfies no comparison.
+    let t = model("tiger.prism");
+    let p = props::parse_property("Pmax=? [ F o>=0 ]", &t).unwrap();
+    assert_eq!(p.extra_labels[0].1.len(), 11);
+}
+
+#[test]
+fn operators_and_precedence() {
+    let m = model("grid.prism");
+    let p = props::parse_property(
+        "Pmax=?[ \"corner\" => X \"goal\" <=> (\"trap\" W \"goal\") | \"goal\" R !\"trap\" ]",
+        &m,
+    )
+    .unwrap();
+    assert_eq!(
+        p.ltl,
+        "((\"corner\") -> (X(\"goal\"))) <-> (((\"trap\") W (\"goal\")) | ((\"goal\") R (!(\"trap\"))))"
+    );
+    let p = props::parse_property("Pmax=? [ \"goal\" => \"trap\" => true ]", &m).unwrap();
+    assert_eq!(p.ltl, "(\"goal\") -> ((\"trap\") -> (true))");
+    let p = props::parse_property("Pmax=? [ !\"trap\" U \"goal\" & F \"corner\" ]", &m).unwrap();
+    assert_eq!(p.ltl, "((!(\"trap\")) U (\"goal\")) & (F(\"corner\"))");
+    // Built-ins.
+    let p = props::parse_property("Pmax=? [ \"init\" & F \"deadlock\" ]", &m).unwrap();
+    assert_eq!(p.extra_labels[0], ("init".to_string(), vec![0]));
+    assert_eq!(names(&m, &p.extra_labels[1].1), vec!["s=4,o=1", "s=8,o=2"]);
+}
+
+#[test]
+fn refused_properties() {
+    let m = model("grid.prism");
+    for (text, what) in [
+        ("Pmin=? [ F \"goal\" ]", "Pmin"),
+        ("P>=0.5 [ F \"goal\" ]", "P without max"),
+        ("Pmax>=0.5 [ F \"goal\" ]", "bounds"),
+        ("R{\"steps\"}min=? [ F \"goal\" ]", "reward"),
+        ("Rmax=? [ F \"goal\" ]", "reward"),
+        ("S=? [ \"goal\" ]", "steady-state"),
+        ("Pmax=? [ F<=5 \"goal\" ]", "bounded"),
+        ("Pmax=? [ \"trap\" U<=3 \"goal\" ]", "bounded"),
+        ("filter(max, P=? [ F \"goal\" ], \"init\")", "filters"),
+    ] {
+        let e = props::parse_property(text, &m).unwrap_err();
+        assert!(
+            matches!(e.kind, PropsErrorKind::NotSupported(_)),
+            "{text}: {e}"
+        );
+        assert!(
+            e.to_string().contains("not supported") && e.to_string().contains(what),
+            "{text}: {e}"
+        );
+    }
+    let e = props::parse_property("Pmax=? [ F<=5 \"goal\" ]", &m).unwrap_err();
+    assert_eq!((e.line, e.column), (1, 11));
+}
+
+#[test]
+fn bad_properties_point_at_the_problem() {
+    let m = model("grid.prism");
+    let e = props::parse_property("Pmax=? [ F \"nope\" ]", &m).unwrap_err();
+    assert_eq!(e.kind, PropsErrorKind::UnknownLabel("nope".into()));
+    assert_eq!(e.column, 12);
+    let e = props::parse_property("Pmax=? [ F z=1 ]", &m).unwrap_err();
+    assert_eq!(e.kind, PropsErrorKind::UnknownVariable("z".into()));
+    assert_eq!(e.column, 12);
+    let e = props::parse_property("Pmax=? [ F (\"goal\" ]", &m).unwrap_err();
+    assert!(matches!(e.kind, PropsErrorKind::Expected { .. }), "{e}");
+    assert_eq!(e.column, 20);
+    let e = props::parse_property("Pmax=? [ F \"goal\" ] extra", &m).unwrap_err();
+    assert!(matches!(e.kind, PropsErrorKind::Expected { .. }), "{e}");
+    // A DRN model has no variables: comparisons are unknown variables.
+    let pomdp = &m.pomdp;
+    let e = props::parse_property_in("Pmax=? [ F s=8 ]", &ModelView::of_pomdp(pomdp)).unwrap_err();
+    assert_eq!(e.kind, PropsErrorKind::UnknownVariable("s".into()));
+    let ok =
+        props::parse_property_in("Pmax=? [ F \"goal\" ]", &ModelView::of_pomdp(pomdp)).unwrap();
+    assert_eq!(ok.ltl, "F(\"goal\")");
+}
+
+#[test]
+fn props_files() {
+    let text =
+        "// reachability\n\"reach\": Pmax=? [ F \"goal\" ]\n\n  Pmax=? [ G !\"trap\" ] // safety\n";
+    let entries = props::parse_props_file(text).unwrap();
+    assert_eq!(entries.len(), 2);
+    assert_eq!(entries[0].name.as_deref(), Some("reach"));
+    assert_eq!(entries[0].text, "Pmax=? [ F \"goal\" ]");
+    assert_eq!(entries[0].line, 2);
+    assert_eq!(entries[1].name, None);
+    assert_eq!(entries[1].text, "Pmax=? [ G !\"trap\" ]");
+    assert_eq!(entries[1].line, 4);
+    let m = model("grid.prism");
+    for e in &entries {
+        props::parse_property(&e.text, &m).unwrap();
+    }
+    let e = props::parse_props_file("Pmax=? [ F \"goal\" ]\nPmin=? [ F \"goal\" ]\n").unwrap_err();
+    assert_eq!((e.line, e.column), (2, 1));
+    assert!(matches!(e.kind, PropsErrorKind::NotSupported(_)));
+    let e = props::parse_props_file("const int k = 3;\n").unwrap_err();
+    assert!(matches!(e.kind, PropsErrorKind::NotSupported(_)));
+}
+
+#[test]
+fn avoid_disabled_for_plain_ltl() {
+    let t = model("tiger.prism");
+    assert_eq!(
+        props::avoid_disabled("F \"won\"", &t.pomdp),
+        "(F \"won\") & G !\"__disabled\""
+    );
+    let g = model("grid.prism");
+    assert_eq!(props::avoid_disabled("F \"goal\"", &g.pomdp), "F \"goal\"");
+}
