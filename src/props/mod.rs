@@ -250,8 +250,8 @@ fn parse_syntax(text: &str, line0: usize) -> Result<(Option<String>, Path), Prop
     Ok((name, path))
 }
 
-struct Parser {
-    toks: Vec<Token>,
+struct Parser<'a> {
+    toks: Vec<Token<'a>>,
     pos: usize,
     line0: usize,
 }
@@ -266,12 +266,12 @@ enum Level {
     Prefix,
 }
 
-impl Parser {
-    fn peek(&self) -> &Token {
+impl<'a> Parser<'a> {
+    fn peek(&self) -> &Token<'a> {
         &self.toks[self.pos.min(self.toks.len() - 1)]
     }
 
-    fn bump(&mut self) -> Token {
+    fn bump(&mut self) -> Token<'a> {
         let t = self.peek().clone();
         if self.pos < self.toks.len() - 1 {
             self.pos += 1;
@@ -321,7 +321,7 @@ impl Parser {
                 self.toks.get(self.pos + 1).map(|t| &t.tok),
                 Some(Tok::Sym(":"))
             ) {
-                let s = s.clone();
+                let s = s.to_string();
                 self.bump();
                 self.bump();
                 return Ok(Some(s));
@@ -336,7 +336,7 @@ impl Parser {
         let Tok::Ident(op) = &t.tok else {
             return Err(self.expected("`Pmax=?`"));
         };
-        match op.as_str() {
+        match *op {
             "Pmax" => {}
             "Pmin" => return Err(self.not_supported("Pmin (only Pmax=? is computed)")),
             "P" => {
@@ -383,7 +383,7 @@ impl Parser {
             Level::Temporal => {
                 let a = self.path(Level::Prefix)?;
                 if let Tok::Ident(k) = &self.peek().tok {
-                    let op = match k.as_str() {
+                    let op = match *k {
                         "U" => "U",
                         "W" => "W",
                         "R" => "R",
@@ -429,7 +429,7 @@ impl Parser {
             return Ok(Path::Not(Box::new(self.prefix()?)));
         }
         if let Tok::Ident(k) = &t.tok {
-            let wrap: Option<fn(Box<Path>) -> Path> = match k.as_str() {
+            let wrap: Option<fn(Box<Path>) -> Path> = match *k {
                 "X" => Some(Path::Next),
                 "F" => Some(Path::Finally),
                 "G" => Some(Path::Globally),
@@ -455,13 +455,13 @@ impl Parser {
             }
             Tok::Str(s) => {
                 self.bump();
-                Ok(Path::Label(s.clone(), t.line + self.line0, t.col))
+                Ok(Path::Label(s.to_string(), t.line + self.line0, t.col))
             }
-            Tok::Ident(k) if k == "true" || k == "false" => {
+            Tok::Ident(k) if *k == "true" || *k == "false" => {
                 self.bump();
-                Ok(Path::Const(k == "true"))
+                Ok(Path::Const(*k == "true"))
             }
-            Tok::Ident(k) if matches!(k.as_str(), "P" | "Pmax" | "Pmin" | "R" | "S") => {
+            Tok::Ident(k) if matches!(*k, "P" | "Pmax" | "Pmin" | "R" | "S") => {
                 Err(self.not_supported("nested probability or reward operators"))
             }
             Tok::Ident(_) | Tok::Int(_) | Tok::Sym("-") => {
@@ -494,7 +494,7 @@ impl Parser {
     fn operand(&mut self) -> Result<Operand, PropsError> {
         let t = self.bump();
         match t.tok.clone() {
-            Tok::Ident(v) => Ok(Operand::Var(v, t.line + self.line0, t.col)),
+            Tok::Ident(v) => Ok(Operand::Var(v.to_string(), t.line + self.line0, t.col)),
             Tok::Int(i) => Ok(Operand::Int(i)),
             Tok::Sym("-") => match self.bump().tok {
                 Tok::Int(i) => Ok(Operand::Int(-i)),

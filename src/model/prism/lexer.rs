@@ -8,15 +8,15 @@ use super::{PrismError, PrismErrorKind};
 
 /// What a token is.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) enum Tok {
+pub(crate) enum Tok<'a> {
     /// An identifier or keyword.
-    Ident(String),
+    Ident(&'a str),
     /// An integer literal.
     Int(i64),
     /// A decimal literal (with a dot or an exponent).
     Double(f64),
     /// A double-quoted string (label names).
-    Str(String),
+    Str(&'a str),
     /// Punctuation and operators, spelled as in the source.
     Sym(&'static str),
     /// The end of the input.
@@ -25,20 +25,51 @@ pub(crate) enum Tok {
 
 /// A token and where it starts (1-based line and column).
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) struct Token {
-    pub tok: Tok,
+pub(crate) struct Token<'a> {
+    pub tok: Tok<'a>,
     pub line: usize,
     pub col: usize,
 }
 
-/// Operators, longest first so that `<=>` wins over `<=` and `<`.
-const SYMBOLS: &[&str] = &[
-    "<=>", "->", "=>", "<=", ">=", "!=", "..", "[", "]", "(", ")", "{", "}", ";", ":", ",", "'",
-    "=", "<", ">", "&", "|", "!", "+", "-", "*", "/", "?",
-];
+/// The operator starting at `bytes[i]`, longest match first (`<=>` before
+/// `<=` before `<`).
+fn symbol(bytes: &[u8], i: usize) -> Option<&'static str> {
+    let at = |k: usize| bytes.get(i + k).copied().unwrap_or(0);
+    Some(match (at(0), at(1)) {
+        (b'<', b'=') if at(2) == b'>' => "<=>",
+        (b'<', b'=') => "<=",
+        (b'-', b'>') => "->",
+        (b'=', b'>') => "=>",
+        (b'>', b'=') => ">=",
+        (b'!', b'=') => "!=",
+        (b'.', b'.') => "..",
+        (b'[', _) => "[",
+        (b']', _) => "]",
+        (b'(', _) => "(",
+        (b')', _) => ")",
+        (b'{', _) => "{",
+        (b'}', _) => "}",
+        (b';', _) => ";",
+        (b':', _) => ":",
+        (b',', _) => ",",
+        (b'\'', _) => "'",
+        (b'=', _) => "=",
+        (b'<', _) => "<",
+        (b'>', _) => ">",
+        (b'&', _) => "&",
+        (b'|', _) => "|",
+        (b'!', _) => "!",
+        (b'+', _) => "+",
+        (b'-', _) => "-",
+        (b'*', _) => "*",
+        (b'/', _) => "/",
+        (b'?', _) => "?",
+        _ => return None,
+    })
+}
 
 /// Splits `text` into tokens, ending with [`Tok::Eof`].
-pub(crate) fn tokenize(text: &str) -> Result<Vec<Token>, PrismError> {
+pub(crate) fn tokenize(text: &str) -> Result<Vec<Token<'_>>, PrismError> {
     let bytes = text.as_bytes();
     let mut out = Vec::with_capacity(text.len() / 3);
     let (mut i, mut line, mut line_start) = (0usize, 1usize, 0usize);
@@ -61,7 +92,7 @@ pub(crate) fn tokenize(text: &str) -> Result<Vec<Token>, PrismError> {
                 i += 1;
             }
             out.push(Token {
-                tok: Tok::Ident(text[start..i].to_string()),
+                tok: Tok::Ident(&text[start..i]),
                 line,
                 col,
             });
@@ -83,15 +114,12 @@ pub(crate) fn tokenize(text: &str) -> Result<Vec<Token>, PrismError> {
                 ));
             }
             out.push(Token {
-                tok: Tok::Str(text[start..i].to_string()),
+                tok: Tok::Str(&text[start..i]),
                 line,
                 col,
             });
             i += 1;
-        } else if let Some(sym) = SYMBOLS
-            .iter()
-            .find(|s| bytes[i..].starts_with(s.as_bytes()))
-        {
+        } else if let Some(sym) = symbol(bytes, i) {
             i += sym.len();
             out.push(Token {
                 tok: Tok::Sym(sym),
@@ -121,7 +149,7 @@ fn next_is_digit(bytes: &[u8], i: usize) -> bool {
 
 /// Scans a number starting at `start`: digits, then a fraction only when a
 /// digit follows the dot (so `0..5` is `0`, `..`, `5`), then an exponent.
-fn number(text: &str, start: usize) -> Result<(Tok, usize), PrismErrorKind> {
+fn number(text: &str, start: usize) -> Result<(Tok<'static>, usize), PrismErrorKind> {
     let bytes = text.as_bytes();
     let mut i = start;
     let mut is_double = false;
@@ -167,7 +195,7 @@ fn number(text: &str, start: usize) -> Result<(Tok, usize), PrismErrorKind> {
 mod tests {
     use super::*;
 
-    fn toks(s: &str) -> Vec<Tok> {
+    fn toks(s: &str) -> Vec<Tok<'_>> {
         tokenize(s).unwrap().into_iter().map(|t| t.tok).collect()
     }
 
@@ -176,7 +204,7 @@ mod tests {
         assert_eq!(
             toks("s:[0..10]; // x\n1/3 0.5 1e-2"),
             vec![
-                Tok::Ident("s".into()),
+                Tok::Ident("s"),
                 Tok::Sym(":"),
                 Tok::Sym("["),
                 Tok::Int(0),
@@ -198,7 +226,7 @@ mod tests {
     fn positions_are_one_based() {
         let t = tokenize("a\n  <=> \"x\"").unwrap();
         assert_eq!((t[1].line, t[1].col), (2, 3));
-        assert_eq!(t[2].tok, Tok::Str("x".into()));
+        assert_eq!(t[2].tok, Tok::Str("x"));
         let e = tokenize("a\n  #").unwrap_err();
         assert_eq!((e.line, e.column), (2, 3));
     }

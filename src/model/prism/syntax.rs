@@ -92,7 +92,7 @@ const MODEL_TYPES: &[&str] = &[
 ];
 
 /// Parses tokens into a [`Syntax`].
-pub(crate) fn parse(toks: Vec<Token>) -> Result<Syntax, PrismError> {
+pub(crate) fn parse(toks: Vec<Token<'_>>) -> Result<Syntax, PrismError> {
     let mut p = Parser {
         toks,
         pos: 0,
@@ -104,24 +104,24 @@ pub(crate) fn parse(toks: Vec<Token>) -> Result<Syntax, PrismError> {
     Ok(p.syntax)
 }
 
-struct Parser {
-    toks: Vec<Token>,
+struct Parser<'a> {
+    toks: Vec<Token<'a>>,
     pos: usize,
     consts: HashMap<String, Value>,
     vars: HashMap<String, usize>,
     syntax: Syntax,
 }
 
-impl Parser {
-    fn peek(&self) -> &Token {
+impl<'a> Parser<'a> {
+    fn peek(&self) -> &Token<'a> {
         &self.toks[self.pos.min(self.toks.len() - 1)]
     }
 
-    fn peek_at(&self, k: usize) -> &Tok {
+    fn peek_at(&self, k: usize) -> &Tok<'a> {
         &self.toks[(self.pos + k).min(self.toks.len() - 1)].tok
     }
 
-    fn bump(&mut self) -> Token {
+    fn bump(&mut self) -> Token<'a> {
         let t = self.peek().clone();
         if self.pos < self.toks.len() - 1 {
             self.pos += 1;
@@ -146,7 +146,7 @@ impl Parser {
     }
 
     fn is_kw(&self, s: &str) -> bool {
-        matches!(&self.peek().tok, Tok::Ident(x) if x == s)
+        matches!(&self.peek().tok, Tok::Ident(x) if *x == s)
     }
 
     fn eat_sym(&mut self, s: &str) -> bool {
@@ -178,7 +178,7 @@ impl Parser {
     fn ident(&mut self, what: &str) -> Result<(String, usize, usize), PrismError> {
         match &self.peek().tok {
             Tok::Ident(s) => {
-                let s = s.clone();
+                let s = s.to_string();
                 let t = self.bump();
                 Ok((s, t.line, t.col))
             }
@@ -188,10 +188,10 @@ impl Parser {
 
     fn model(&mut self) -> Result<(), PrismError> {
         match &self.peek().tok {
-            Tok::Ident(k) if k == "pomdp" => {
+            Tok::Ident(k) if *k == "pomdp" => {
                 self.bump();
             }
-            Tok::Ident(k) if MODEL_TYPES.contains(&k.as_str()) => {
+            Tok::Ident(k) if MODEL_TYPES.contains(k) => {
                 return Err(self.err_here(PrismErrorKind::NotSupported(format!(
                     "model type `{k}` (only `pomdp`)"
                 ))))
@@ -202,13 +202,13 @@ impl Parser {
         let mut seen_module = false;
         loop {
             let t = self.peek().clone();
-            let Tok::Ident(k) = &t.tok else {
+            let Tok::Ident(k) = t.tok else {
                 if t.tok == Tok::Eof {
                     break;
                 }
                 return Err(self.expected("a declaration"));
             };
-            match k.as_str() {
+            match k {
                 "observables" => {
                     if observables.is_some() {
                         return Err(self.err_here(PrismErrorKind::NotSupported(
@@ -448,7 +448,7 @@ impl Parser {
         let start = self.bump(); // `[`
         let action = match &self.peek().tok {
             Tok::Ident(a) => {
-                let a = a.clone();
+                let a = a.to_string();
                 self.bump();
                 a
             }
@@ -557,6 +557,7 @@ impl Parser {
         let Tok::Str(name) = t.tok else {
             return Err(self.expected("a quoted label name"));
         };
+        let name = name.to_string();
         self.bump();
         if self.syntax.labels.iter().any(|l| l.name == name) {
             return Err(PrismError::at(
@@ -693,9 +694,9 @@ impl Parser {
                 self.sym(")")?;
                 Ok(e)
             }
-            Tok::Ident(ref name) => {
+            Tok::Ident(name) => {
                 self.bump();
-                match name.as_str() {
+                match name {
                     "true" => return Ok(Expr::Bool(true)),
                     "false" => return Ok(Expr::Bool(false)),
                     _ => {}
@@ -716,10 +717,10 @@ impl Parser {
                 Err(PrismError::at(
                     t.line,
                     t.col,
-                    PrismErrorKind::UnknownIdentifier(name.clone()),
+                    PrismErrorKind::UnknownIdentifier(name.to_string()),
                 ))
             }
-            Tok::Str(ref s) => Err(PrismError::at(
+            Tok::Str(s) => Err(PrismError::at(
                 t.line,
                 t.col,
                 PrismErrorKind::NotSupported(format!(
