@@ -169,15 +169,11 @@ fn different_action_sets_under_one_observation() {
         "  [a] s=0 -> (s'=1);\n  [a] s=1 -> (s'=0);\n  [b] s=1 -> (s'=1);",
     ));
     match &e.kind {
-        PrismErrorKind::InconsistentActions {
-            observation,
-            actions,
-            other_actions,
-            ..
-        } => {
-            assert_eq!(observation, "o=0");
-            assert_eq!(actions, &vec!["a".to_string()]);
-            assert_eq!(other_actions, &vec!["a".to_string(), "b".to_string()]);
+        PrismErrorKind::InconsistentActions(c) => {
+            assert_eq!(c.observation, "o=0");
+            assert_eq!(c.actions, vec!["a".to_string()]);
+            assert_eq!(c.other_actions, vec!["a".to_string(), "b".to_string()]);
+            assert!(e.to_string().contains("Storm refuses"), "{e}");
         }
         k => panic!("{k:?}"),
     }
@@ -309,7 +305,7 @@ fn drn_errors() {
         .replace("{1}", "{0}")
         .replace("state 1 {0}\n\taction a", "state 1 {0}\n\taction b")));
     assert!(
-        matches!(e.kind, DrnErrorKind::InconsistentActions { .. }),
+        matches!(e.kind, DrnErrorKind::InconsistentActions(_)),
         "{e}"
     );
     let e = drn_err(&drn(&GOOD_BODY.replace(

@@ -35,7 +35,7 @@ use std::collections::{BTreeMap, HashMap};
 use thiserror::Error;
 
 use super::prism::explicit::{self, Choices, Explicit, ExplicitError};
-use super::prism::{PrismConfig, PrismModel, DISABLED_LABEL};
+use super::prism::{ActionConflict, PrismConfig, PrismModel, DISABLED_LABEL};
 
 /// An error reading a DRN file, at a 1-based line and column.
 #[derive(Clone, Debug, Error, PartialEq)]
@@ -120,19 +120,8 @@ pub enum DrnErrorKind {
     #[error("no state is labelled init")]
     NoInitialState,
     /// Two states with one observation enable different action sets.
-    #[error("states {state} and {other_state} share observation {observation} but enable different actions ({actions:?} and {other_actions:?}); Storm refuses such models too")]
-    InconsistentActions {
-        /// The observation.
-        observation: String,
-        /// The first state.
-        state: String,
-        /// Its actions.
-        actions: Vec<String>,
-        /// The other state.
-        other_state: String,
-        /// Its actions.
-        other_actions: Vec<String>,
-    },
+    #[error("{0}")]
+    InconsistentActions(Box<ActionConflict>),
     /// More states than [`PrismConfig::max_states`].
     #[error("{n_states} states exceed the configured limit of {limit}")]
     TooManyStates {
@@ -583,23 +572,9 @@ pub fn parse_with(text: &str, config: &PrismConfig) -> Result<PrismModel, DrnErr
     };
     let ex = reachable_part(&states, action_names, initial);
     let built = explicit::build(ex).map_err(|e| match e {
-        ExplicitError::InconsistentActions {
-            observation,
-            state,
-            actions,
-            other_state,
-            other_actions,
-        } => err(
-            model_line,
-            1,
-            DrnErrorKind::InconsistentActions {
-                observation,
-                state,
-                actions,
-                other_state,
-                other_actions,
-            },
-        ),
+        ExplicitError::InconsistentActions(c) => {
+            err(model_line, 1, DrnErrorKind::InconsistentActions(c))
+        }
         ExplicitError::ReservedLabel => err(model_line, 1, DrnErrorKind::ReservedLabel),
     })?;
     let n = built.pomdp.n_states();

@@ -50,7 +50,7 @@ use thiserror::Error;
 
 use super::Pomdp;
 
-pub use explicit::DISABLED_LABEL;
+pub use explicit::{ActionConflict, DISABLED_LABEL};
 
 /// A PRISM or DRN model read into a [`Pomdp`], with what `props` needs.
 #[derive(Clone, Debug, PartialEq)]
@@ -223,19 +223,8 @@ pub enum PrismErrorKind {
         state: String,
     },
     /// Two states with one observation enable different action sets.
-    #[error("states {state} and {other_state} share observation {observation} but enable different actions ({actions:?} and {other_actions:?}); Storm refuses such models too")]
-    InconsistentActions {
-        /// The observation.
-        observation: String,
-        /// The first state.
-        state: String,
-        /// Its actions.
-        actions: Vec<String>,
-        /// The other state.
-        other_state: String,
-        /// Its actions.
-        other_actions: Vec<String>,
-    },
+    #[error("{0}")]
+    InconsistentActions(Box<ActionConflict>),
     /// More reachable states than [`PrismConfig::max_states`].
     #[error("more than {limit} reachable states (the configured limit)")]
     TooManyStates {
@@ -279,23 +268,9 @@ pub fn parse_with(text: &str, config: &PrismConfig) -> Result<PrismModel, PrismE
     let explored = explore::explore(&syn, config)?;
     let (ol, oc) = syn.observables_pos;
     let built = explicit::build(explored.explicit).map_err(|e| match e {
-        explicit::ExplicitError::InconsistentActions {
-            observation,
-            state,
-            actions,
-            other_state,
-            other_actions,
-        } => PrismError::at(
-            ol,
-            oc,
-            PrismErrorKind::InconsistentActions {
-                observation,
-                state,
-                actions,
-                other_state,
-                other_actions,
-            },
-        ),
+        explicit::ExplicitError::InconsistentActions(c) => {
+            PrismError::at(ol, oc, PrismErrorKind::InconsistentActions(c))
+        }
         explicit::ExplicitError::ReservedLabel => {
             PrismError::at(1, 1, PrismErrorKind::ReservedLabel)
         }

@@ -49,17 +49,40 @@ pub(crate) struct Built {
     pub deadlocks: Vec<u32>,
 }
 
+/// Two states with one observation that enable different action sets.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActionConflict {
+    /// The observation.
+    pub observation: String,
+    /// The first state with it.
+    pub state: String,
+    /// The actions that state enables.
+    pub actions: Vec<String>,
+    /// A later state with the same observation.
+    pub other_state: String,
+    /// The actions it enables.
+    pub other_actions: Vec<String>,
+}
+
+impl std::fmt::Display for ActionConflict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "states {} and {} share observation {} but enable different actions ({} and {}); Storm refuses such models too",
+            self.state,
+            self.other_state,
+            self.observation,
+            self.actions.join(", "),
+            self.other_actions.join(", ")
+        )
+    }
+}
+
 /// Why an explicit model cannot be a POMDP.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum ExplicitError {
     /// Two states with the same observation enable different action sets.
-    InconsistentActions {
-        observation: String,
-        state: String,
-        actions: Vec<String>,
-        other_state: String,
-        other_actions: Vec<String>,
-    },
+    InconsistentActions(Box<ActionConflict>),
     /// The model already has a label named [`DISABLED_LABEL`].
     ReservedLabel,
 }
@@ -184,13 +207,15 @@ fn check_action_sets(ex: &Explicit, actions: &[String]) -> Result<(), ExplicitEr
                             .map(|(a, _)| actions[*a as usize].clone())
                             .collect()
                     };
-                    return Err(ExplicitError::InconsistentActions {
-                        observation: ex.observation_names[o].clone(),
-                        state: ex.state_names[r].clone(),
-                        actions: names(&ex.choices[r]),
-                        other_state: ex.state_names[s].clone(),
-                        other_actions: names(ch),
-                    });
+                    return Err(ExplicitError::InconsistentActions(Box::new(
+                        ActionConflict {
+                            observation: ex.observation_names[o].clone(),
+                            state: ex.state_names[r].clone(),
+                            actions: names(&ex.choices[r]),
+                            other_state: ex.state_names[s].clone(),
+                            other_actions: names(ch),
+                        },
+                    )));
                 }
             }
         }
@@ -202,7 +227,7 @@ fn check_action_sets(ex: &Explicit, actions: &[String]) -> Result<(), ExplicitEr
 fn fresh_name(base: &str, taken: &[String]) -> String {
     let mut name = base.to_string();
     let mut k = 1;
-    while taken.iter().any(|t| *t == name) {
+    while taken.contains(&name) {
         name = format!("{base}_{k}");
         k += 1;
     }
@@ -253,13 +278,9 @@ mod tests {
             vec![0, 0],
         );
         match build(ex) {
-            Err(ExplicitError::InconsistentActions {
-                actions,
-                other_actions,
-                ..
-            }) => {
-                assert_eq!(actions, vec!["go"]);
-                assert_eq!(other_actions, vec!["stay"]);
+            Err(ExplicitError::InconsistentActions(c)) => {
+                assert_eq!(c.actions, vec!["go"]);
+                assert_eq!(c.other_actions, vec!["stay"]);
             }
             other => panic!("expected an inconsistency, got {other:?}"),
         }
