@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# The README's test command (`make test`) runs this: every check, in order, each timed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() {
+  local name=$1; shift
+  local t0=$SECONDS
+  printf '\n[test] %s: %s\n' "$name" "$*"
+  "$@"
+  printf '[test] %s: ok in %ds\n' "$name" $((SECONDS - t0))
+}
+
+step fmt cargo fmt --check
+step clippy cargo clippy --all-targets -- -D warnings
+step native cargo test
+step wasm-bindgen-test cargo test --target wasm32-unknown-unknown --test wasm_browser --test wasm_worker
+step build-wasm bash scripts/build-wasm.sh
+step e2e node --test --test-concurrency=1 tests/e2e/
+printf '\n[test] all passed in %ds\n' "$SECONDS"

@@ -1,0 +1,53 @@
+// Shared set-up for the browser end-to-end tests: the project's own static server on 127.0.0.1,
+// Debian's Chromium driven by playwright-core (never a downloaded browser), console-error capture,
+// screenshots under target/screenshots/, and a timeout race so a dead worker cannot hang CI.
+import { chromium } from 'playwright-core';
+import { mkdir } from 'node:fs/promises';
+import { startServer } from '../../scripts/serve.mjs';
+
+export const CHROMIUM_ARGS = [
+  '--no-sandbox', '--disable-gpu', '--disable-dev-shm-usage', '--disable-background-networking',
+  '--disable-component-update', '--disable-sync', '--no-first-run',
+];
+
+export async function startSession() {
+  const server = await startServer(0);
+  const base = `http://127.0.0.1:${server.address().port}/`;
+  const browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    headless: true,
+    args: CHROMIUM_ARGS,
+  });
+  return {
+    base,
+    browser,
+    async close() {
+      await browser.close();
+      await new Promise((ok) => server.close(ok));
+    },
+  };
+}
+
+/** A new page that records console errors and page errors in `page.errors`. */
+export async function openPage(session, path = '') {
+  const page = await session.browser.newPage({ viewport: { width: 1400, height: 1000 } });
+  page.errors = [];
+  page.on('console', (m) => { if (m.type() === 'error') page.errors.push(m.text()); });
+  page.on('pageerror', (e) => page.errors.push(String(e)));
+  await page.goto(session.base + path);
+  return page;
+}
+
+export async function screenshot(page, name) {
+  await mkdir('target/screenshots', { recursive: true });
+  await page.screenshot({ path: `target/screenshots/${name}.png`, fullPage: true });
+}
+
+/** Rejects if `promise` does not settle within `ms`. */
+export function within(ms, promise, what = 'operation') {
+  let timer;
+  return Promise.race([
+    promise,
+    new Promise((_, fail) => { timer = setTimeout(() => fail(new Error(`${what} timed out after ${ms} ms`)), ms); }),
+  ]).finally(() => clearTimeout(timer));
+}
