@@ -156,12 +156,18 @@ pub fn gridworld(config: &GridworldConfig) -> Result<Pomdp, DomainError> {
         let mut m = SparseMatrix::with_cols(ns as usize);
         for i in 0..n_cells {
             let c = Cell::from_index(i, n);
-            buf.clear();
+            // Sum in tenths so that a wall's 0.7 + 0.1 is written 0.8.
+            let mut tenths: Vec<(u32, u32)> = Vec::with_capacity(4);
             for (d, &mv) in MOVES.iter().enumerate() {
-                let p = if d == a { 0.7 } else { 0.1 };
-                let to = c.step(mv, n).unwrap_or(c);
-                buf.push((to.index(n), p));
+                let w = if d == a { 7 } else { 1 };
+                let to = c.step(mv, n).unwrap_or(c).index(n);
+                match tenths.iter_mut().find(|e| e.0 == to) {
+                    Some(e) => e.1 += w,
+                    None => tenths.push((to, w)),
+                }
             }
+            buf.clear();
+            buf.extend(tenths.iter().map(|&(to, w)| (to, w as f64 / 10.0)));
             m.push_row(&mut buf);
         }
         m.push_row(&mut [(term, 1.0)]);

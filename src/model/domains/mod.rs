@@ -21,7 +21,7 @@ mod rocksample;
 
 pub use drone::{drone, AgentMoves, DroneConfig};
 pub use gridworld::{gridworld, GridworldConfig};
-pub use rocksample::{rocksample, RockSampleConfig};
+pub use rocksample::{rocksample, rocksample_sensor, RockSampleConfig};
 
 use serde::Serialize;
 use thiserror::Error;

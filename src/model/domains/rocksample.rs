@@ -86,7 +86,7 @@ impl RockSampleConfig {
 }
 
 /// The 2019 sensor: the probability that a check at distance `d` is right.
-pub fn sensor_efficiency(d: f64) -> f64 {
+pub fn rocksample_sensor(d: f64) -> f64 {
     0.5 * (1.0 + (-d / 10.0).exp())
 }
 
@@ -211,7 +211,7 @@ pub fn rocksample(config: &RockSampleConfig) -> Result<Pomdp, DomainError> {
             let cell = Cell::from_index(s / per_cell, n);
             let dx = cell.x as f64 - rx as f64;
             let dy = cell.y as f64 - ry as f64;
-            let eta = sensor_efficiency((dx * dx + dy * dy).sqrt());
+            let eta = rocksample_sensor((dx * dx + dy * dy).sqrt());
             let (right, wrong) = if (s % per_cell) >> r & 1 == 1 {
                 (GOOD, BAD)
             } else {
