@@ -20,6 +20,8 @@
 //! 5. [`solver`]: SARSOP (lower and upper bounds), QMDP, FIB and Lovejoy's grid.
 //! 6. [`policy`]: α-vector policies, belief updates and Monte Carlo estimates.
 //!
+//! [`pipeline`] runs all of it as one call.
+//!
 //! The front ends are adapters: `cli` (native only) and `wasm` (only on
 //! `wasm32`). They are the only modules that know JSON files, the terminal or
 //! JavaScript; everything else is plain Rust data and pure functions.
@@ -29,6 +31,7 @@ pub mod automaton;
 pub mod graph;
 pub mod ltl;
 pub mod model;
+pub mod pipeline;
 pub mod policy;
 pub mod product;
 pub mod props;
