@@ -11,8 +11,8 @@ pub struct Args {
     /// The model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The output file: `.json` or `.pomdp` (labels and terminal states are
-    /// not part of the `.pomdp` format and are dropped there).
+    /// The output file: `.json` or `.pomdp` (`.pomdp` has no labels: they go
+    /// to `OUT.labels.json` beside it; terminal states are dropped).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: String,
 }
@@ -25,9 +25,11 @@ pub fn run(args: Args) -> CliResult {
         json::write(&m)
     } else if out.ends_with(".pomdp") {
         if !m.labels.names().is_empty() {
-            eprintln!(
-                "warning: `.pomdp` has no labels; they are dropped (`-o FILE.json` keeps them)"
-            );
+            // `.pomdp` has no labels: write them to a sidecar for `--labels`.
+            let sidecar = format!("{}.labels.json", out.trim_end_matches(".pomdp"));
+            std::fs::write(&sidecar, crate::model::prism::labels_sidecar(&m))
+                .map_err(|e| format!("cannot write `{sidecar}`: {e}"))?;
+            eprintln!("wrote the labels to `{sidecar}` (read them back with --labels)");
         }
         cassandra::write(&m)
     } else {

@@ -287,3 +287,29 @@ pub fn parse_with(text: &str, config: &PrismConfig) -> Result<PrismModel, PrismE
         deadlocks: built.deadlocks,
     })
 }
+
+/// The JSON label sidecar (the format of [`crate::model::labels`], states
+/// and actions by index) holding a model's labels, to write beside a
+/// `.pomdp` file, which has no labels: `pomcheck convert model.prism -o
+/// model.pomdp` writes it as `model.labels.json`.
+pub fn labels_sidecar(m: &Pomdp) -> String {
+    let state: serde_json::Map<String, serde_json::Value> = m
+        .labels
+        .state
+        .iter()
+        .map(|(k, v)| (k.clone(), serde_json::json!(v)))
+        .collect();
+    let state_action: serde_json::Map<String, serde_json::Value> = m
+        .labels
+        .state_action
+        .iter()
+        .map(|(k, v)| (k.clone(), serde_json::json!(v)))
+        .collect();
+    let mut out = serde_json::json!({ "state": state });
+    if !state_action.is_empty() {
+        out["state_action"] = serde_json::Value::Object(state_action);
+    }
+    let mut text = serde_json::to_string_pretty(&out).unwrap_or_default();
+    text.push('\n');
+    text
+}
