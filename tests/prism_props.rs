@@ -167,3 +167,36 @@ fn avoid_disabled_for_plain_ltl() {
     let g = model("grid.prism");
     assert_eq!(props::avoid_disabled("F \"goal\"", &g.pomdp), "F \"goal\"");
 }
+
+#[test]
+fn the_ltl_text_parses_with_the_ltl_parser() {
+    let g = model("grid.prism");
+    let t = model("tiger.prism");
+    for (m, text, atoms) in [
+        (&t, "Pmax=? [ F \"won\" ]", vec!["__disabled", "won"]),
+        (
+            &g,
+            "Pmax=? [ G (s!=4) & F (o>=2 & 7<=s) ]",
+            vec!["7<=s", "o>=2", "s!=4"],
+        ),
+        (
+            &g,
+            "Pmax=?[ \"corner\" => X \"goal\" <=> (\"trap\" W \"goal\") | \"goal\" R !\"trap\" ]",
+            vec!["corner", "goal", "trap"],
+        ),
+        (&g, "Pmax=? [ \"init\" & true U false ]", vec!["init"]),
+    ] {
+        let p = props::parse_property(text, m).unwrap();
+        let f = pomcheck::ltl::parse(&p.ltl).unwrap_or_else(|e| panic!("{}: {e:?}", p.ltl));
+        let mut got = f.atoms();
+        got.sort();
+        assert_eq!(got, atoms, "{}", p.ltl);
+        // Every atom is a model label or an extra label.
+        for a in &got {
+            assert!(
+                m.pomdp.labels.contains(a) || p.extra_labels.iter().any(|(n, _)| n == a),
+                "{a}"
+            );
+        }
+    }
+}

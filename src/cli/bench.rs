@@ -1,15 +1,352 @@
-//! `pomcheck bench`.
+//! `pomcheck bench DIR`: run every model of a benchmark folder that has a
+//! property next to it, one row each.
+//!
+//! A model is a `.prism`, `.pm`, `.drn` or `.pomdp` file (a `.pomdp` reads
+//! `NAME.labels.json` beside it when present); its properties come from
+//! `NAME.props`, else from `sketch.props` in its folder (the layout of the
+//! published POMDP benchmark sets). Each property of the file gives a row:
+//! model, |S|, |A|, |O|, product states, lower and upper bound, gap,
+//! seconds, converged, or the error that stopped it. A failing model is a
+//! row with its error, never an aborted run. `--json` prints the rows as an
+//! array of objects with the keys `model`, `states`, `actions`,
+//! `observations`, `product_states`, `lower`, `upper`, `gap`, `seconds`,
+//! `converged`, `error`.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
 
 use super::CliResult;
+use crate::model::load::load_model;
+use crate::model::prism::PrismModel;
+use crate::model::{drn, labels, prism, validate, Pomdp};
+use crate::props::{self, ModelView};
 
 /// Arguments of `pomcheck bench`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Positional inputs.
-    pub inputs: Vec<String>,
+    /// The folder to scan (recursively) for models with properties.
+    pub dir: String,
+    /// Time limit per property, in seconds.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout: f64,
+    /// Stop when the gap between the bounds is at most this.
+    #[arg(long, default_value_t = 1e-3)]
+    pub precision: f64,
+    /// Print the rows as a JSON array instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One row of the report.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Row {
+    /// The model's path relative to DIR, with `#name` (or `#k`) when its
+    /// property file has several properties.
+    pub model: String,
+    /// `|S|`, when the model was read.
+    pub states: Option<usize>,
+    /// `|A|`.
+    pub actions: Option<usize>,
+    /// `|O|`.
+    pub observations: Option<usize>,
+    /// Reachable product states, when the product was built.
+    pub product_states: Option<usize>,
+    /// The certified lower bound on `Pr^max`.
+    pub lower: Option<f64>,
+    /// The certified upper bound.
+    pub upper: Option<f64>,
+    /// `upper - lower`.
+    pub gap: Option<f64>,
+    /// Wall-clock seconds for this row.
+    pub seconds: f64,
+    /// Whether the gap reached the precision before the time limit.
+    pub converged: bool,
+    /// Why the row has no bounds.
+    pub error: Option<String>,
+}
+
+/// What checking one property produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// Reachable product states.
+    pub product_states: usize,
+    /// Lower bound.
+    pub lower: f64,
+    /// Upper bound.
+    pub upper: f64,
+    /// Whether the precision was reached.
+    pub converged: bool,
+}
+
+/// Limits of one check.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CheckLimits {
+    /// Seconds.
+    pub timeout: f64,
+    /// Target gap.
+    pub precision: f64,
+}
+
+/// Checks `ltl` on `pomdp`: the hook into the pipeline (product, MECs,
+/// reachability, SARSOP). The formula is parsed and its atoms checked here.
+fn check(pomdp: &Pomdp, ltl: &str, _limits: CheckLimits) -> Result<Outcome, String> {
+    let formula = crate::ltl::parse(ltl).map_err(|e| format!("formula `{ltl}`: {e:?}"))?;
+    for atom in formula.atoms() {
+        if !pomdp.labels.contains(&atom) {
+            return Err(format!("formula `{ltl}`: the model has no label `{atom}`"));
+        }
+    }
+    Err("model checking is not wired in yet: `bench` needs the pipeline's check entry point (product + solver)".into())
 }
 
 /// Runs `pomcheck bench`.
-pub fn run(_args: Args) -> CliResult {
-    Err("`pomcheck bench` is not implemented yet".into())
+pub fn run(args: Args) -> CliResult {
+    let dir = Path::new(&args.dir);
+    if !dir.is_dir() {
+        return Err(format!("`{}` is not a folder", args.dir).into());
+    }
+    let limits = CheckLimits {
+        timeout: args.timeout,
+        precision: args.precision,
+    };
+    let rows = run_dir(dir, limits, &check);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        print!("{}", table(&rows));
+    }
+    Ok(())
+}
+
+/// The models of `dir` that have properties, sorted by path, with their
+/// property file.
+pub fn discover(dir: &Path) -> Vec<(PathBuf, PathBuf)> {
+    let mut files = Vec::new();
+    walk(dir, &mut files);
+    files.sort();
+    let mut out = Vec::new();
+    for f in files {
+        let ext = f.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if !matches!(ext, "prism" | "pm" | "drn" | "pomdp") {
+            continue;
+        }
+        let own = f.with_extension("props");
+        let sketch = f.with_file_name("sketch.props");
+        if own.is_file() {
+            out.push((f, own));
+        } else if sketch.is_file() {
+            out.push((f, sketch));
+        }
+    }
+    out
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            walk(&p, out);
+        } else {
+            out.push(p);
+        }
+    }
+}
+
+/// Every row of `dir`, checking with `check`.
+pub fn run_dir(
+    dir: &Path,
+    limits: CheckLimits,
+    check: &dyn Fn(&Pomdp, &str, CheckLimits) -> Result<Outcome, String>,
+) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for (model, props_file) in discover(dir) {
+        let rel = model
+            .strip_prefix(dir)
+            .unwrap_or(&model)
+            .display()
+            .to_string();
+        let start = web_time::Instant::now();
+        let fail = |name: String, e: String, base: &Row| Row {
+            model: name,
+            error: Some(e),
+            seconds: start.elapsed().as_secs_f64(),
+            ..base.clone()
+        };
+        let loaded = read_model(&model);
+        let entries = std::fs::read_to_string(&props_file)
+            .map_err(|e| format!("cannot read `{}`: {e}", props_file.display()))
+            .and_then(|t| {
+                props::parse_props_file(&t).map_err(|e| format!("{}: {e}", props_file.display()))
+            });
+        let (m, entries) = match (loaded, entries) {
+            (Err(e), _) | (_, Err(e)) => {
+                rows.push(fail(rel, e, &Row::default()));
+                continue;
+            }
+            (Ok(m), Ok(entries)) => (m, entries),
+        };
+        let base = Row {
+            states: Some(m.pomdp.n_states()),
+            actions: Some(m.pomdp.n_actions()),
+            observations: Some(m.pomdp.n_observations()),
+            ..Row::default()
+        };
+        if entries.is_empty() {
+            rows.push(fail(
+                rel,
+                format!("`{}` has no property", props_file.display()),
+                &base,
+            ));
+            continue;
+        }
+        let several = entries.len() > 1;
+        for (k, entry) in entries.iter().enumerate() {
+            let name = if several {
+                format!(
+                    "{rel}#{}",
+                    entry.name.clone().unwrap_or_else(|| (k + 1).to_string())
+                )
+            } else {
+                rel.clone()
+            };
+            let start = web_time::Instant::now();
+            let result = props::parse_property_in(&entry.text, &ModelView::of_prism(&m))
+                .map_err(|e| format!("{} line {}: {e}", props_file.display(), entry.line))
+                .and_then(|p| {
+                    let mut pomdp = m.pomdp.clone();
+                    p.apply_labels(&mut pomdp);
+                    check(&pomdp, &p.ltl, limits)
+                });
+            let seconds = start.elapsed().as_secs_f64();
+            rows.push(match result {
+                Ok(o) => Row {
+                    model: name,
+                    product_states: Some(o.product_states),
+                    lower: Some(o.lower),
+                    upper: Some(o.upper),
+                    gap: Some(o.upper - o.lower),
+                    seconds,
+                    converged: o.converged,
+                    ..base.clone()
+                },
+                Err(e) => Row {
+                    model: name,
+                    seconds,
+                    error: Some(e),
+                    ..base.clone()
+                },
+            });
+        }
+    }
+    rows
+}
+
+/// Reads a model of any supported kind as a [`PrismModel`] (no variables
+/// for `.pomdp`), validated.
+fn read_model(path: &Path) -> Result<PrismModel, String> {
+    let shown = path.display().to_string();
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let m = if ext == "pomdp" {
+        let mut pomdp = load_model(&shown).map_err(|e| e.to_string())?;
+        let sidecar = path.with_extension("labels.json");
+        if sidecar.is_file() {
+            let text = std::fs::read_to_string(&sidecar)
+                .map_err(|e| format!("{}: {e}", sidecar.display()))?;
+            let spec =
+                labels::parse_sidecar(&text).map_err(|e| format!("{}: {e}", sidecar.display()))?;
+            labels::apply(&mut pomdp, &spec).map_err(|e| format!("{}: {e}", sidecar.display()))?;
+        }
+        let n = pomdp.n_states();
+        PrismModel {
+            pomdp,
+            variables: Vec::new(),
+            valuations: vec![Vec::new(); n],
+            sink: None,
+            deadlocks: Vec::new(),
+        }
+    } else {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("cannot read `{shown}`: {e}"))?;
+        if ext == "drn" {
+            drn::parse(&text).map_err(|e| format!("{shown}: {e}"))?
+        } else {
+            prism::parse(&text).map_err(|e| format!("{shown}: {e}"))?
+        }
+    };
+    validate(&m.pomdp).map_err(|e| format!("{shown}: invalid model: {e}"))?;
+    Ok(m)
+}
+
+fn opt<T: std::fmt::Display>(x: Option<T>) -> String {
+    x.map(|v| v.to_string()).unwrap_or_else(|| "-".into())
+}
+
+fn bound(x: Option<f64>) -> String {
+    x.map(|v| format!("{v:.6}")).unwrap_or_else(|| "-".into())
+}
+
+/// The rows as an aligned text table, errors on their own indented line.
+pub fn table(rows: &[Row]) -> String {
+    let header = [
+        "model",
+        "|S|",
+        "|A|",
+        "|O|",
+        "product",
+        "LB",
+        "UB",
+        "gap",
+        "s",
+        "converged",
+    ];
+    let cells: Vec<[String; 10]> = rows
+        .iter()
+        .map(|r| {
+            [
+                r.model.clone(),
+                opt(r.states),
+                opt(r.actions),
+                opt(r.observations),
+                opt(r.product_states),
+                bound(r.lower),
+                bound(r.upper),
+                bound(r.gap),
+                format!("{:.2}", r.seconds),
+                if r.error.is_some() {
+                    "error".into()
+                } else {
+                    r.converged.to_string()
+                },
+            ]
+        })
+        .collect();
+    let mut width = header.map(str::len);
+    for c in &cells {
+        for (w, s) in width.iter_mut().zip(c) {
+            *w = (*w).max(s.chars().count());
+        }
+    }
+    let line = |c: &[String]| -> String {
+        let mut s = String::new();
+        for (k, (cell, w)) in c.iter().zip(width).enumerate() {
+            if k == 0 {
+                s.push_str(&format!("{cell:<w$}"));
+            } else {
+                s.push_str(&format!("  {cell:>w$}"));
+            }
+        }
+        s.trim_end().to_string() + "\n"
+    };
+    let mut out = line(&header.map(String::from));
+    for (c, r) in cells.iter().zip(rows) {
+        out.push_str(&line(c));
+        if let Some(e) = &r.error {
+            out.push_str(&format!("    error: {e}\n"));
+        }
+    }
+    out
 }

@@ -48,6 +48,20 @@ pub struct Property {
     pub extra_labels: Vec<(String, Vec<u32>)>,
 }
 
+impl Property {
+    /// Adds [`Property::extra_labels`] to the POMDP's state labels (labels
+    /// it already has are left alone).
+    pub fn apply_labels(&self, pomdp: &mut Pomdp) {
+        for (name, states) in &self.extra_labels {
+            pomdp
+                .labels
+                .state
+                .entry(name.clone())
+                .or_insert_with(|| states.clone());
+        }
+    }
+}
+
 /// One property of a `.props` file, checked for syntax only.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropertyEntry {
