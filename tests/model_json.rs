@@ -140,3 +140,26 @@ fn label_sidecars_and_flags_resolve_names_and_indices() {
         Err(LabelError::Syntax { line: 2, .. })
     ));
 }
+
+#[test]
+fn the_documented_example_is_tiger_with_two_labels() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/model-format.md"))
+        .unwrap();
+    let start = doc
+        .find("```json\n{\n  \"format\"")
+        .expect("the full example")
+        + 8;
+    let end = start + doc[start..].find("```").unwrap();
+    let mut m = json::parse(&doc[start..end]).unwrap();
+    assert_eq!(validate(&m), Ok(vec![]));
+    assert_eq!(m.labels.state_action["eaten"], [(0, 1), (1, 2)]);
+    m.labels = Default::default();
+    let local =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/benchmarks/Tiger.pomdp");
+    let path = if local.is_file() {
+        local
+    } else {
+        "/work/shared/benchmarks/Tiger.pomdp".into()
+    };
+    assert!(m == cassandra::parse(&std::fs::read_to_string(path).unwrap()).unwrap());
+}

@@ -1235,3 +1235,57 @@ pub fn write(m: &Pomdp) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lexer_splits_colons_skips_comments_and_tracks_positions() {
+        let mut lx = Lexer::new("T:a # c\n  : 0.5");
+        let t: Vec<(Kind, &str, u32, u32)> = std::iter::from_fn(|| {
+            let t = lx.next();
+            (t.kind != Kind::Eof).then_some((t.kind, t.text, t.line, t.col))
+        })
+        .collect();
+        assert_eq!(
+            t,
+            [
+                (Kind::Word, "T", 1, 1),
+                (Kind::Colon, ":", 1, 2),
+                (Kind::Word, "a", 1, 3),
+                (Kind::Colon, ":", 2, 3),
+                (Kind::Word, "0.5", 2, 5),
+            ]
+        );
+    }
+
+    #[test]
+    fn numbers_reject_names_and_non_finite_values() {
+        let tok = |text| Tok {
+            kind: Kind::Word,
+            text,
+            line: 1,
+            col: 1,
+        };
+        assert_eq!(tok(".5").number(), Some(0.5));
+        assert_eq!(tok("5.").number(), Some(5.0));
+        assert_eq!(tok("+1").number(), Some(1.0));
+        assert_eq!(tok("inf").number(), None);
+        assert_eq!(tok("+inf").number(), None);
+        assert_eq!(tok("-nan").number(), None);
+        assert_eq!(tok("12").integer(), Some(12));
+        assert_eq!(tok("1.0").integer(), None);
+    }
+
+    #[test]
+    fn overrides_keep_rows_sorted_and_zero_free() {
+        let mut row = Vec::new();
+        assert_eq!(set_entry(&mut row, 3, 0.5), 1);
+        assert_eq!(set_entry(&mut row, 1, 0.5), 1);
+        assert_eq!(set_entry(&mut row, 3, 0.0), -1);
+        assert_eq!(row, [(1, 0.5)]);
+        assert_eq!(set_dense(&mut row, [0.0, 0.25, 0.75].into_iter()), 1);
+        assert_eq!(row, [(1, 0.25), (2, 0.75)]);
+    }
+}

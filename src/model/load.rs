@@ -382,3 +382,41 @@ pub fn renormalise(m: &mut Pomdp, tolerance: f64) -> usize {
     }
     changed
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renormalise_rescales_only_rows_within_the_tolerance() {
+        let mut m = generate("gridworld:3").unwrap();
+        m.transitions[0] = SparseMatrix::from_rows(
+            10,
+            (0..10).map(|s| {
+                if s == 0 {
+                    vec![(0, 1.000001)]
+                } else {
+                    vec![(s, 0.5)]
+                }
+            }),
+        );
+        assert_eq!(renormalise(&mut m, 1e-5), 1);
+        assert_eq!(m.transitions[0].row(0).vals, &[1.0]);
+        assert_eq!(m.transitions[0].row(1).vals, &[0.5]);
+    }
+
+    #[test]
+    fn specs_parse_and_paths_are_not_specs() {
+        assert!(is_spec("rocksample:5:3") && !is_spec("models/x.json"));
+        assert!(matches!(
+            parse_spec("drone:7:unrestricted"),
+            Ok(Spec::Drone(DroneConfig {
+                size: 7,
+                agent: AgentMoves::Unrestricted
+            }))
+        ));
+        assert!(
+            matches!(parse_spec("gridworld"), Ok(Spec::Gridworld(c)) if c == GridworldConfig::paper())
+        );
+    }
+}

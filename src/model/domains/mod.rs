@@ -76,14 +76,29 @@ pub struct GridLayout {
     pub rock_bits: Vec<Vec<bool>>,
 }
 
+/// The most states [`layout`] describes (larger grids are not drawn).
+pub const MAX_LAYOUT_STATES: u64 = 1 << 20;
+
 /// The drawing layout of a built-in grid domain spec (`gridworld:10`,
-/// `rocksample:5:3`, `drone:5`…); `None` for other specs or paths.
+/// `rocksample:5:3`, `drone:5`…); `None` for other specs or paths, and for
+/// domains with more than [`MAX_LAYOUT_STATES`] states.
 pub fn layout(spec: &str) -> Option<GridLayout> {
-    match super::load::parse_spec(spec).ok()? {
-        super::load::Spec::Gridworld(c) => Some(c.layout()),
-        super::load::Spec::RockSample(c) => Some(c.layout()),
-        super::load::Spec::Drone(c) => Some(c.layout()),
+    use super::load::Spec;
+    let spec = super::load::parse_spec(spec).ok()?;
+    let cells = |n: u32| n as u64 * n as u64;
+    let states = match &spec {
+        Spec::Gridworld(c) => cells(c.size) + 1,
+        Spec::RockSample(c) => cells(c.size) << c.rocks.len().min(32),
+        Spec::Drone(c) => cells(c.size) * cells(c.size) + 1,
+    };
+    if states > MAX_LAYOUT_STATES {
+        return None;
     }
+    Some(match spec {
+        Spec::Gridworld(c) => c.layout(),
+        Spec::RockSample(c) => c.layout(),
+        Spec::Drone(c) => c.layout(),
+    })
 }
 
 /// A 1-based cell on an `n × n` grid.
