@@ -289,6 +289,15 @@ struct Tables {
     stored: u64,
 }
 
+/// Which table a `T:` or `O:` entry writes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Table {
+    /// Rows `s → s'`.
+    Transition,
+    /// Rows `s' → o`.
+    Observation,
+}
+
 /// `None` is the `*` wildcard.
 type Ref = Option<u32>;
 
@@ -728,18 +737,18 @@ impl<'a> Parser<'a> {
     }
 
     fn transition(&mut self, kw: &Tok<'a>) -> Result<(), ParseError> {
-        self.entry(kw, false)
+        self.entry(kw, Table::Transition)
     }
 
     fn observation(&mut self, kw: &Tok<'a>) -> Result<(), ParseError> {
-        self.entry(kw, true)
+        self.entry(kw, Table::Observation)
     }
 
-    /// `T:` (`obs == false`) or `O:` entries: rows `s → s'` or `s' → o`.
-    fn entry(&mut self, kw: &Tok<'a>, obs: bool) -> Result<(), ParseError> {
+    /// `T:` or `O:` entries: rows `s → s'` or `s' → o`.
+    fn entry(&mut self, kw: &Tok<'a>, table: Table) -> Result<(), ParseError> {
         self.tables(kw)?;
         let ns = self.n(Sec::State);
-        let (col_sec, n_cols) = if obs {
+        let (col_sec, n_cols) = if table == Table::Observation {
             (Sec::Observation, self.n(Sec::Observation))
         } else {
             (Sec::State, ns)
@@ -765,10 +774,10 @@ impl<'a> Parser<'a> {
                 for ai in expand(a, self.n(Sec::Action)) {
                     for s in 0..ns {
                         let d = if identity {
-                            set_dense_identity(self.row(obs, ai, s as u32), s as u32)
+                            set_dense_identity(self.row(table, ai, s as u32), s as u32)
                         } else {
                             let p = 1.0 / n_cols as f64;
-                            set_dense(self.row(obs, ai, s as u32), (0..n_cols).map(|_| p))
+                            set_dense(self.row(table, ai, s as u32), (0..n_cols).map(|_| p))
                         };
                         self.add_stored(d);
                     }
@@ -776,7 +785,7 @@ impl<'a> Parser<'a> {
                 return Ok(());
             }
             for s in 0..ns {
-                self.row_values(a, s as u32, n_cols, obs)?;
+                self.row_values(a, s as u32, n_cols, table)?;
             }
             return Ok(());
         }
@@ -791,18 +800,18 @@ impl<'a> Parser<'a> {
                 let p = 1.0 / n_cols as f64;
                 for ai in expand(a, self.n(Sec::Action)) {
                     for si in expand(s, ns) {
-                        let d = set_dense(self.row(obs, ai, si), (0..n_cols).map(|_| p));
+                        let d = set_dense(self.row(table, ai, si), (0..n_cols).map(|_| p));
                         self.add_stored(d);
                     }
                 }
                 return Ok(());
             }
             return match s {
-                Some(si) => self.row_values(a, si, n_cols, obs),
+                Some(si) => self.row_values(a, si, n_cols, table),
                 None => {
                     let values = self.read_values(n_cols)?;
                     for si in 0..ns as u32 {
-                        self.set_rows(a, si, &values, obs)?;
+                        self.set_rows(a, si, &values, table)?;
                     }
                     Ok(())
                 }
@@ -821,7 +830,7 @@ impl<'a> Parser<'a> {
         }
         for ai in expand(a, n_actions) {
             for si in expand(s, ns) {
-                let row = self.row(obs, ai, si);
+                let row = self.row(table, ai, si);
                 let d = match c {
                     Some(ci) => set_entry(row, ci, p),
                     None => set_dense(row, (0..n_cols).map(|_| p)),
@@ -832,9 +841,9 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    fn row(&mut self, obs: bool, a: u32, s: u32) -> &mut RowBuf {
+    fn row(&mut self, table: Table, a: u32, s: u32) -> &mut RowBuf {
         let t = self.tables.as_mut().expect("tables exist");
-        if obs {
+        if table == Table::Observation {
             &mut t.obs[a as usize][s as usize]
         } else {
             &mut t.trans[a as usize][s as usize]
@@ -856,18 +865,24 @@ impl<'a> Parser<'a> {
 
     /// Reads one row of `n_cols` values and sets row `s` of every action `a`
     /// matches.
-    fn row_values(&mut self, a: Ref, s: u32, n_cols: usize, obs: bool) -> Result<(), ParseError> {
+    fn row_values(
+        &mut self,
+        a: Ref,
+        s: u32,
+        n_cols: usize,
+        table: Table,
+    ) -> Result<(), ParseError> {
         let values = self.read_values(n_cols)?;
-        self.set_rows(a, s, &values, obs)
+        self.set_rows(a, s, &values, table)
     }
 
-    fn set_rows(&mut self, a: Ref, s: u32, values: &[f64], obs: bool) -> Result<(), ParseError> {
+    fn set_rows(&mut self, a: Ref, s: u32, values: &[f64], table: Table) -> Result<(), ParseError> {
         let at = self.lex.peek();
         let nnz = values.iter().filter(|&&v| v != 0.0).count() as u64;
         let n_actions = self.n(Sec::Action);
         self.grow(&at, nnz * expand(a, n_actions).len() as u64)?;
         for ai in expand(a, n_actions) {
-            let d = set_dense(self.row(obs, ai, s), values.iter().copied());
+            let d = set_dense(self.row(table, ai, s), values.iter().copied());
             self.add_stored(d);
         }
         Ok(())
