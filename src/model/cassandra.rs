@@ -289,6 +289,15 @@ struct Tables {
     stored: u64,
 }
 
+/// Which table a `T:` or `O:` entry writes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Table {
+    /// Rows `s → s'`.
+    Transition,
+    /// Rows `s' → o`.
+    Observation,
+}
+
 /// `None` is the `*` wildcard.
 type Ref = Option<u32>;
 
@@ -498,7 +507,9 @@ impl<'a> Parser<'a> {
                 observations: 1,
                 ..ModelShape::default()
             };
-            self.limit.check(&shape).map_err(|e| err_at(&first, e.into()))?;
+            self.limit
+                .check(&shape)
+                .map_err(|e| err_at(&first, e.into()))?;
             Names {
                 names: (0..n).map(|i| i.to_string()).collect(),
                 index: HashMap::new(),
@@ -518,7 +529,16 @@ impl<'a> Parser<'a> {
                     break;
                 }
                 self.lex.next();
-                if index.insert(t.text.to_string(), names.len() as u32).is_some() {
+                if !is_identifier(t.text) {
+                    return Err(expected(
+                        &t,
+                        &format!("a {} name ([a-zA-Z][a-zA-Z0-9_-]*)", sec.kind()),
+                    ));
+                }
+                if index
+                    .insert(t.text.to_string(), names.len() as u32)
+                    .is_some()
+                {
                     return Err(err_at(
                         &t,
                         ParseErrorKind::Preamble(format!(
@@ -621,7 +641,7 @@ impl<'a> Parser<'a> {
         if let Some(i) = t.integer() {
             // A single integer is a state index unless it is the whole vector
             // of a one-state model.
-            let lone = !self.lex.peek2().number().is_some();
+            let lone = self.lex.peek2().number().is_none();
             if lone && (ns > 1 || i == 0) {
                 self.lex.next();
                 let s = self.resolve(&t, Sec::State)?;
@@ -717,18 +737,18 @@ impl<'a> Parser<'a> {
     }
 
     fn transition(&mut self, kw: &Tok<'a>) -> Result<(), ParseError> {
-        self.entry(kw, false)
+        self.entry(kw, Table::Transition)
     }
 
     fn observation(&mut self, kw: &Tok<'a>) -> Result<(), ParseError> {
-        self.entry(kw, true)
+        self.entry(kw, Table::Observation)
     }
 
-    /// `T:` (`obs == false`) or `O:` entries: rows `s → s'` or `s' → o`.
-    fn entry(&mut self, kw: &Tok<'a>, obs: bool) -> Result<(), ParseError> {
+    /// `T:` or `O:` entries: rows `s → s'` or `s' → o`.
+    fn entry(&mut self, kw: &Tok<'a>, table: Table) -> Result<(), ParseError> {
         self.tables(kw)?;
         let ns = self.n(Sec::State);
-        let (col_sec, n_cols) = if obs {
+        let (col_sec, n_cols) = if table == Table::Observation {
             (Sec::Observation, self.n(Sec::Observation))
         } else {
             (Sec::State, ns)
@@ -754,10 +774,10 @@ impl<'a> Parser<'a> {
                 for ai in expand(a, self.n(Sec::Action)) {
                     for s in 0..ns {
                         let d = if identity {
-                            set_dense_identity(self.row(obs, ai, s as u32), s as u32)
+                            set_dense_identity(self.row(table, ai, s as u32), s as u32)
                         } else {
                             let p = 1.0 / n_cols as f64;
-                            set_dense(self.row(obs, ai, s as u32), (0..n_cols).map(|_| p))
+                            set_dense(self.row(table, ai, s as u32), (0..n_cols).map(|_| p))
                         };
                         self.add_stored(d);
                     }
@@ -765,7 +785,7 @@ impl<'a> Parser<'a> {
                 return Ok(());
             }
             for s in 0..ns {
-                self.row_values(a, s as u32, n_cols, obs)?;
+                self.row_values(a, s as u32, n_cols, table)?;
             }
             return Ok(());
         }
@@ -775,24 +795,23 @@ impl<'a> Parser<'a> {
             let t = self.lex.peek();
             if t.is_word("uniform") {
                 self.lex.next();
-                let rows = expand(a, self.n(Sec::Action)).len() as u64
-                    * expand(s, ns).len() as u64;
+                let rows = expand(a, self.n(Sec::Action)).len() as u64 * expand(s, ns).len() as u64;
                 self.grow(&t, (n_cols as u64).saturating_mul(rows))?;
                 let p = 1.0 / n_cols as f64;
                 for ai in expand(a, self.n(Sec::Action)) {
                     for si in expand(s, ns) {
-                        let d = set_dense(self.row(obs, ai, si), (0..n_cols).map(|_| p));
+                        let d = set_dense(self.row(table, ai, si), (0..n_cols).map(|_| p));
                         self.add_stored(d);
                     }
                 }
                 return Ok(());
             }
             return match s {
-                Some(si) => self.row_values(a, si, n_cols, obs),
+                Some(si) => self.row_values(a, si, n_cols, table),
                 None => {
                     let values = self.read_values(n_cols)?;
                     for si in 0..ns as u32 {
-                        self.set_rows(a, si, &values, obs)?;
+                        self.set_rows(a, si, &values, table)?;
                     }
                     Ok(())
                 }
@@ -811,7 +830,7 @@ impl<'a> Parser<'a> {
         }
         for ai in expand(a, n_actions) {
             for si in expand(s, ns) {
-                let row = self.row(obs, ai, si);
+                let row = self.row(table, ai, si);
                 let d = match c {
                     Some(ci) => set_entry(row, ci, p),
                     None => set_dense(row, (0..n_cols).map(|_| p)),
@@ -822,9 +841,9 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    fn row(&mut self, obs: bool, a: u32, s: u32) -> &mut RowBuf {
+    fn row(&mut self, table: Table, a: u32, s: u32) -> &mut RowBuf {
         let t = self.tables.as_mut().expect("tables exist");
-        if obs {
+        if table == Table::Observation {
             &mut t.obs[a as usize][s as usize]
         } else {
             &mut t.trans[a as usize][s as usize]
@@ -846,18 +865,24 @@ impl<'a> Parser<'a> {
 
     /// Reads one row of `n_cols` values and sets row `s` of every action `a`
     /// matches.
-    fn row_values(&mut self, a: Ref, s: u32, n_cols: usize, obs: bool) -> Result<(), ParseError> {
+    fn row_values(
+        &mut self,
+        a: Ref,
+        s: u32,
+        n_cols: usize,
+        table: Table,
+    ) -> Result<(), ParseError> {
         let values = self.read_values(n_cols)?;
-        self.set_rows(a, s, &values, obs)
+        self.set_rows(a, s, &values, table)
     }
 
-    fn set_rows(&mut self, a: Ref, s: u32, values: &[f64], obs: bool) -> Result<(), ParseError> {
+    fn set_rows(&mut self, a: Ref, s: u32, values: &[f64], table: Table) -> Result<(), ParseError> {
         let at = self.lex.peek();
         let nnz = values.iter().filter(|&&v| v != 0.0).count() as u64;
         let n_actions = self.n(Sec::Action);
         self.grow(&at, nnz * expand(a, n_actions).len() as u64)?;
         for ai in expand(a, n_actions) {
-            let d = set_dense(self.row(obs, ai, s), values.iter().copied());
+            let d = set_dense(self.row(table, ai, s), values.iter().copied());
             self.add_stored(d);
         }
         Ok(())
@@ -932,7 +957,8 @@ impl<'a> Parser<'a> {
         };
         let transitions = to_matrix(tables.trans, ns);
         let observation_probs = to_matrix(tables.obs, no);
-        let mut rewards = expected_rewards(&self.rewards, &transitions, &observation_probs, na, ns, no);
+        let mut rewards =
+            expected_rewards(&self.rewards, &transitions, &observation_probs, na, ns, no);
         if self.cost {
             for r in rewards.iter_mut().flatten() {
                 *r = -*r;
@@ -1084,17 +1110,14 @@ fn expected_rewards(
 
 // ---------------------------------------------------------------- writer
 
-/// Whether `name` can be written as a Cassandra identifier
-/// (`[a-zA-Z][a-zA-Z0-9_-]*`, and not a word the grammar reserves).
+/// Whether `name` is a Cassandra identifier (`[a-zA-Z][a-zA-Z0-9_-]*`, and
+/// not `uniform`, `identity` or `reset`, which the grammar reads as forms).
 pub fn is_identifier(name: &str) -> bool {
     let mut b = name.bytes();
     let ok_first = b.next().is_some_and(|c| c.is_ascii_alphabetic());
     ok_first
         && b.all(|c| c.is_ascii_alphanumeric() || c == b'_' || c == b'-')
-        && !matches!(
-            name,
-            "uniform" | "identity" | "reset" | "include" | "exclude" | "reward" | "cost"
-        )
+        && !matches!(name, "uniform" | "identity" | "reset")
 }
 
 /// How a section is declared and referred to.
@@ -1160,7 +1183,11 @@ pub fn write(m: &Pomdp) -> String {
     let actions = Decl::new(&m.actions);
     let observations = Decl::new(&m.observations);
     out.push_str("# written by pomcheck\n");
-    for (kind, d) in [("state", &states), ("action", &actions), ("observation", &observations)] {
+    for (kind, d) in [
+        ("state", &states),
+        ("action", &actions),
+        ("observation", &observations),
+    ] {
         if !d.by_name && d.names.iter().enumerate().any(|(i, n)| *n != i.to_string()) {
             let _ = writeln!(out, "# {kind} names (not Cassandra identifiers):");
             for (i, n) in d.names.iter().enumerate() {
@@ -1222,4 +1249,58 @@ pub fn write(m: &Pomdp) -> String {
         out.push_str("R: * : * : * : * 0.0\n");
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lexer_splits_colons_skips_comments_and_tracks_positions() {
+        let mut lx = Lexer::new("T:a # c\n  : 0.5");
+        let t: Vec<(Kind, &str, u32, u32)> = std::iter::from_fn(|| {
+            let t = lx.next();
+            (t.kind != Kind::Eof).then_some((t.kind, t.text, t.line, t.col))
+        })
+        .collect();
+        assert_eq!(
+            t,
+            [
+                (Kind::Word, "T", 1, 1),
+                (Kind::Colon, ":", 1, 2),
+                (Kind::Word, "a", 1, 3),
+                (Kind::Colon, ":", 2, 3),
+                (Kind::Word, "0.5", 2, 5),
+            ]
+        );
+    }
+
+    #[test]
+    fn numbers_reject_names_and_non_finite_values() {
+        let tok = |text| Tok {
+            kind: Kind::Word,
+            text,
+            line: 1,
+            col: 1,
+        };
+        assert_eq!(tok(".5").number(), Some(0.5));
+        assert_eq!(tok("5.").number(), Some(5.0));
+        assert_eq!(tok("+1").number(), Some(1.0));
+        assert_eq!(tok("inf").number(), None);
+        assert_eq!(tok("+inf").number(), None);
+        assert_eq!(tok("-nan").number(), None);
+        assert_eq!(tok("12").integer(), Some(12));
+        assert_eq!(tok("1.0").integer(), None);
+    }
+
+    #[test]
+    fn overrides_keep_rows_sorted_and_zero_free() {
+        let mut row = Vec::new();
+        assert_eq!(set_entry(&mut row, 3, 0.5), 1);
+        assert_eq!(set_entry(&mut row, 1, 0.5), 1);
+        assert_eq!(set_entry(&mut row, 3, 0.0), -1);
+        assert_eq!(row, [(1, 0.5)]);
+        assert_eq!(set_dense(&mut row, [0.0, 0.25, 0.75].into_iter()), 1);
+        assert_eq!(row, [(1, 0.25), (2, 0.75)]);
+    }
 }
