@@ -200,3 +200,47 @@ fn the_ltl_text_parses_with_the_ltl_parser() {
         }
     }
 }
+
+#[test]
+fn props_args_resolve_formulas_and_files() {
+    use pomcheck::cli::common::PropsArgs;
+    let dir = std::env::temp_dir().join(format!("pomcheck-propsargs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("grid.props");
+    std::fs::write(
+        &file,
+        "\"reach\": Pmax=? [ F s=8 ]\nPmax=? [ G !\"trap\" ]\n",
+    )
+    .unwrap();
+    let model_path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/prism/grid.prism");
+    let mut pomdp = model("grid.prism").pomdp;
+    let args = PropsArgs {
+        props: Some(file.to_str().unwrap().into()),
+        property: None,
+    };
+    let q = args.queries(None, model_path, &mut pomdp).unwrap();
+    assert_eq!(q.len(), 2);
+    assert_eq!(
+        (q[0].name.as_str(), q[0].ltl.as_str()),
+        ("reach", "F(\"s=8\")")
+    );
+    assert_eq!(pomdp.labels.state["s=8"], pomdp.labels.state["goal"]);
+    let one = PropsArgs {
+        property: Some("2".into()),
+        ..args.clone()
+    };
+    assert_eq!(
+        one.queries(None, model_path, &mut pomdp).unwrap()[0].ltl,
+        "G(!(\"trap\"))"
+    );
+    assert!(args
+        .queries(Some("F \"goal\""), model_path, &mut pomdp)
+        .is_err());
+    let none = PropsArgs::default();
+    let mut tiger = model("tiger.prism").pomdp;
+    let q = none
+        .queries(Some("F \"won\""), "tiger.prism", &mut tiger)
+        .unwrap();
+    assert_eq!(q[0].ltl, "(F \"won\") & G !\"__disabled\"");
+    std::fs::remove_dir_all(&dir).ok();
+}
