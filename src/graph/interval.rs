@@ -162,7 +162,8 @@ pub fn interval_iteration(mdp: &Mdp, target: &[bool], config: &IntervalConfig) -
 }
 
 /// Sound bounds on `Σ_s b(s) · V(s)` given per-state bounds, with `b`
-/// normalised to sum 1 (the same floating-point argument as the backups).
+/// normalised to sum 1 (the same floating-point argument as the backups;
+/// exact when all the lower bounds are 1 or all the upper bounds 0).
 pub fn sound_expectation(b: &[(u32, f64)], lower: &[f64], upper: &[f64]) -> (f64, f64) {
     let (mut sum, mut sl, mut sh) = (0.0, 0.0, 0.0);
     for &(s, p) in b {
@@ -171,10 +172,19 @@ pub fn sound_expectation(b: &[(u32, f64)], lower: &[f64], upper: &[f64]) -> (f64
         sh += p * upper[s as usize];
     }
     let e = error_bound(b.len(), sum);
-    (
-        next_down(sl - e).clamp(0.0, 1.0),
-        next_up(sh + e).clamp(0.0, 1.0),
-    )
+    // A normalised average of equal values is that value exactly.
+    let all = |v: &[f64], x: f64| b.iter().all(|&(s, _)| v[s as usize] == x);
+    let lo = if all(lower, 1.0) {
+        1.0
+    } else {
+        next_down(sl - e).clamp(0.0, 1.0)
+    };
+    let hi = if all(upper, 0.0) {
+        0.0
+    } else {
+        next_up(sh + e).clamp(0.0, 1.0)
+    };
+    (lo, hi)
 }
 
 /// The error bound `|S̃ − 1| + 3 γ_k max(1, S̃)`, rounded up.

@@ -1,5 +1,162 @@
 //! The product POMDP `P ⊗ R` of a model and a deterministic Rabin automaton,
 //! its success states and the reachability problem it reduces `Pr^max(φ)` to.
 //!
+//! In the pipeline (formula → automaton → **product → MEC** → solver) this is
+//! the reduction of the paper's section "From LTL satisfaction to
+//! reachability" (Bouton, Tumova, Kochenderfer, AAAI 2020), following Baier
+//! & Katoen, *Principles of Model Checking* (2008), §10.6.4:
+//!
+//! 1. [`build`] explores the part of `S × Q` reachable from the initial
+//!    belief, breadth first, with integer indices ([`build`] module).
+//! 2. The maximal end components of its underlying MDP are computed
+//!    ([`crate::graph::mec`]) and, per Rabin pair, the accepting ones give the
+//!    success states ([`success`]).
+//! 3. The result is a plain [`Pomdp`] at discount exactly 1 whose value is
+//!    `Pr^max(b0 ⊨ φ)`, with sound bounds on the fully observable value of
+//!    every state ([`problem`]). The solvers read only this; they know
+//!    nothing about automata.
+//!
+//! For `F goal` and `stay U goal` with propositional `stay` and `goal`,
+//! [`build_reachability`] skips the automaton entirely ([`reachability`]),
+//! as the paper notes such formulas need no state space augmentation.
+//!
+//! ## Label semantics and the first step
+//!
+//! The letter read at step `t` is `L(s_t) ∪ L(s_t, a_t)`: the state's labels
+//! plus the state–action labels of the action taken (RockSample's `good` and
+//! `bad` hold on `sample`). A product state `(s, q)` holds the automaton
+//! state *after the letters before step t*: the initial product states are
+//! `(s, q0)` for `s ∈ supp(b0)`, and
+//! `(s, q) --a--> (s', δ(q, L(s) ∪ L(s, a)))` with probability `T(s' | s, a)`.
+//! So the automaton components of a product path `(s_0, q_0) (s_1, q_1) …`
+//! are exactly the automaton's run on the word `L(s_0, a_0) L(s_1, a_1) …`,
+//! and the path is accepted exactly when that run is.
+//!
+//! The paper instead starts in `(s, δ(q0, L(s)))` and reads `L(s')` on
+//! entering `s'`, one letter earlier; that convention cannot read a
+//! state–action label, whose action is not chosen yet. The effect of ours on
+//! the first step: the initial states carry `q0`, not `δ(q0, L(s0))`, so the
+//! product has one more layer of states, and an already satisfied co-safety
+//! formula reaches its success states one step later (with probability 1 if
+//! it is satisfied by every continuation). Acceptance is on infinite runs, so
+//! no run changes verdict and no value changes.
+//!
+//! The automaton is complete (a dense table), so no automaton edge is
+//! missing. A model state without a transition for some action (an action not
+//! enabled there) is rejected ([`ProductError::EmptyTransitionRow`]): model
+//! validation forbids empty rows, and front ends with partial action sets
+//! (PRISM) send disabled actions to a rejecting sink state of their own.
+//!
+//! Observations are the model's: the product state `(s', q')` reached by `a`
+//! emits `O(o | s', a)`, so the automaton state is hidden, as in the paper
+//! (it is a function of the history of states, not of observations).
+//!
+//! ## Cost
+//! Exploration is `O(|reachable S × Q| · |A| · successors)` time; the index
+//! from `(s, q)` to the product state is a dense table when `|S| · |Q|` is
+//! small enough and a hash map otherwise. Limits on states and estimated bytes
+//! ([`ProductConfig`]) refuse a product before it outgrows the browser.
+//!
+//! *Alternative rejected*: building all of `S × Q` and pruning afterwards:
+//! for RockSample[7,7] with `F good & F exit & G !bad` most of it is
+//! unreachable.
+//!
 //! **Architecture invariant.** The only module that sees both a model and an
 //! automaton.
+
+pub mod build;
+pub mod fixtures;
+pub mod problem;
+pub mod reachability;
+pub mod success;
+
+pub use build::{build, explore, Product};
+pub use problem::{ProductStats, ReachabilityProblem};
+pub use reachability::build_reachability;
+
+use crate::graph::IntervalConfig;
+
+/// Options of the product construction.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProductConfig {
+    /// Refuse products with more reachable states than this. Default
+    /// 10,000,000.
+    pub max_states: usize,
+    /// Refuse products whose estimated memory exceeds this many bytes (the
+    /// product, the reachability POMDP and the analyses). Default 2 GiB, what
+    /// a browser tab can hold.
+    pub max_bytes: u64,
+    /// Options of the sound MDP value iteration.
+    pub interval: IntervalConfig,
+}
+
+impl Default for ProductConfig {
+    fn default() -> ProductConfig {
+        ProductConfig {
+            max_states: 10_000_000,
+            max_bytes: 2 << 30,
+            interval: IntervalConfig::default(),
+        }
+    }
+}
+
+/// Why a product or reachability problem could not be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ProductError {
+    /// A proposition of the formula is not a label of the model.
+    #[error("proposition `{name}` is not a label of the model")]
+    UnknownProposition {
+        /// The proposition.
+        name: String,
+    },
+    /// The pure reachability shortcut reads labels of states only; this
+    /// proposition is a state–action label, so the caller must use the
+    /// automaton product instead.
+    #[error("proposition `{name}` is a state-action label: the pure reachability shortcut does not apply")]
+    StateActionProposition {
+        /// The proposition.
+        name: String,
+    },
+    /// More propositions than a letter can hold.
+    #[error("{given} propositions, at most {limit} are supported")]
+    TooManyPropositions {
+        /// The number given.
+        given: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// The automaton's table does not match its sizes.
+    #[error("malformed automaton: {reason}")]
+    MalformedAutomaton {
+        /// What is wrong.
+        reason: String,
+    },
+    /// A model state has no transition for an action.
+    #[error("state `{state}` has no transition for action `{action}`")]
+    EmptyTransitionRow {
+        /// The state's name.
+        state: String,
+        /// The action's name.
+        action: String,
+    },
+    /// The model has no action.
+    #[error("the model has no action")]
+    NoActions,
+    /// The initial belief is empty.
+    #[error("the initial belief is empty")]
+    EmptyInitialBelief,
+    /// The reachable product has more states than allowed.
+    #[error("the product exceeds the limit of {limit} states")]
+    TooManyStates {
+        /// The limit ([`ProductConfig::max_states`]).
+        limit: usize,
+    },
+    /// The reachable product would need more memory than allowed.
+    #[error("the product needs more than {estimated} bytes, the limit is {limit}")]
+    TooMuchMemory {
+        /// The estimate when exploration stopped (a lower bound on the need).
+        estimated: u64,
+        /// The limit ([`ProductConfig::max_bytes`]).
+        limit: u64,
+    },
+}

@@ -1,0 +1,338 @@
+//! Breadth-first construction of the reachable product `P ⊗ R`, and the
+//! entry point [`build`] from a model and an automaton to the reachability
+//! problem.
+//!
+//! Product states are numbered in discovery order: the initial states
+//! `(s, q0)` first, in the order of the initial belief, then breadth first.
+//! Every product state has one choice per model action, in action order, so
+//! choice `p · |A| + a` is action `a` of product state `p`. See the module
+//! doc of [`crate::product`] for the label semantics.
+
+use std::collections::HashMap;
+
+use web_time::Instant;
+
+use super::problem::{assemble, Naming, Partial};
+use super::success::success_states;
+use super::{ProductConfig, ProductError, ReachabilityProblem};
+use crate::automaton::{Dra, Letter, MAX_APS};
+use crate::graph::{Mdp, MdpBuilder};
+use crate::model::{Distribution, Pomdp};
+
+/// The explored product, before the reduction to reachability: its MDP and
+/// where each state comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Product {
+    /// One choice per action and state, in action order.
+    pub mdp: Mdp,
+    /// The model state of each product state.
+    pub model_state: Vec<u32>,
+    /// The automaton state of each product state (0 without automaton).
+    pub aut_state: Vec<u32>,
+    /// The initial distribution over product states.
+    pub initial: Distribution,
+}
+
+/// Builds the product of `pomdp` and `dra` and reduces `Pr^max(b0 ⊨ φ)` to
+/// the reachability problem it defines.
+///
+/// Every proposition of `dra` must be a label (state or state–action) of
+/// `pomdp`. Fails on a malformed automaton, a model with an empty transition
+/// row, or a product over the limits of `config`.
+pub fn build(
+    pomdp: &Pomdp,
+    dra: &Dra,
+    config: &ProductConfig,
+) -> Result<ReachabilityProblem, ProductError> {
+    let start = Instant::now();
+    let raw = explore(pomdp, dra, config)?;
+    let product_seconds = start.elapsed().as_secs_f64();
+
+    let start = Instant::now();
+    let success = success_states(&raw.mdp, &raw.aut_state, dra);
+    let mec_seconds = start.elapsed().as_secs_f64();
+    let partial = Partial {
+        automaton_states: dra.n_states,
+        mecs: success.mecs,
+        product_seconds,
+        mec_seconds,
+        shortcut: false,
+    };
+    Ok(assemble(
+        pomdp,
+        raw,
+        success.success,
+        Naming::WithAutomaton,
+        partial,
+        config,
+    ))
+}
+
+/// Checks the automaton's table against its sizes.
+fn check_automaton(dra: &Dra) -> Result<(), ProductError> {
+    if dra.aps.len() > MAX_APS {
+        return Err(ProductError::TooManyPropositions {
+            given: dra.aps.len(),
+            limit: MAX_APS,
+        });
+    }
+    let malformed = |reason: String| Err(ProductError::MalformedAutomaton { reason });
+    if dra.n_states == 0 || dra.initial as usize >= dra.n_states {
+        return malformed(format!(
+            "initial state {} of {} states",
+            dra.initial, dra.n_states
+        ));
+    }
+    if dra.delta.len() != dra.n_states * dra.n_letters() {
+        return malformed(format!(
+            "table has {} entries, expected {} states × {} letters",
+            dra.delta.len(),
+            dra.n_states,
+            dra.n_letters()
+        ));
+    }
+    if let Some(&q) = dra.delta.iter().find(|&&q| q as usize >= dra.n_states) {
+        return malformed(format!("successor {q} out of range"));
+    }
+    for pair in &dra.pairs {
+        if let Some(&q) = pair.fin.iter().chain(&pair.inf).find(|&&q| q as usize >= dra.n_states) {
+            return malformed(format!("acceptance state {q} out of range"));
+        }
+    }
+    Ok(())
+}
+
+/// Which kinds of labels a letter may read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum LabelKinds {
+    /// State and state–action labels (the automaton product).
+    Both,
+    /// State labels only (the pure reachability shortcut).
+    StateOnly,
+}
+
+/// The letter of every state and state–action pair over a list of
+/// propositions.
+#[derive(Clone, Debug)]
+pub(crate) struct Letters {
+    /// `L(s)` as a bitmask.
+    pub state: Vec<Letter>,
+    /// `L(s, a)` at `s · |A| + a`, when some proposition is a state–action
+    /// label.
+    pub state_action: Option<Vec<Letter>>,
+    n_actions: usize,
+}
+
+impl Letters {
+    pub(crate) fn new(
+        pomdp: &Pomdp,
+        aps: &[String],
+        kinds: LabelKinds,
+    ) -> Result<Letters, ProductError> {
+        if aps.len() > MAX_APS {
+            return Err(ProductError::TooManyPropositions {
+                given: aps.len(),
+                limit: MAX_APS,
+            });
+        }
+        let (n, n_actions) = (pomdp.n_states(), pomdp.n_actions());
+        let mut state = vec![0 as Letter; n];
+        let mut state_action: Option<Vec<Letter>> = None;
+        for (i, name) in aps.iter().enumerate() {
+            let bit = 1 << i;
+            let sa = pomdp.labels.state_action.get(name);
+            if sa.is_some() && kinds == LabelKinds::StateOnly {
+                return Err(ProductError::StateActionProposition { name: name.clone() });
+            }
+            let st = pomdp.labels.state.get(name);
+            if st.is_none() && sa.is_none() {
+                return Err(ProductError::UnknownProposition { name: name.clone() });
+            }
+            for &s in st.into_iter().flatten() {
+                state[s as usize] |= bit;
+            }
+            if let Some(pairs) = sa {
+                let table = state_action.get_or_insert_with(|| vec![0; n * n_actions]);
+                for &(s, a) in pairs {
+                    table[s as usize * n_actions + a as usize] |= bit;
+                }
+            }
+        }
+        Ok(Letters {
+            state,
+            state_action,
+            n_actions,
+        })
+    }
+
+    /// `L(s) ∪ L(s, a)`.
+    pub(crate) fn read(&self, s: u32, a: u32) -> Letter {
+        let l = self.state[s as usize];
+        match &self.state_action {
+            Some(t) => l | t[s as usize * self.n_actions + a as usize],
+            None => l,
+        }
+    }
+}
+
+/// Checks that the model can be explored: actions, non-empty rows, an
+/// initial belief.
+pub(crate) fn check_model(pomdp: &Pomdp) -> Result<(), ProductError> {
+    if pomdp.n_actions() == 0 {
+        return Err(ProductError::NoActions);
+    }
+    if pomdp.initial.is_empty() {
+        return Err(ProductError::EmptyInitialBelief);
+    }
+    for (a, t) in pomdp.transitions.iter().enumerate() {
+        if let Some(s) = (0..t.n_rows()).find(|&s| t.row(s).is_empty()) {
+            return Err(ProductError::EmptyTransitionRow {
+                state: pomdp.states[s].clone(),
+                action: pomdp.actions[a].clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Bytes a product state of model state `s` will cost, conservatively: the
+/// product MDP with its reverse edges, the reachability POMDP's transition
+/// and observation rows and rewards, the MDP copy and the analyses' arrays.
+pub(crate) fn state_costs(pomdp: &Pomdp) -> Vec<u64> {
+    (0..pomdp.n_states())
+        .map(|s| {
+            let mut bytes = 128u64;
+            for a in 0..pomdp.n_actions() {
+                let t = pomdp.transitions[a].row(s).len() as u64;
+                let o = pomdp.observation_probs[a].row(s).len() as u64;
+                // Choice bookkeeping (~6 words), per-action rows and rewards.
+                bytes += 64 + 48 * t + 12 * o;
+            }
+            bytes
+        })
+        .collect()
+}
+
+/// The map from `(model state, automaton state)` to product state.
+pub(crate) enum Index {
+    Dense { table: Vec<u32>, n_aut: usize },
+    Sparse(HashMap<(u32, u32), u32>),
+}
+
+impl Index {
+    /// Dense when the table costs at most an eighth of the memory limit.
+    pub(crate) fn new(n_model: usize, n_aut: usize, config: &ProductConfig) -> Index {
+        let cells = (n_model as u64).saturating_mul(n_aut as u64);
+        if cells.saturating_mul(4) <= config.max_bytes / 8 {
+            Index::Dense {
+                table: vec![u32::MAX; cells as usize],
+                n_aut,
+            }
+        } else {
+            Index::Sparse(HashMap::new())
+        }
+    }
+
+    fn get(&self, s: u32, q: u32) -> Option<u32> {
+        match self {
+            Index::Dense { table, n_aut } => {
+                let v = table[s as usize * n_aut + q as usize];
+                (v != u32::MAX).then_some(v)
+            }
+            Index::Sparse(m) => m.get(&(s, q)).copied(),
+        }
+    }
+
+    fn insert(&mut self, s: u32, q: u32, p: u32) {
+        match self {
+            Index::Dense { table, n_aut } => table[s as usize * *n_aut + q as usize] = p,
+            Index::Sparse(m) => {
+                m.insert((s, q), p);
+            }
+        }
+    }
+}
+
+/// The growing list of product states, with the limit checks.
+pub(crate) struct States<'a> {
+    pub index: Index,
+    pub model_state: Vec<u32>,
+    pub aut_state: Vec<u32>,
+    costs: &'a [u64],
+    bytes: u64,
+    config: &'a ProductConfig,
+}
+
+impl<'a> States<'a> {
+    pub(crate) fn new(index: Index, costs: &'a [u64], config: &'a ProductConfig) -> States<'a> {
+        States {
+            index,
+            model_state: Vec::new(),
+            aut_state: Vec::new(),
+            costs,
+            bytes: 0,
+            config,
+        }
+    }
+
+    /// The product state `(s, q)`, added if new.
+    pub(crate) fn intern(&mut self, s: u32, q: u32) -> Result<u32, ProductError> {
+        if let Some(p) = self.index.get(s, q) {
+            return Ok(p);
+        }
+        let p = self.model_state.len();
+        if p >= self.config.max_states || p >= u32::MAX as usize - 1 {
+            return Err(ProductError::TooManyStates {
+                limit: self.config.max_states,
+            });
+        }
+        self.bytes += self.costs[s as usize];
+        if self.bytes > self.config.max_bytes {
+            return Err(ProductError::TooMuchMemory {
+                estimated: self.bytes,
+                limit: self.config.max_bytes,
+            });
+        }
+        self.model_state.push(s);
+        self.aut_state.push(q);
+        self.index.insert(s, q, p as u32);
+        Ok(p as u32)
+    }
+}
+
+/// Explores the part of `pomdp ⊗ dra` reachable from the initial belief,
+/// breadth first, within the limits of `config`.
+pub fn explore(pomdp: &Pomdp, dra: &Dra, config: &ProductConfig) -> Result<Product, ProductError> {
+    check_automaton(dra)?;
+    let letters = Letters::new(pomdp, &dra.aps, LabelKinds::Both)?;
+    check_model(pomdp)?;
+    let costs = state_costs(pomdp);
+    let index = Index::new(pomdp.n_states(), dra.n_states, config);
+    let mut states = States::new(index, &costs, config);
+    let mut initial = Distribution::new();
+    for &(s, p) in &pomdp.initial {
+        initial.push((states.intern(s, dra.initial)?, p));
+    }
+    let mut b = MdpBuilder::new();
+    let mut buf: Vec<(u32, f64)> = Vec::new();
+    let mut next = 0;
+    while next < states.model_state.len() {
+        let (s, q) = (states.model_state[next], states.aut_state[next]);
+        for a in 0..pomdp.n_actions() as u32 {
+            let q2 = dra.step(q, letters.read(s, a));
+            buf.clear();
+            for (t, prob) in pomdp.transitions[a as usize].row(s as usize).iter() {
+                buf.push((states.intern(t, q2)?, prob));
+            }
+            b.push_choice(a, buf.iter().copied());
+        }
+        b.finish_state();
+        next += 1;
+    }
+    Ok(Product {
+        mdp: b.build(),
+        model_state: states.model_state,
+        aut_state: states.aut_state,
+        initial,
+    })
+}

@@ -1,0 +1,81 @@
+//! Success states: the states of the product's accepting end components.
+//!
+//! A run of the product is accepted when, for some Rabin pair
+//! `(Fin L_i, Inf K_i)`, it visits automaton states in `L_i` finitely often
+//! and states in `K_i` infinitely often. Almost surely a run ends up in an end
+//! component and visits all of it infinitely often, so
+//! `Pr^max(φ) = Pr^max(◇ success)` where `success` is the union of the
+//! *accepting* end components: those that avoid `L_i` and meet `K_i` for some
+//! `i` (Baier & Katoen, *Principles of Model Checking*, Theorem 10.127).
+//!
+//! Per pair we remove the product states whose automaton state is in `L_i`,
+//! compute the MECs of what remains, and keep those with a state whose
+//! automaton state is in `K_i`. An end component avoiding `L_i` lies inside a
+//! MEC of the whole product, so the search is restricted to the states of
+//! those MECs; a pair with empty `L_i` reuses the whole product's MECs. Cost:
+//! one MEC decomposition, plus one per pair with non-empty `L_i`.
+//!
+//! *Alternative rejected* (the reference implementation's): accept a whole
+//! MEC when its automaton states meet `K_i` and miss `L_i`. It misses the
+//! accepting end components *inside* a MEC that meets `L_i`
+//! (`tests/product_success.rs` has a model where it gives 0 instead of 1).
+
+use crate::automaton::Dra;
+use crate::graph::{maximal_end_components, Mdp, Mecs};
+
+/// The success states and the number of MECs of the whole product.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Success {
+    /// Whether each product state is in an accepting end component.
+    pub success: Vec<bool>,
+    /// The number of MECs of the product's MDP.
+    pub mecs: usize,
+}
+
+/// The success states of a product MDP whose state `p` carries automaton
+/// state `aut_state[p]`.
+pub fn success_states(mdp: &Mdp, aut_state: &[u32], dra: &Dra) -> Success {
+    let n = mdp.n_states();
+    let all = maximal_end_components(mdp, &vec![true; n]);
+    let in_mec: Vec<bool> = all.component.iter().map(|&c| c != Mecs::NONE).collect();
+    let mut success = vec![false; n];
+    for pair in &dra.pairs {
+        let fin = flags(dra.n_states, &pair.fin);
+        let inf = flags(dra.n_states, &pair.inf);
+        let restricted;
+        let mecs = if pair.fin.is_empty() {
+            &all
+        } else {
+            let allowed: Vec<bool> = (0..n)
+                .map(|p| in_mec[p] && !fin[aut_state[p] as usize])
+                .collect();
+            restricted = maximal_end_components(mdp, &allowed);
+            &restricted
+        };
+        let mut accepting = vec![false; mecs.count];
+        for p in 0..n {
+            let c = mecs.component[p];
+            if c != Mecs::NONE && inf[aut_state[p] as usize] {
+                accepting[c as usize] = true;
+            }
+        }
+        for p in 0..n {
+            let c = mecs.component[p];
+            if c != Mecs::NONE && accepting[c as usize] {
+                success[p] = true;
+            }
+        }
+    }
+    Success {
+        success,
+        mecs: all.count,
+    }
+}
+
+fn flags(n: usize, members: &[u32]) -> Vec<bool> {
+    let mut f = vec![false; n];
+    for &q in members {
+        f[q as usize] = true;
+    }
+    f
+}
