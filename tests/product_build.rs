@@ -70,7 +70,12 @@ fn assert_value(p: &ReachabilityProblem, value: f64) {
 
 #[test]
 fn eventually_goal_on_the_gamble() {
-    let p = build(&fully_observable_gamble(), &eventually_dra("goal"), &config()).unwrap();
+    let p = build(
+        &fully_observable_gamble(),
+        &eventually_dra("goal"),
+        &config(),
+    )
+    .unwrap();
     check_shape(&p);
     assert_value(&p, 0.6);
     let s = &p.stats;
@@ -160,7 +165,10 @@ fn state_action_labels_are_read_with_the_action_taken() {
         &[rock1 as u32],
         "sample"
     );
-    assert_eq!(p.pomdp.transitions[0].row(rock0).cols, &[state(&p, "home_q0") as u32]);
+    assert_eq!(
+        p.pomdp.transitions[0].row(rock0).cols,
+        &[state(&p, "home_q0") as u32]
+    );
 }
 
 #[test]
@@ -206,7 +214,10 @@ fn limits_refuse_big_products() {
         ..config()
     };
     let err = build(&gamble, &eventually_dra("goal"), &tiny).unwrap_err();
-    assert!(matches!(err, ProductError::TooMuchMemory { limit: 1000, .. }));
+    assert!(matches!(
+        err,
+        ProductError::TooMuchMemory { limit: 1000, .. }
+    ));
 }
 
 #[test]
@@ -214,7 +225,10 @@ fn malformed_inputs_are_errors() {
     let mut dra = eventually_dra("goal");
     dra.delta.pop();
     let err = build(&fully_observable_gamble(), &dra, &config()).unwrap_err();
-    assert!(matches!(err, ProductError::MalformedAutomaton { .. }), "{err}");
+    assert!(
+        matches!(err, ProductError::MalformedAutomaton { .. }),
+        "{err}"
+    );
 
     let mut m: Pomdp = fully_observable_gamble();
     m.transitions[1] = pomcheck::model::SparseMatrix::from_rows(
@@ -230,7 +244,12 @@ fn malformed_inputs_are_errors() {
 
 #[test]
 fn exploration_records_origins_in_breadth_first_order() {
-    let p = explore(&fully_observable_gamble(), &eventually_dra("goal"), &config()).unwrap();
+    let p = explore(
+        &fully_observable_gamble(),
+        &eventually_dra("goal"),
+        &config(),
+    )
+    .unwrap();
     assert_eq!(p.initial, vec![(0, 1.0)]);
     assert_eq!(p.model_state, vec![0, 2, 3, 1, 2]);
     assert_eq!(p.aut_state, vec![0, 0, 0, 0, 1]);

@@ -112,8 +112,9 @@ fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
         for r in 0..n {
             if r != i {
                 let f = a[r][i] / a[i][i];
-                for c in i..n {
-                    a[r][c] -= f * a[i][c];
+                let pivot = a[i].clone();
+                for (x, y) in a[r].iter_mut().zip(&pivot).skip(i) {
+                    *x -= f * y;
                 }
                 b[r] -= f * b[i];
             }
@@ -212,7 +213,7 @@ fn value_iteration_from_above_sticks_at_one_in_an_end_component() {
     let target = [false, false, true, false];
     // Plain value iteration from above, with only the target and the graph
     // sink fixed: {start, detour} keeps value 1 (`wait` to each other).
-    let mut v = vec![1.0, 1.0, 1.0, 0.0];
+    let mut v = [1.0, 1.0, 1.0, 0.0];
     for _ in 0..10_000 {
         for s in [0usize, 1] {
             v[s] = m

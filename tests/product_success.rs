@@ -15,7 +15,10 @@ fn whole_mec_rule(product: &Product, dra: &Dra) -> Vec<bool> {
     let members = mecs.members();
     let mut success = vec![false; n];
     for states in &members {
-        let qs: Vec<u32> = states.iter().map(|&p| product.aut_state[p as usize]).collect();
+        let qs: Vec<u32> = states
+            .iter()
+            .map(|&p| product.aut_state[p as usize])
+            .collect();
         let accepted = dra.pairs.iter().any(|pair| {
             qs.iter().any(|q| pair.inf.contains(q)) && !qs.iter().any(|q| pair.fin.contains(q))
         });

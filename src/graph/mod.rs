@@ -213,8 +213,11 @@ impl Mdp {
 pub(crate) mod tests {
     use super::*;
 
-    /// An MDP from `(state, action, [(successor, probability)])` triples.
-    pub(crate) fn mdp(n: usize, choices: &[(u32, u32, &[(u32, f64)])]) -> Mdp {
+    /// A choice of a test MDP: `(state, action, [(successor, probability)])`.
+    pub(crate) type Choice<'a> = (u32, u32, &'a [(u32, f64)]);
+
+    /// An MDP from its choices.
+    pub(crate) fn mdp(n: usize, choices: &[Choice]) -> Mdp {
         let mut b = MdpBuilder::new();
         for s in 0..n as u32 {
             for (_, a, e) in choices.iter().filter(|c| c.0 == s) {

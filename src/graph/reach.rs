@@ -31,10 +31,7 @@ pub fn prob1_max(mdp: &Mdp, target: &[bool]) -> Vec<bool> {
     loop {
         for (c, ok) in safe.iter_mut().enumerate() {
             *ok = candidate[mdp.state_of(c) as usize]
-                && mdp
-                    .successors(c)
-                    .iter()
-                    .all(|&t| candidate[t as usize]);
+                && mdp.successors(c).iter().all(|&t| candidate[t as usize]);
         }
         let next = backward_reachable(mdp, target, |c| safe[c]);
         if next == candidate {

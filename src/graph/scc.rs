@@ -162,12 +162,7 @@ mod tests {
             let n = rng.random_range(1..30usize);
             let m = rng.random_range(0..3 * n);
             let edges: Vec<(u32, u32)> = (0..m)
-                .map(|_| {
-                    (
-                        rng.random_range(0..n as u32),
-                        rng.random_range(0..n as u32),
-                    )
-                })
+                .map(|_| (rng.random_range(0..n as u32), rng.random_range(0..n as u32)))
                 .collect();
             let ours = strongly_connected_components(&digraph(n, &edges), &vec![true; n]);
             let mut g = DiGraph::<(), ()>::new();

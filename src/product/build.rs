@@ -95,7 +95,12 @@ fn check_automaton(dra: &Dra) -> Result<(), ProductError> {
         return malformed(format!("successor {q} out of range"));
     }
     for pair in &dra.pairs {
-        if let Some(&q) = pair.fin.iter().chain(&pair.inf).find(|&&q| q as usize >= dra.n_states) {
+        if let Some(&q) = pair
+            .fin
+            .iter()
+            .chain(&pair.inf)
+            .find(|&&q| q as usize >= dra.n_states)
+        {
             return malformed(format!("acceptance state {q} out of range"));
         }
     }

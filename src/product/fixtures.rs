@@ -40,9 +40,7 @@ fn pomdp(
         })
         .collect();
     let o = (0..actions.len())
-        .map(|_| {
-            SparseMatrix::from_rows(observations.len(), observe.iter().map(|r| r.to_vec()))
-        })
+        .map(|_| SparseMatrix::from_rows(observations.len(), observe.iter().map(|r| r.to_vec())))
         .collect();
     Pomdp {
         states: states.iter().map(|s| s.to_string()).collect(),

@@ -278,7 +278,7 @@ pub(crate) fn assemble(
 /// `base`, or `base` followed by underscores until no name in `taken` has it.
 fn unique(base: &str, taken: &[String]) -> String {
     let mut name = base.to_string();
-    while taken.iter().any(|t| *t == name) {
+    while taken.contains(&name) {
         name.push('_');
     }
     name

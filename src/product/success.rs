@@ -59,10 +59,9 @@ pub fn success_states(mdp: &Mdp, aut_state: &[u32], dra: &Dra) -> Success {
                 accepting[c as usize] = true;
             }
         }
-        for p in 0..n {
-            let c = mecs.component[p];
+        for (flag, &c) in success.iter_mut().zip(&mecs.component) {
             if c != Mecs::NONE && accepting[c as usize] {
-                success[p] = true;
+                *flag = true;
             }
         }
     }
