@@ -68,11 +68,13 @@ pub mod build;
 pub mod fixtures;
 pub mod problem;
 pub mod reachability;
+pub mod reduce;
 pub mod success;
 
 pub use build::{build, explore, Product};
 pub use problem::{ProductStats, ReachabilityProblem};
 pub use reachability::build_reachability;
+pub use reduce::{reduce, ReduceError};
 
 use crate::graph::IntervalConfig;
 

@@ -78,6 +78,9 @@ pub struct ProductStats {
     pub prob0: usize,
     /// Explored product states with maximal success probability 1.
     pub prob1: usize,
+    /// Seconds spent translating the formula (set by
+    /// [`super::reduce`]; 0 otherwise).
+    pub automaton_seconds: f64,
     /// Seconds spent exploring the product.
     pub product_seconds: f64,
     /// Seconds spent on MECs, success states, `Prob0` and `Prob1` (the
@@ -258,6 +261,7 @@ pub(crate) fn assemble(
         success_states: count(&success),
         prob0: count(&prob0),
         prob1: count(&prob1),
+        automaton_seconds: 0.0,
         product_seconds: partial.product_seconds,
         mec_seconds,
         mdp_seconds,
