@@ -18,6 +18,11 @@ fn config() -> ProductConfig {
 fn check_shape(p: &ReachabilityProblem) {
     let m = &p.pomdp;
     let n = m.n_states();
+    assert!(
+        pomcheck::model::validate(m).is_ok(),
+        "{:?}",
+        pomcheck::model::validate(m)
+    );
     assert_eq!(m.discount, 1.0);
     assert_eq!(p.state_lower.len(), n);
     assert_eq!(p.state_upper.len(), n);

@@ -225,16 +225,28 @@ pub(crate) enum Index {
 }
 
 impl Index {
-    /// Dense when the table costs at most an eighth of the memory limit.
+    /// Dense when the table has at most [`Index::MAX_DENSE`] cells and costs
+    /// at most an eighth of the memory limit.
     pub(crate) fn new(n_model: usize, n_aut: usize, config: &ProductConfig) -> Index {
         let cells = (n_model as u64).saturating_mul(n_aut as u64);
-        if cells.saturating_mul(4) <= config.max_bytes / 8 {
+        if cells <= Index::MAX_DENSE && cells.saturating_mul(4) <= config.max_bytes / 8 {
             Index::Dense {
                 table: vec![u32::MAX; cells as usize],
                 n_aut,
             }
         } else {
             Index::Sparse(HashMap::new())
+        }
+    }
+
+    /// The most cells of a dense table (16 MiB of `u32`).
+    const MAX_DENSE: u64 = 1 << 22;
+
+    /// The bytes the index holds before any state is added.
+    fn bytes(&self) -> u64 {
+        match self {
+            Index::Dense { table, .. } => 4 * table.len() as u64,
+            Index::Sparse(_) => 0,
         }
     }
 
@@ -271,11 +283,11 @@ pub(crate) struct States<'a> {
 impl<'a> States<'a> {
     pub(crate) fn new(index: Index, costs: &'a [u64], config: &'a ProductConfig) -> States<'a> {
         States {
+            bytes: index.bytes(),
             index,
             model_state: Vec::new(),
             aut_state: Vec::new(),
             costs,
-            bytes: 0,
             config,
         }
     }

@@ -19,6 +19,9 @@
 //! For `F goal` and `stay U goal` with propositional `stay` and `goal`,
 //! [`build_reachability`] skips the automaton entirely ([`reachability`]),
 //! as the paper notes such formulas need no state space augmentation.
+//! [`reduce`] is the one entry point from a formula: it tries the shortcut,
+//! and translates to an automaton when the shortcut does not apply.
+//! [`fixtures`] holds tiny hand-built models with known values for tests.
 //!
 //! ## Label semantics and the first step
 //!
