@@ -6,12 +6,12 @@
 //! reachability" (Bouton, Tumova, Kochenderfer, AAAI 2020), following Baier
 //! & Katoen, *Principles of Model Checking* (2008), §10.6.4:
 //!
-//! 1. [`build`] explores the part of `S × Q` reachable from the initial
-//!    belief, breadth first, with integer indices ([`build`] module).
+//! 1. [`build()`] explores the part of `S × Q` reachable from the initial
+//!    belief, breadth first, with integer indices (module [`mod@build`]).
 //! 2. The maximal end components of its underlying MDP are computed
 //!    ([`crate::graph::mec`]) and, per Rabin pair, the accepting ones give the
 //!    success states ([`success`]).
-//! 3. The result is a plain [`Pomdp`] at discount exactly 1 whose value is
+//! 3. The result is a plain [`Pomdp`](crate::model::Pomdp) at discount exactly 1 whose value is
 //!    `Pr^max(b0 ⊨ φ)`, with sound bounds on the fully observable value of
 //!    every state ([`problem`]). The solvers read only this; they know
 //!    nothing about automata.
@@ -19,7 +19,7 @@
 //! For `F goal` and `stay U goal` with propositional `stay` and `goal`,
 //! [`build_reachability`] skips the automaton entirely ([`reachability`]),
 //! as the paper notes such formulas need no state space augmentation.
-//! [`reduce`] is the one entry point from a formula: it tries the shortcut,
+//! [`reduce()`] is the one entry point from a formula: it tries the shortcut,
 //! and translates to an automaton when the shortcut does not apply.
 //! [`fixtures`] holds tiny hand-built models with known values for tests.
 //!
@@ -61,7 +61,7 @@
 //! ([`ProductConfig`]) refuse a product before it outgrows the browser.
 //!
 //! *Alternative rejected*: building all of `S × Q` and pruning afterwards:
-//! for RockSample[7,7] with `F good & F exit & G !bad` most of it is
+//! for RockSample\[7,7\] with `F good & F exit & G !bad` most of it is
 //! unreachable.
 //!
 //! **Architecture invariant.** The only module that sees both a model and an

@@ -79,7 +79,7 @@ pub struct ProductStats {
     /// Explored product states with maximal success probability 1.
     pub prob1: usize,
     /// Seconds spent translating the formula (set by
-    /// [`super::reduce`]; 0 otherwise).
+    /// [`super::reduce()`]; 0 otherwise).
     pub automaton_seconds: f64,
     /// Seconds spent exploring the product.
     pub product_seconds: f64,

@@ -7,8 +7,8 @@
 //! ([`crate::ltl::Formula::as_reachability`]); when one of the formula's
 //! atoms is a state–action label of the model, it does not apply
 //! ([`super::ProductError::StateActionProposition`]) and the formula goes
-//! through the translator ([`crate::automaton::translate`]) and
-//! [`super::build`]. Cost: that of the stage that runs.
+//! through the translator ([`crate::automaton::translate()`]) and
+//! [`super::build()`]. Cost: that of the stage that runs.
 
 use web_time::Instant;
 
