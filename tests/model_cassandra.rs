@@ -225,3 +225,12 @@ fn writer_uses_interoperable_conventions() {
     assert!(!text.contains(" .5") && text.contains(" 0.5"));
     assert_eq!(parse(&text), m);
 }
+
+#[test]
+fn names_must_be_identifiers() {
+    let e = err("states: a 1x\n");
+    assert_eq!((e.line, e.column), (1, 11));
+    let e = err("states: a uniform\n");
+    assert_eq!((e.line, e.column), (1, 11));
+    assert!(cassandra::is_identifier("tiger-left") && !cassandra::is_identifier("*"));
+}
