@@ -90,12 +90,7 @@ impl std::error::Error for ParseError {}
 /// Parses a formula in Spot's syntax.
 pub fn parse(text: &str) -> Result<Formula, ParseError> {
     let tokens = lex(text)?;
-    Parser {
-        tokens,
-        pos: 0,
-        parens: 0,
-    }
-    .formula_to_end()
+    shunting_yard(&tokens)
 }
 
 /// Parses a formula given as bytes: non-UTF-8 input is an error at the
@@ -290,12 +285,6 @@ fn lex_quoted(text: &str, start: usize) -> Result<(String, usize), ParseError> {
     ))
 }
 
-struct Parser {
-    tokens: Vec<Token>,
-    pos: usize,
-    parens: usize,
-}
-
 /// A parsed subformula and the height of its syntax tree.
 type Sub = (Formula, usize);
 
@@ -306,193 +295,160 @@ fn too_deep(offset: usize) -> ParseError {
     )
 }
 
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Level {
-    Implies,
-    Or,
-    Xor,
-    And,
-    Until,
+/// Binding strength of a binary operator (1 loosest) and whether it
+/// associates to the right.
+fn binary_level(tok: &Tok) -> Option<(u8, bool)> {
+    Some(match tok {
+        Tok::Implies | Tok::Equiv => (1, true),
+        Tok::Or => (2, false),
+        Tok::Xor => (3, false),
+        Tok::And => (4, false),
+        Tok::Until | Tok::Release | Tok::WeakUntil | Tok::StrongRelease => (5, true),
+        _ => return None,
+    })
 }
 
-impl Parser {
-    fn peek(&self) -> &Token {
-        &self.tokens[self.pos]
-    }
+enum Pending<'t> {
+    Prefix(&'t Token),
+    Binary(&'t Token, u8),
+    Open(&'t Token),
+}
 
-    fn formula_to_end(mut self) -> Result<Formula, ParseError> {
-        if self.peek().tok == Tok::End {
-            return Err(ParseError::new(0, "empty formula"));
-        }
-        let (f, _) = self.binary(Level::Implies)?;
-        let t = self.peek();
-        match t.tok {
-            Tok::End => Ok(f),
-            Tok::RParen => Err(ParseError::new(t.offset, "unbalanced ')'")),
-            _ => Err(ParseError::new(
-                t.offset,
-                format!("expected an operator before '{}'", t.text),
-            )),
-        }
+fn combine(tok: &Tok, a: Formula, b: Formula) -> Formula {
+    let (a, b) = (Box::new(a), Box::new(b));
+    match tok {
+        Tok::And => Formula::And(a, b),
+        Tok::Or => Formula::Or(a, b),
+        Tok::Xor => Formula::Xor(a, b),
+        Tok::Implies => Formula::Implies(a, b),
+        Tok::Equiv => Formula::Equiv(a, b),
+        Tok::Until => Formula::Until(a, b),
+        Tok::Release => Formula::Release(a, b),
+        Tok::WeakUntil => Formula::WeakUntil(a, b),
+        _ => Formula::StrongRelease(a, b),
     }
+}
 
-    fn combine(tok: &Tok, a: Formula, b: Formula) -> Formula {
-        let (a, b) = (Box::new(a), Box::new(b));
-        match tok {
-            Tok::And => Formula::And(a, b),
-            Tok::Or => Formula::Or(a, b),
-            Tok::Xor => Formula::Xor(a, b),
-            Tok::Implies => Formula::Implies(a, b),
-            Tok::Equiv => Formula::Equiv(a, b),
-            Tok::Until => Formula::Until(a, b),
-            Tok::Release => Formula::Release(a, b),
-            Tok::WeakUntil => Formula::WeakUntil(a, b),
-            Tok::StrongRelease => Formula::StrongRelease(a, b),
-            _ => unreachable!("only binary operators are combined"),
-        }
-    }
-
-    fn ops(level: Level) -> &'static [Tok] {
-        match level {
-            Level::Implies => &[Tok::Implies, Tok::Equiv],
-            Level::Or => &[Tok::Or],
-            Level::Xor => &[Tok::Xor],
-            Level::And => &[Tok::And],
-            Level::Until => &[Tok::Until, Tok::Release, Tok::WeakUntil, Tok::StrongRelease],
-        }
-    }
-
-    fn tighter(level: Level) -> Option<Level> {
-        match level {
-            Level::Implies => Some(Level::Or),
-            Level::Or => Some(Level::Xor),
-            Level::Xor => Some(Level::And),
-            Level::And => Some(Level::Until),
-            Level::Until => None,
-        }
-    }
-
-    fn operand(&mut self, level: Level) -> Result<Sub, ParseError> {
-        match Self::tighter(level) {
-            Some(l) => self.binary(l),
-            None => self.unary(),
-        }
-    }
-
-    /// One binary level: operands of the tighter level separated by this
-    /// level's operators, folded left or right without recursion.
-    fn binary(&mut self, level: Level) -> Result<Sub, ParseError> {
-        let first = self.operand(level)?;
-        let mut operands = vec![first];
-        let mut operators: Vec<Token> = Vec::new();
-        while Self::ops(level).contains(&self.peek().tok) {
-            operators.push(self.peek().clone());
-            self.pos += 1;
-            operands.push(self.operand(level)?);
-        }
-        let right_assoc = matches!(level, Level::Implies | Level::Until);
-        if right_assoc {
-            let (mut acc, mut depth) = operands.pop().expect("one operand at least");
-            while let Some((f, d)) = operands.pop() {
-                let op = operators.pop().expect("one operator between operands");
-                depth = depth.max(d) + 1;
-                if depth > MAX_DEPTH {
-                    return Err(too_deep(op.offset));
-                }
-                acc = Self::combine(&op.tok, f, acc);
-            }
-            Ok((acc, depth))
-        } else {
-            let mut it = operands.into_iter();
-            let (mut acc, mut depth) = it.next().expect("one operand at least");
-            for ((f, d), op) in it.zip(operators) {
-                depth = depth.max(d) + 1;
-                if depth > MAX_DEPTH {
-                    return Err(too_deep(op.offset));
-                }
-                acc = Self::combine(&op.tok, acc, f);
-            }
-            Ok((acc, depth))
-        }
-    }
-
-    /// Prefix operators (collected in a loop), then a primary formula.
-    fn unary(&mut self) -> Result<Sub, ParseError> {
-        let mut prefix: Vec<Token> = Vec::new();
-        while matches!(
-            self.peek().tok,
-            Tok::Not | Tok::Next | Tok::Finally | Tok::Globally
-        ) {
-            prefix.push(self.peek().clone());
-            self.pos += 1;
-        }
-        let (mut f, mut depth) = self.primary()?;
-        while let Some(op) = prefix.pop() {
-            depth += 1;
-            if depth > MAX_DEPTH {
-                return Err(too_deep(op.offset));
-            }
+/// Applies the operator on top of `ops` to the operands on top of `out`.
+fn reduce(ops: &mut Vec<Pending>, out: &mut Vec<Sub>) -> Result<(), ParseError> {
+    let (tok, node) = match ops.pop() {
+        Some(Pending::Prefix(t)) => {
+            let (f, d) = out.pop().expect("a prefix operator has an operand");
             let b = Box::new(f);
-            f = match op.tok {
+            let node = match t.tok {
                 Tok::Not => Formula::Not(b),
                 Tok::Next => Formula::Next(b),
                 Tok::Finally => Formula::Finally(b),
                 _ => Formula::Globally(b),
             };
+            (t, (node, d + 1))
         }
-        Ok((f, depth))
+        Some(Pending::Binary(t, _)) => {
+            let (g, dg) = out.pop().expect("a binary operator has a right operand");
+            let (f, df) = out.pop().expect("a binary operator has a left operand");
+            (t, (combine(&t.tok, f, g), df.max(dg) + 1))
+        }
+        _ => unreachable!("only operators are reduced"),
+    };
+    if node.1 > MAX_DEPTH {
+        return Err(too_deep(tok.offset));
     }
+    out.push(node);
+    Ok(())
+}
 
-    fn primary(&mut self) -> Result<Sub, ParseError> {
-        let t = self.peek().clone();
-        match t.tok {
-            Tok::True => {
-                self.pos += 1;
-                Ok((Formula::True, 1))
-            }
-            Tok::False => {
-                self.pos += 1;
-                Ok((Formula::False, 1))
-            }
-            Tok::Atom(name) => {
-                self.pos += 1;
-                Ok((Formula::Atom(name), 1))
-            }
-            Tok::LParen => {
-                self.parens += 1;
-                if self.parens > MAX_DEPTH {
-                    return Err(too_deep(t.offset));
+/// Dijkstra's shunting-yard algorithm: no recursion, so no nesting can
+/// overflow the stack; depth is checked as nodes are built.
+fn shunting_yard(tokens: &[Token]) -> Result<Formula, ParseError> {
+    let mut out: Vec<Sub> = Vec::new();
+    let mut ops: Vec<Pending> = Vec::new();
+    let mut open = 0usize;
+    let mut expect_operand = true;
+    for (i, t) in tokens.iter().enumerate() {
+        if expect_operand {
+            match &t.tok {
+                Tok::Not | Tok::Next | Tok::Finally | Tok::Globally => ops.push(Pending::Prefix(t)),
+                Tok::LParen => {
+                    open += 1;
+                    if open > MAX_DEPTH {
+                        return Err(too_deep(t.offset));
+                    }
+                    ops.push(Pending::Open(t));
                 }
-                self.pos += 1;
-                let inner = self.binary(Level::Implies)?;
-                let close = self.peek();
-                if close.tok != Tok::RParen {
-                    return Err(ParseError::new(
-                        close.offset,
-                        format!("expected ')' to close the '(' at column {}", t.offset + 1),
+                Tok::True | Tok::False | Tok::Atom(_) => {
+                    out.push((
+                        match &t.tok {
+                            Tok::True => Formula::True,
+                            Tok::False => Formula::False,
+                            Tok::Atom(name) => Formula::Atom(name.clone()),
+                            _ => unreachable!("constants and atoms"),
+                        },
+                        1,
                     ));
+                    expect_operand = false;
                 }
-                self.pos += 1;
-                self.parens -= 1;
-                Ok(inner)
+                _ if i == 0 && t.tok == Tok::End => {
+                    return Err(ParseError::new(0, "empty formula"))
+                }
+                _ => {
+                    let what = if i == 0 {
+                        "expected a formula".to_string()
+                    } else {
+                        format!("expected a formula after '{}'", tokens[i - 1].text)
+                    };
+                    let found = match t.tok {
+                        Tok::End => String::new(),
+                        _ => format!(", found '{}'", t.text),
+                    };
+                    return Err(ParseError::new(t.offset, format!("{what}{found}")));
+                }
+            }
+            continue;
+        }
+        if let Some((level, right)) = binary_level(&t.tok) {
+            loop {
+                let tighter = match ops.last() {
+                    Some(Pending::Prefix(_)) => true,
+                    Some(Pending::Binary(_, l)) => *l > level || (*l == level && !right),
+                    _ => false,
+                };
+                if !tighter {
+                    break;
+                }
+                reduce(&mut ops, &mut out)?;
+            }
+            ops.push(Pending::Binary(t, level));
+            expect_operand = true;
+            continue;
+        }
+        match t.tok {
+            Tok::RParen | Tok::End => {
+                while matches!(ops.last(), Some(Pending::Prefix(_) | Pending::Binary(..))) {
+                    reduce(&mut ops, &mut out)?;
+                }
+                match (ops.pop(), &t.tok) {
+                    (Some(Pending::Open(_)), Tok::RParen) => open -= 1,
+                    (None, Tok::RParen) => return Err(ParseError::new(t.offset, "unbalanced ')'")),
+                    (Some(Pending::Open(o)), _) => {
+                        return Err(ParseError::new(
+                            t.offset,
+                            format!("expected ')' to close the '(' at column {}", o.offset + 1),
+                        ))
+                    }
+                    _ => {
+                        return Ok(out.pop().expect("a complete formula").0);
+                    }
+                }
             }
             _ => {
-                let what = if self.pos == 0 {
-                    "expected a formula".to_string()
-                } else {
-                    format!(
-                        "expected a formula after '{}'",
-                        self.tokens[self.pos - 1].text
-                    )
-                };
-                let found = match t.tok {
-                    Tok::End => String::new(),
-                    _ => format!(", found '{}'", t.text),
-                };
-                Err(ParseError::new(t.offset, format!("{what}{found}")))
+                return Err(ParseError::new(
+                    t.offset,
+                    format!("expected an operator before '{}'", t.text),
+                ))
             }
         }
     }
+    unreachable!("the token list ends with End")
 }
 
 #[cfg(test)]
