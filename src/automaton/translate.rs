@@ -79,8 +79,25 @@ pub fn translate(f: &Formula) -> Result<Dra, TranslateError> {
     translate_with(f, &Config::default())
 }
 
+/// Which construction produced an automaton, and the sizes on the way.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// `progression` (obligation formulas), `buchi` (the tableau was
+    /// already deterministic) or `safra` (determinised).
+    pub route: &'static str,
+    /// States of the Büchi automaton (zero on the progression route).
+    pub buchi_states: usize,
+    /// States before the final minimisation.
+    pub unminimised_states: usize,
+}
+
 /// Translates `f`.
 pub fn translate_with(f: &Formula, config: &Config) -> Result<Dra, TranslateError> {
+    translate_with_stats(f, config).map(|(d, _)| d)
+}
+
+/// Translates `f` and reports how.
+pub fn translate_with_stats(f: &Formula, config: &Config) -> Result<(Dra, Stats), TranslateError> {
     let aps = f.atoms();
     if aps.len() > MAX_APS {
         return Err(TranslateError::TooManyAps {
@@ -98,20 +115,28 @@ pub fn translate_with(f: &Formula, config: &Config) -> Result<Dra, TranslateErro
     let (store, root) = Store::from_formula(f);
     let limit = (config.max_states >> aps.len()).max(16);
     let too_large = |stage| move |_| TranslateError::TooLarge { stage, limit };
+    let mut stats = Stats::default();
     let dra = match progress::translate(&store, root, limit) {
-        Some(r) => r.map_err(too_large("progression"))?,
+        Some(r) => {
+            stats.route = "progression";
+            r.map_err(too_large("progression"))?
+        }
         None => {
             let tba = tableau::build(&store, root, limit).map_err(too_large("tableau"))?;
+            stats.buchi_states = tba.n_states;
             let dpa = if tba.is_deterministic() {
+                stats.route = "buchi";
                 safra::from_deterministic(&tba)
             } else {
+                stats.route = "safra";
                 safra::determinise(&tba, limit).map_err(too_large("determinisation"))?
             };
             dpa.to_dra(aps.clone())
         }
     };
     debug_assert_eq!(dra.aps, aps);
-    Ok(minimise(&dra))
+    stats.unminimised_states = dra.n_states;
+    Ok((minimise(&dra), stats))
 }
 
 /// Cleans the pairs, merges equivalent states (partition refinement from
