@@ -187,8 +187,37 @@ impl Dpa {
 
     /// The simplified state-based Rabin automaton over `aps`.
     pub fn to_dra(&self, aps: Vec<String>) -> Dra {
-        let dpa = self.minimise();
-        let colour = dpa.optimise();
+        // Alternate optimisation and refinement while states merge; free
+        // transitions get one common top priority (a correct value for all
+        // of them) so that they do not keep states apart.
+        let mut dpa = self.minimise();
+        let mut colour = dpa.optimise();
+        loop {
+            let top = colour
+                .iter()
+                .map(|c| match c {
+                    Colour::Fixed(p) | Colour::Free(p) => *p,
+                })
+                .max()
+                .unwrap_or(0)
+                + 1;
+            let fixed = Dpa {
+                prio: colour
+                    .iter()
+                    .map(|c| match c {
+                        Colour::Fixed(p) => *p,
+                        Colour::Free(_) => top,
+                    })
+                    .collect(),
+                ..dpa.clone()
+            };
+            let smaller = fixed.minimise();
+            if smaller.n_states == dpa.n_states {
+                break;
+            }
+            dpa = smaller;
+            colour = dpa.optimise();
+        }
         // Refine again with the optimised colours.
         let l = dpa.n_letters;
         let class = refine(dpa.n_states, l, &dpa.succ, |i| colour[i], vec![0; dpa.n_states]);

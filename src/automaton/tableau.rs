@@ -412,3 +412,95 @@ pub fn prune_empty(tba: &Tba) -> Tba {
         edges,
     }
 }
+
+/// Direct-simulation reduction (Etessami and Holzmann, *Optimizing Büchi
+/// automata*, CONCUR 2000; Somenzi and Bloem 2000): `q'` simulates `q` when
+/// every transition of `q` is matched by one of `q'` on the same letter, at
+/// least as accepting, to a state simulating the target. Mutually similar
+/// states are merged, and transitions to a state simulated by a sibling
+/// transition (same letter, at least as accepting) are dropped; both
+/// preserve the language and reduce the nondeterminism Safra–Piterman pays
+/// for. Cost: `O(n^2 · letters · edges)` per refinement round.
+pub fn reduce(tba: &Tba) -> Tba {
+    let n = tba.n_states;
+    let l = tba.n_letters;
+    reduce_with(tba, simulation(tba))
+}
+
+/// The direct simulation relation: `sim[q * n + r]` when `r` simulates `q`.
+pub fn simulation(tba: &Tba) -> Vec<bool> {
+    let n = tba.n_states;
+    let l = tba.n_letters;
+    let mut sim = vec![true; n * n];
+    loop {
+        let mut changed = false;
+        for q in 0..n {
+            for r in 0..n {
+                if q == r || !sim[q * n + r] {
+                    continue;
+                }
+                let ok = (0..l).all(|a| {
+                    tba.edges[q * l + a].iter().all(|&(t, acc)| {
+                        tba.edges[r * l + a]
+                            .iter()
+                            .any(|&(u, acc2)| (acc2 || !acc) && sim[t as usize * n + u as usize])
+                    })
+                });
+                if !ok {
+                    sim[q * n + r] = false;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    sim
+}
+
+fn reduce_with(tba: &Tba, sim: Vec<bool>) -> Tba {
+    let n = tba.n_states;
+    let l = tba.n_letters;
+    // Classes of mutual simulation.
+    let mut class = vec![u32::MAX; n];
+    let mut reps: Vec<usize> = Vec::new();
+    for q in 0..n {
+        if class[q] != u32::MAX {
+            continue;
+        }
+        class[q] = reps.len() as u32;
+        for r in q + 1..n {
+            if class[r] == u32::MAX && sim[q * n + r] && sim[r * n + q] {
+                class[r] = reps.len() as u32;
+            }
+        }
+        reps.push(q);
+    }
+    let k = reps.len();
+    let csim = |c: u32, d: u32| sim[reps[c as usize] * n + reps[d as usize]];
+    let mut edges: Vec<Vec<(u32, bool)>> = vec![Vec::new(); k * l];
+    for q in 0..n {
+        for a in 0..l {
+            let c = class[q] as usize;
+            for &(t, acc) in &tba.edges[q * l + a] {
+                edges[c * l + a].push((class[t as usize], acc));
+            }
+        }
+    }
+    for e in edges.iter_mut() {
+        e.sort_by_key(|&(t, acc)| (t, !acc));
+        e.dedup_by_key(|x| x.0);
+        let all = e.clone();
+        e.retain(|&(t, acc)| {
+            !all.iter()
+                .any(|&(u, acc2)| u != t && (acc2 || !acc) && csim(t, u))
+        });
+    }
+    prune_empty(&Tba {
+        n_states: k,
+        initial: class[tba.initial as usize],
+        n_letters: l,
+        edges,
+    })
+}

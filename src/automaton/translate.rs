@@ -122,21 +122,58 @@ pub fn translate_with_stats(f: &Formula, config: &Config) -> Result<(Dra, Stats)
             r.map_err(too_large("progression"))?
         }
         None => {
-            let tba = tableau::build(&store, root, limit).map_err(too_large("tableau"))?;
-            stats.buchi_states = tba.n_states;
-            let dpa = if tba.is_deterministic() {
-                stats.route = "buchi";
-                safra::from_deterministic(&tba)
+            let (d, route, buchi) = general(&store, root, &aps, limit, false)?;
+            // The complement of the negation's automaton is sometimes much
+            // smaller (nondeterminism in the tableau is not symmetric).
+            let mut store = store.clone();
+            let neg = store.negate(root);
+            let (d2, route2, buchi2) = general(&store, neg, &aps, limit, true)?;
+            let (d, route, buchi) = if minimise(&d2).n_states < minimise(&d).n_states {
+                (d2, route2, buchi2)
             } else {
-                stats.route = "safra";
-                safra::determinise(&tba, limit).map_err(too_large("determinisation"))?
+                (d, route, buchi)
             };
-            dpa.to_dra(aps.clone())
+            stats.route = route;
+            stats.buchi_states = buchi;
+            d
         }
     };
     debug_assert_eq!(dra.aps, aps);
     stats.unminimised_states = dra.n_states;
     Ok((minimise(&dra), stats))
+}
+
+/// The general route: tableau, simulation reduction, determinisation (or
+/// the Büchi automaton itself when deterministic), parity to Rabin; with
+/// `complement`, the automaton of the complement of `root`'s language.
+fn general(
+    store: &Store,
+    root: crate::ltl::nnf::NodeId,
+    aps: &[String],
+    limit: usize,
+    complement: bool,
+) -> Result<(Dra, &'static str, usize), TranslateError> {
+    let too_large = |stage| move |_| TranslateError::TooLarge { stage, limit };
+    let tba = tableau::build(store, root, limit).map_err(too_large("tableau"))?;
+    let tba = tableau::reduce(&tba);
+    let (mut dpa, route) = if tba.is_deterministic() {
+        (safra::from_deterministic(&tba), "buchi")
+    } else {
+        let d = safra::determinise(&tba, limit).map_err(too_large("determinisation"))?;
+        (d, "safra")
+    };
+    if complement {
+        for p in dpa.prio.iter_mut() {
+            *p += 1;
+        }
+    }
+    let route = match (route, complement) {
+        ("buchi", true) => "co-buchi",
+        ("safra", true) => "safra-neg",
+        (r, _) => r,
+    };
+    let dra = dpa.to_dra(aps.to_vec());
+    Ok((dra, route, tba.n_states))
 }
 
 /// Cleans the pairs, merges equivalent states (partition refinement from
