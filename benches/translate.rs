@@ -12,7 +12,8 @@ use std::path::PathBuf;
 use web_time::Instant;
 
 fn patterns_file() -> PathBuf {
-    let local = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/dac-patterns.ltl");
+    let local =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/dac-patterns.ltl");
     if local.exists() {
         local
     } else {

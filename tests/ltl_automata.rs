@@ -224,7 +224,10 @@ fn deep_formulas_translate_or_fail_cleanly() {
     assert_eq!(d.n_states, 203);
     let mut deep = Formula::atom("a");
     for _ in 0..1500 {
-        deep = Formula::not(deep);
+        deep = Formula::negation(deep);
     }
-    assert!(matches!(translate(&deep), Err(TranslateError::TooDeep { .. })));
+    assert!(matches!(
+        translate(&deep),
+        Err(TranslateError::TooDeep { .. })
+    ));
 }

@@ -25,4 +25,6 @@ pub mod translate;
 pub mod view;
 
 pub use rabin::{Dra, Letter, RabinPair, MAX_APS};
-pub use translate::{translate, translate_with, translate_with_stats, Config, Stats, TranslateError};
+pub use translate::{
+    translate, translate_with, translate_with_stats, Config, Stats, TranslateError,
+};

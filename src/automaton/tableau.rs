@@ -74,7 +74,10 @@ fn subset(a: &[NodeId], b: &[NodeId]) -> bool {
 /// Whether alternative `a` makes `b` useless: weaker letter condition, fewer
 /// obligations, fewer postponed eventualities.
 fn dominates(a: &Alt, b: &Alt) -> bool {
-    a.pos & !b.pos == 0 && a.neg & !b.neg == 0 && subset(&a.next, &b.next) && subset(&a.pend, &b.pend)
+    a.pos & !b.pos == 0
+        && a.neg & !b.neg == 0
+        && subset(&a.next, &b.next)
+        && subset(&a.pend, &b.pend)
 }
 
 fn prune(mut alts: Vec<Alt>) -> Vec<Alt> {
@@ -283,9 +286,9 @@ pub fn build(store: &Store, root: NodeId, limit: usize) -> Result<Tba, TooLarge>
     let mut q = 0;
     while q < states.len() {
         let (set, level) = states[q];
-        for letter in 0..n_letters {
+        for letter_edges in &tgba[set as usize] {
             let mut out: Vec<(u32, bool)> = Vec::new();
-            for &(t, mask) in &tgba[set as usize][letter] {
+            for &(t, mask) in letter_edges {
                 let mut l = level;
                 while l < k && mask >> l & 1 == 1 {
                     l += 1;
@@ -370,9 +373,11 @@ pub fn prune_empty(tba: &Tba) -> Tba {
         if useful_comp[c] {
             continue;
         }
-        useful_comp[c] = by_comp[c]
-            .iter()
-            .any(|&q| succ[q].iter().any(|&t| comp[t as usize] as usize != c && useful_comp[comp[t as usize] as usize]));
+        useful_comp[c] = by_comp[c].iter().any(|&q| {
+            succ[q]
+                .iter()
+                .any(|&t| comp[t as usize] as usize != c && useful_comp[comp[t as usize] as usize])
+        });
     }
     let useful = |q: usize| useful_comp[comp[q] as usize];
     // Renumber the useful states reachable from the initial one.
@@ -422,8 +427,6 @@ pub fn prune_empty(tba: &Tba) -> Tba {
 /// preserve the language and reduce the nondeterminism Safra–Piterman pays
 /// for. Cost: `O(n^2 · letters · edges)` per refinement round.
 pub fn reduce(tba: &Tba) -> Tba {
-    let n = tba.n_states;
-    let l = tba.n_letters;
     reduce_with(tba, simulation(tba))
 }
 

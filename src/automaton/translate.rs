@@ -122,17 +122,30 @@ pub fn translate_with_stats(f: &Formula, config: &Config) -> Result<(Dra, Stats)
             r.map_err(too_large("progression"))?
         }
         None => {
-            let (d, route, buchi) = general(&store, root, &aps, limit, false)?;
             // The complement of the negation's automaton is sometimes much
-            // smaller (nondeterminism in the tableau is not symmetric).
+            // smaller (nondeterminism in the tableau is not symmetric), and
+            // the simulation quotient does not always help Safra: keep the
+            // smallest of the four.
             let mut store = store.clone();
             let neg = store.negate(root);
-            let (d2, route2, buchi2) = general(&store, neg, &aps, limit, true)?;
-            let (d, route, buchi) = if minimise(&d2).n_states < minimise(&d).n_states {
-                (d2, route2, buchi2)
-            } else {
-                (d, route, buchi)
-            };
+            let mut best: Option<(Dra, &'static str, usize)> = None;
+            for simplify in [true, false] {
+                // The unsimplified variants only when the result is large.
+                if !simplify && best.as_ref().is_some_and(|b| b.0.n_states <= 8) {
+                    break;
+                }
+                for (r, complement) in [(root, false), (neg, true)] {
+                    let (d, route, buchi) = general(&store, r, &aps, limit, complement, simplify)?;
+                    let d = minimise(&d);
+                    let better = best.as_ref().is_none_or(|(b, _, _)| {
+                        (d.n_states, d.pairs.len()) < (b.n_states, b.pairs.len())
+                    });
+                    if better {
+                        best = Some((d, route, buchi));
+                    }
+                }
+            }
+            let (d, route, buchi) = best.expect("at least one candidate");
             stats.route = route;
             stats.buchi_states = buchi;
             d
@@ -152,10 +165,11 @@ fn general(
     aps: &[String],
     limit: usize,
     complement: bool,
+    simplify: bool,
 ) -> Result<(Dra, &'static str, usize), TranslateError> {
     let too_large = |stage| move |_| TranslateError::TooLarge { stage, limit };
     let tba = tableau::build(store, root, limit).map_err(too_large("tableau"))?;
-    let tba = tableau::reduce(&tba);
+    let tba = if simplify { tableau::reduce(&tba) } else { tba };
     let (mut dpa, route) = if tba.is_deterministic() {
         (safra::from_deterministic(&tba), "buchi")
     } else {
@@ -189,7 +203,12 @@ pub fn minimise(dra: &Dra) -> Dra {
         .map(|q| {
             let sig: Vec<(bool, bool)> = pairs
                 .iter()
-                .map(|p| (p.fin.binary_search(&q).is_ok(), p.inf.binary_search(&q).is_ok()))
+                .map(|p| {
+                    (
+                        p.fin.binary_search(&q).is_ok(),
+                        p.inf.binary_search(&q).is_ok(),
+                    )
+                })
                 .collect();
             let k = sig_of.len() as u32;
             *sig_of.entry(sig).or_insert(k)
@@ -271,4 +290,3 @@ fn clean_pairs(pairs: &[RabinPair]) -> Vec<RabinPair> {
     }
     out
 }
-

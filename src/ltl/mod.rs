@@ -207,7 +207,7 @@ impl Formula {
     }
 
     /// `!f`.
-    pub fn not(f: Formula) -> Formula {
+    pub fn negation(f: Formula) -> Formula {
         Formula::Not(Box::new(f))
     }
 

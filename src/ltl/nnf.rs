@@ -485,7 +485,7 @@ impl Store {
                 if *positive {
                     a
                 } else {
-                    Formula::not(a)
+                    Formula::negation(a)
                 }
             }
             Node::And(xs) | Node::Or(xs) => {
