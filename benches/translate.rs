@@ -7,7 +7,9 @@
 //! Run with `cargo bench --bench translate`.
 
 use pomcheck::automaton::{translate_with_stats, view::AutomatonView, Config, Dra, Stats};
-use pomcheck::ltl::{parse, Formula};
+use pomcheck::ltl::{parse, random, Formula};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
 use std::path::PathBuf;
 use web_time::Instant;
 
@@ -121,7 +123,7 @@ fn main() {
         dac.len(),
         sizes.last().copied().unwrap_or(0)
     );
-    for route in ["progression", "buchi", "safra"] {
+    for route in ["progression", "buchi", "co-buchi", "safra", "safra-neg"] {
         println!(
             "  route {route}: {} patterns",
             dac.iter().filter(|r| r.stats.route == route).count()
@@ -129,19 +131,50 @@ fn main() {
     }
     println!("slowest translation: {slowest:.3} ms (target < 100 ms); all patterns: {total:.1} ms");
 
+    // Random formulas of size up to 15 over 3 propositions (as in the
+    // property test).
+    let mut rng = StdRng::seed_from_u64(15);
+    let config = random::Config {
+        aps: vec!["a".into(), "b".into(), "c".into()],
+        max_size: 15,
+    };
+    let mut times: Vec<(f64, Formula, usize)> = (0..2000)
+        .map(|_| {
+            let f = random::formula(&mut rng, &config);
+            let t = Instant::now();
+            let d = translate_with_stats(&f, &Config::default())
+                .expect("translates")
+                .0;
+            (t.elapsed().as_secs_f64() * 1e3, f, d.n_states)
+        })
+        .collect();
+    times.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let worst = times.last().expect("2000 formulas");
+    let mut states: Vec<usize> = times.iter().map(|t| t.2).collect();
+    states.sort_unstable();
+    println!(
+        "2000 random formulas of size <= 15: median {:.3} ms, p99 {:.3} ms, max {:.3} ms ({} states: {}); states median {}, max {}",
+        times[1000].0,
+        times[1980].0,
+        worst.0,
+        worst.2,
+        worst.1,
+        states[1000],
+        states[1999]
+    );
+
     println!();
     println!("largest patterns and what makes them large");
     let mut by_size: Vec<&Row> = dac.iter().collect();
     by_size.sort_by_key(|r| std::cmp::Reverse(r.dra.n_states));
     for r in by_size.iter().take(5) {
         println!(
-            "{:<6} {:>3} states, {} propositions, route {}, {} Büchi states, {} before minimisation: {}",
+            "{:<6} {:>3} states, {} propositions, route {}, {} Büchi states: {}",
             r.name,
             r.dra.n_states,
             r.dra.aps.len(),
             r.stats.route,
             r.stats.buchi_states,
-            r.stats.unminimised_states,
             r.formula
         );
     }

@@ -87,7 +87,9 @@ pub struct Stats {
     pub route: &'static str,
     /// States of the Büchi automaton (zero on the progression route).
     pub buchi_states: usize,
-    /// States before the final minimisation.
+    /// States before the final minimisation (on the general route the
+    /// candidates are minimised to pick the smallest, so this equals the
+    /// final count there).
     pub unminimised_states: usize,
 }
 
