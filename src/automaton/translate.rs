@@ -9,10 +9,15 @@
 //!    `F good & F exit & G !bad`, most specification patterns) go through
 //!    formula progression to a weak automaton ([`super::progress`]);
 //! 3. every other formula goes through the Couvreur tableau to a Büchi
-//!    automaton ([`super::tableau`]), which is used as it is when it
-//!    happens to be deterministic and otherwise determinised by
-//!    Safra–Piterman ([`super::safra`]) into a parity automaton, simplified
-//!    and made state-based ([`super::parity`]);
+//!    automaton ([`super::tableau`]), reduced by direct simulation, used as
+//!    it is when it happens to be deterministic and otherwise determinised
+//!    by Safra–Piterman ([`super::safra`]) into a parity automaton,
+//!    simplified and made state-based ([`super::parity`]). The same is done
+//!    for the negation, whose parity automaton complemented (priorities
+//!    shifted by one) is often much smaller; when the result has more than
+//!    8 states the unreduced Büchi automata are tried too. The smallest
+//!    candidate wins (cost: up to four translations; the alternative, one
+//!    fixed route, gave up to 234 states on the specification patterns);
 //! 4. the state-based automaton is minimised by partition refinement with
 //!    the acceptance signature of the states as initial partition, and its
 //!    Rabin pairs are cleaned (a state of `Inf` that is also in `Fin` is
