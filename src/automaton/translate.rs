@@ -9,10 +9,15 @@
 //!    `F good & F exit & G !bad`, most specification patterns) go through
 //!    formula progression to a weak automaton ([`super::progress`]);
 //! 3. every other formula goes through the Couvreur tableau to a Büchi
-//!    automaton ([`super::tableau`]), which is used as it is when it
-//!    happens to be deterministic and otherwise determinised by
-//!    Safra–Piterman ([`super::safra`]) into a parity automaton, simplified
-//!    and made state-based ([`super::parity`]);
+//!    automaton ([`super::tableau`]), reduced by direct simulation, used as
+//!    it is when it happens to be deterministic and otherwise determinised
+//!    by Safra–Piterman ([`super::safra`]) into a parity automaton,
+//!    simplified and made state-based ([`super::parity`]). The same is done
+//!    for the negation, whose parity automaton complemented (priorities
+//!    shifted by one) is often much smaller; when the result has more than
+//!    8 states the unreduced Büchi automata are tried too. The smallest
+//!    candidate wins (cost: up to four translations; the alternative, one
+//!    fixed route, gave up to 234 states on the specification patterns);
 //! 4. the state-based automaton is minimised by partition refinement with
 //!    the acceptance signature of the states as initial partition, and its
 //!    Rabin pairs are cleaned (a state of `Inf` that is also in `Fin` is
@@ -79,8 +84,27 @@ pub fn translate(f: &Formula) -> Result<Dra, TranslateError> {
     translate_with(f, &Config::default())
 }
 
+/// Which construction produced an automaton, and the sizes on the way.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// `progression` (obligation formulas), `buchi` (the tableau was
+    /// already deterministic) or `safra` (determinised).
+    pub route: &'static str,
+    /// States of the Büchi automaton (zero on the progression route).
+    pub buchi_states: usize,
+    /// States before the final minimisation (on the general route the
+    /// candidates are minimised to pick the smallest, so this equals the
+    /// final count there).
+    pub unminimised_states: usize,
+}
+
 /// Translates `f`.
 pub fn translate_with(f: &Formula, config: &Config) -> Result<Dra, TranslateError> {
+    translate_with_stats(f, config).map(|(d, _)| d)
+}
+
+/// Translates `f` and reports how.
+pub fn translate_with_stats(f: &Formula, config: &Config) -> Result<(Dra, Stats), TranslateError> {
     let aps = f.atoms();
     if aps.len() > MAX_APS {
         return Err(TranslateError::TooManyAps {
@@ -98,20 +122,79 @@ pub fn translate_with(f: &Formula, config: &Config) -> Result<Dra, TranslateErro
     let (store, root) = Store::from_formula(f);
     let limit = (config.max_states >> aps.len()).max(16);
     let too_large = |stage| move |_| TranslateError::TooLarge { stage, limit };
+    let mut stats = Stats::default();
     let dra = match progress::translate(&store, root, limit) {
-        Some(r) => r.map_err(too_large("progression"))?,
+        Some(r) => {
+            stats.route = "progression";
+            r.map_err(too_large("progression"))?
+        }
         None => {
-            let tba = tableau::build(&store, root, limit).map_err(too_large("tableau"))?;
-            let dpa = if tba.is_deterministic() {
-                safra::from_deterministic(&tba)
-            } else {
-                safra::determinise(&tba, limit).map_err(too_large("determinisation"))?
-            };
-            dpa.to_dra(aps.clone())
+            // The complement of the negation's automaton is sometimes much
+            // smaller (nondeterminism in the tableau is not symmetric), and
+            // the simulation quotient does not always help Safra: keep the
+            // smallest of the four.
+            let mut store = store.clone();
+            let neg = store.negate(root);
+            let mut best: Option<(Dra, &'static str, usize)> = None;
+            for simplify in [true, false] {
+                // The unsimplified variants only when the result is large.
+                if !simplify && best.as_ref().is_some_and(|b| b.0.n_states <= 8) {
+                    break;
+                }
+                for (r, complement) in [(root, false), (neg, true)] {
+                    let (d, route, buchi) = general(&store, r, &aps, limit, complement, simplify)?;
+                    let d = minimise(&d);
+                    let better = best.as_ref().is_none_or(|(b, _, _)| {
+                        (d.n_states, d.pairs.len()) < (b.n_states, b.pairs.len())
+                    });
+                    if better {
+                        best = Some((d, route, buchi));
+                    }
+                }
+            }
+            let (d, route, buchi) = best.expect("at least one candidate");
+            stats.route = route;
+            stats.buchi_states = buchi;
+            d
         }
     };
     debug_assert_eq!(dra.aps, aps);
-    Ok(minimise(&dra))
+    stats.unminimised_states = dra.n_states;
+    Ok((minimise(&dra), stats))
+}
+
+/// The general route: tableau, simulation reduction, determinisation (or
+/// the Büchi automaton itself when deterministic), parity to Rabin; with
+/// `complement`, the automaton of the complement of `root`'s language.
+fn general(
+    store: &Store,
+    root: crate::ltl::nnf::NodeId,
+    aps: &[String],
+    limit: usize,
+    complement: bool,
+    simplify: bool,
+) -> Result<(Dra, &'static str, usize), TranslateError> {
+    let too_large = |stage| move |_| TranslateError::TooLarge { stage, limit };
+    let tba = tableau::build(store, root, limit).map_err(too_large("tableau"))?;
+    let tba = if simplify { tableau::reduce(&tba) } else { tba };
+    let (mut dpa, route) = if tba.is_deterministic() {
+        (safra::from_deterministic(&tba), "buchi")
+    } else {
+        let d = safra::determinise(&tba, limit).map_err(too_large("determinisation"))?;
+        (d, "safra")
+    };
+    if complement {
+        for p in dpa.prio.iter_mut() {
+            *p += 1;
+        }
+    }
+    let route = match (route, complement) {
+        ("buchi", true) => "co-buchi",
+        ("safra", true) => "safra-neg",
+        (r, _) => r,
+    };
+    let dra = dpa.to_dra(aps.to_vec());
+    Ok((dra, route, tba.n_states))
 }
 
 /// Cleans the pairs, merges equivalent states (partition refinement from
@@ -127,7 +210,12 @@ pub fn minimise(dra: &Dra) -> Dra {
         .map(|q| {
             let sig: Vec<(bool, bool)> = pairs
                 .iter()
-                .map(|p| (p.fin.binary_search(&q).is_ok(), p.inf.binary_search(&q).is_ok()))
+                .map(|p| {
+                    (
+                        p.fin.binary_search(&q).is_ok(),
+                        p.inf.binary_search(&q).is_ok(),
+                    )
+                })
                 .collect();
             let k = sig_of.len() as u32;
             *sig_of.entry(sig).or_insert(k)
@@ -209,4 +297,3 @@ fn clean_pairs(pairs: &[RabinPair]) -> Vec<RabinPair> {
     }
     out
 }
-
