@@ -1,0 +1,155 @@
+//! Values of the test models, known by hand, through the product: a PRISM
+//! file and a DRN file of one model, and a `.prism` converted to `.pomdp`
+//! (with its labels sidecar), give the same reachability problem and the
+//! same bounds.
+//!
+//! The bounds come from an exact finite-horizon belief search on the
+//! reachability POMDP (lower: success collected within the horizon; upper:
+//! the product's sound MDP upper bound at the leaves), so they are certified
+//! without the SARSOP solver. The tiger's value is 0.85 (listen once, open
+//! the door away from the sound); both bounds meet there.
+
+use pomcheck::ltl;
+use pomcheck::model::prism::{self, labels_sidecar, PrismModel};
+use pomcheck::model::{cassandra, drn, labels, Pomdp};
+use pomcheck::product::{reduce, ProductConfig, ReachabilityProblem};
+use pomcheck::props;
+
+fn read(name: &str) -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/prism/").to_string() + name;
+    std::fs::read_to_string(path).unwrap()
+}
+
+fn problem(m: &PrismModel, property: &str) -> ReachabilityProblem {
+    let p = props::parse_property(property, m).unwrap();
+    let mut pomdp = m.pomdp.clone();
+    p.apply_labels(&mut pomdp);
+    problem_of(&pomdp, &p.ltl)
+}
+
+fn problem_of(pomdp: &Pomdp, ltl: &str) -> ReachabilityProblem {
+    let f = ltl::parse(ltl).unwrap();
+    reduce(pomdp, &f, &ProductConfig::default()).unwrap()
+}
+
+/// `(lower, upper)` on the value of the unnormalised belief `beta` with
+/// `depth` steps of exact lookahead.
+fn bounds(p: &ReachabilityProblem, beta: &[(u32, f64)], depth: usize) -> (f64, f64) {
+    let succ: f64 = beta
+        .iter()
+        .filter(|(s, _)| p.success[*s as usize])
+        .map(|x| x.1)
+        .sum();
+    let rest: Vec<(u32, f64)> = beta
+        .iter()
+        .copied()
+        .filter(|(s, _)| !p.success[*s as usize])
+        .collect();
+    let optimistic: f64 = rest
+        .iter()
+        .map(|&(s, b)| b * p.state_upper[s as usize])
+        .sum();
+    if depth == 0 || optimistic == 0.0 {
+        return (succ, succ + optimistic);
+    }
+    let m = &p.pomdp;
+    let mut best = (0.0f64, 0.0f64);
+    for a in 0..m.n_actions() {
+        // β'_{a,o}(s') = Σ_s β(s) T(s'|s,a) O(o|s',a), split by observation.
+        let mut next: std::collections::BTreeMap<u32, std::collections::BTreeMap<u32, f64>> =
+            Default::default();
+        for &(s, b) in &rest {
+            for (t, pt) in m.transitions[a].row(s as usize).iter() {
+                for (o, po) in m.observation_probs[a].row(t as usize).iter() {
+                    *next.entry(o).or_default().entry(t).or_default() += b * pt * po;
+                }
+            }
+        }
+        let (mut lo, mut hi) = (0.0, 0.0);
+        for (_, beta2) in next {
+            let beta2: Vec<(u32, f64)> = beta2.into_iter().collect();
+            let (l, h) = bounds(p, &beta2, depth - 1);
+            lo += l;
+            hi += h;
+        }
+        best = (best.0.max(lo), best.1.max(hi));
+    }
+    (succ + best.0, succ + best.1)
+}
+
+fn value(p: &ReachabilityProblem) -> (f64, f64) {
+    bounds(p, &p.pomdp.initial, 6)
+}
+
+#[test]
+fn tiger_value_is_0_85_from_prism_and_drn() {
+    let a = prism::parse(&read("tiger.prism")).unwrap();
+    let b = drn::parse(&read("tiger.drn")).unwrap();
+    let pa = problem(&a, "Pmax=? [ F \"won\" ]");
+    let pb = problem(&b, "Pmax=? [ F \"won\" ]");
+    assert_eq!(pa.stats.product_states, pb.stats.product_states);
+    assert_eq!(pa.pomdp.n_states(), pb.pomdp.n_states());
+    let (va, vb) = (value(&pa), value(&pb));
+    for (lo, hi) in [va, vb] {
+        assert!(
+            (lo - 0.85).abs() < 1e-12 && (hi - 0.85).abs() < 1e-12,
+            "[{lo}, {hi}]"
+        );
+    }
+    // The fully observable MDP knows where the tiger is: its bound is 1.
+    assert!((pa.mdp_value().1 - 1.0).abs() < 1e-6);
+    // Opening a door at once is worth 1/2; the disabled second listen can
+    // never help (the sink is rejecting): still 0.85 with `G !"lost"`.
+    let pc = problem(&a, "Pmax=? [ G !\"lost\" & F \"done\" ]");
+    let (lo, hi) = value(&pc);
+    assert!(
+        (lo - 0.85).abs() < 1e-12 && (hi - 0.85).abs() < 1e-12,
+        "[{lo}, {hi}]"
+    );
+    // Without the sink conjunct a safety objective would be fooled by the
+    // sink: entering it (a second listen) keeps `G !"lost"` true forever.
+    let fooled = problem_of(&a.pomdp, "G !\"lost\"");
+    assert!((value(&fooled).0 - 1.0).abs() < 1e-12);
+    let honest = problem(&a, "Pmax=? [ G !\"lost\" ]");
+    let (lo, hi) = value(&honest);
+    assert!(
+        (lo - 0.85).abs() < 1e-12 && (hi - 0.85).abs() < 1e-12,
+        "[{lo}, {hi}]"
+    );
+}
+
+#[test]
+fn grid_prism_drn_and_converted_pomdp_agree() {
+    let a = prism::parse(&read("grid.prism")).unwrap();
+    let b = drn::parse(&read("grid.drn")).unwrap();
+    let property = "Pmax=? [ !\"trap\" U \"goal\" ]";
+    let pa = problem(&a, property);
+    let pb = problem(&b, property);
+    // .prism → .pomdp + sidecar → the same problem.
+    let mut c = cassandra::parse(&cassandra::write(&a.pomdp)).unwrap();
+    labels::apply(
+        &mut c,
+        &labels::parse_sidecar(&labels_sidecar(&a.pomdp)).unwrap(),
+    )
+    .unwrap();
+    let pc = problem_of(&c, &props::parse_property(property, &a).unwrap().ltl);
+    let depth = 3;
+    let init = |p: &ReachabilityProblem| bounds(p, &p.pomdp.initial, depth);
+    let (va, vb, vc) = (init(&pa), init(&pb), init(&pc));
+    assert_eq!(pa.stats.product_states, pb.stats.product_states);
+    assert_eq!(pa.stats.product_states, pc.stats.product_states);
+    for v in [vb, vc] {
+        assert!(
+            (v.0 - va.0).abs() < 1e-9 && (v.1 - va.1).abs() < 1e-9,
+            "{v:?} vs {va:?}"
+        );
+    }
+    let (ma, mb) = (pa.mdp_value(), pb.mdp_value());
+    assert!((ma.0 - mb.0).abs() < 1e-9 && (ma.1 - mb.1).abs() < 1e-9);
+    // Sound: lower ≤ upper ≤ the MDP upper bound. The goal is at least 4
+    // moves away, so 3 steps collect nothing yet.
+    assert!(va.0 <= va.1 + 1e-12 && va.1 <= ma.1 + 1e-9, "{va:?} {ma:?}");
+    assert_eq!(va.0, 0.0);
+    // Walking along the walls avoids the trap surely when the cell is known.
+    assert!((ma.1 - 1.0).abs() < 1e-6, "{ma:?}");
+}
