@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use pomcheck::cli::bench::{self, CheckLimits, Outcome};
+use pomcheck::cli::bench::{self, CheckFailure, CheckLimits, Outcome};
 use pomcheck::model::Pomdp;
 
 fn data(name: &str) -> String {
@@ -33,8 +33,8 @@ fn set_up(tag: &str) -> std::path::PathBuf {
 
 /// A stand-in checker that reports the model's size, so that the rows show
 /// what reached the checker.
-fn sizes(p: &Pomdp, ltl: &str, _: CheckLimits) -> Result<Outcome, String> {
-    pomcheck::ltl::parse(ltl).map_err(|e| format!("{e:?}"))?;
+fn sizes(p: &Pomdp, ltl: &str, _: CheckLimits) -> Result<Outcome, CheckFailure> {
+    pomcheck::ltl::parse(ltl).map_err(|e| CheckFailure::from(format!("{e:?}")))?;
     Ok(Outcome {
         product_states: p.n_states(),
         lower: 0.0,

@@ -79,6 +79,24 @@ pub struct Outcome {
     pub converged: bool,
 }
 
+/// Why a check gave no bounds, and how far it got.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckFailure {
+    /// Reachable product states, if the product was built.
+    pub product_states: Option<usize>,
+    /// What went wrong.
+    pub message: String,
+}
+
+impl From<String> for CheckFailure {
+    fn from(message: String) -> CheckFailure {
+        CheckFailure {
+            product_states: None,
+            message,
+        }
+    }
+}
+
 /// Limits of one check.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CheckLimits {
@@ -88,16 +106,24 @@ pub struct CheckLimits {
     pub precision: f64,
 }
 
-/// Checks `ltl` on `pomdp`: the hook into the pipeline (product, MECs,
-/// reachability, SARSOP). The formula is parsed and its atoms checked here.
-fn check(pomdp: &Pomdp, ltl: &str, _limits: CheckLimits) -> Result<Outcome, String> {
-    let formula = crate::ltl::parse(ltl).map_err(|e| format!("formula `{ltl}`: {e:?}"))?;
-    for atom in formula.atoms() {
-        if !pomdp.labels.contains(&atom) {
-            return Err(format!("formula `{ltl}`: the model has no label `{atom}`"));
-        }
-    }
-    Err("model checking is not wired in yet: `bench` needs the pipeline's check entry point (product + solver)".into())
+/// Checks `ltl` on `pomdp`: the hook into the pipeline. The formula is
+/// parsed and the product built here ([`crate::product::reduce`]); the
+/// POMDP solver is not wired in yet, so the row reports the product size and
+/// the fully observable MDP upper bound in its error instead of claiming
+/// bounds.
+fn check(pomdp: &Pomdp, ltl: &str, _limits: CheckLimits) -> Result<Outcome, CheckFailure> {
+    let formula = crate::ltl::parse(ltl)
+        .map_err(|e| CheckFailure::from(format!("formula `{ltl}`: {e:?}")))?;
+    let problem =
+        crate::product::reduce(pomdp, &formula, &crate::product::ProductConfig::default())
+            .map_err(|e| CheckFailure::from(e.to_string()))?;
+    Err(CheckFailure {
+        product_states: Some(problem.stats.product_states),
+        message: format!(
+            "no POMDP solver wired in yet (fully observable MDP upper bound {:.6})",
+            problem.mdp_value().1
+        ),
+    })
 }
 
 /// Runs `pomcheck bench`.
@@ -160,7 +186,7 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
 pub fn run_dir(
     dir: &Path,
     limits: CheckLimits,
-    check: &dyn Fn(&Pomdp, &str, CheckLimits) -> Result<Outcome, String>,
+    check: &dyn Fn(&Pomdp, &str, CheckLimits) -> Result<Outcome, CheckFailure>,
 ) -> Vec<Row> {
     let mut rows = Vec::new();
     for (model, props_file) in discover(dir) {
@@ -215,7 +241,9 @@ pub fn run_dir(
             };
             let start = web_time::Instant::now();
             let result = props::parse_property_in(&entry.text, &ModelView::of_prism(&m))
-                .map_err(|e| format!("{} line {}: {e}", props_file.display(), entry.line))
+                .map_err(|e| {
+                    CheckFailure::from(format!("{} line {}: {e}", props_file.display(), entry.line))
+                })
                 .and_then(|p| {
                     let mut pomdp = m.pomdp.clone();
                     p.apply_labels(&mut pomdp);
@@ -236,7 +264,8 @@ pub fn run_dir(
                 Err(e) => Row {
                     model: name,
                     seconds,
-                    error: Some(e),
+                    product_states: e.product_states,
+                    error: Some(e.message),
                     ..base.clone()
                 },
             });
