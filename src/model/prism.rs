@@ -27,7 +27,9 @@
 //! error (Storm and PRISM would build a nondeterministic choice that a POMDP
 //! with named actions cannot express). Actions disabled in a state lead to
 //! a rejecting sink; states with one observation must enable the same actions
-//! (see [`explicit`] for both choices and why).
+//! (see [`explicit`] for both choices and why). Names: states `s=3,o=1` (every
+//! variable), observations `o=1` (the observables; `none` when there are
+//! none), the sink `sink`; unlabelled commands `[]` form the action `_tau`.
 //!
 //! **Cost.** Linear in the file size to parse; exploration evaluates, per
 //! reachable state, only the commands indexed under its value of the main
