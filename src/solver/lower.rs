@@ -1,0 +1,243 @@
+//! The lower bound: a set of α-vectors, each the value of a plan, with a
+//! proven rounding error.
+//!
+//! **Why it is sound.** Every vector is the value vector of an executable
+//! conditional plan, computed in floating point:
+//! - the blind vectors ([`blind`]) are the values of "repeat `a` for `k`
+//!   steps, then anything": at γ < 1 the iteration starts from the constant
+//!   `min R / (1 − γ)`, which every policy's value exceeds; at γ = 1 it
+//!   starts from 0, which every policy's value exceeds because rewards are
+//!   non-negative there (checked when the solver is created), and it never
+//!   divides by `1 − γ`;
+//! - a backup ([`LowerBound::backup`]) builds `R_a + γ Σ_o T_a O_{a,o} α_o`
+//!   from vectors already in the set: the value of "do `a`, then follow the
+//!   plan of `α_o` after observing `o`", valid whatever `α_o` is chosen.
+//!
+//! So `max_α α · b ≤ V*(b)` in exact arithmetic. Each vector also carries
+//! `err`, a bound on how far its computed entries may exceed the plan's exact
+//! values: a backup adds the rounding of its own sums (see
+//! [`crate::solver::rounding`]) to `γ · mass · max err` of the vectors it
+//! used. [`LowerBound::certified`] subtracts `err · ‖b‖₁` and the rounding of
+//! the dot product, so the printed lower bound is below the true value of a
+//! real policy. At γ = 1 the error grows linearly with the depth of the plan
+//! (about 1e-14 per level on our models), not geometrically.
+//!
+//! Vectors keep increasing ids, so a belief node caching "best vector id `i`
+//! found when the newest id was `n`" only compares against vectors newer than
+//! `n` (the original SARSOP's timestamps).
+
+use web_time::Instant;
+
+use super::alpha::{AlphaPolicy, AlphaVector};
+use super::rounding::{dot_with_error, l1_up, Magnitudes, UNIT};
+use crate::model::Pomdp;
+
+/// One vector of the set.
+#[derive(Clone, Debug)]
+pub struct Alpha {
+    /// Creation stamp, strictly increasing in the set.
+    pub id: u64,
+    /// The plan's first action.
+    pub action: u32,
+    /// Values per state.
+    pub values: Vec<f64>,
+    /// A bound on `computed − exact` over all states.
+    pub err: f64,
+    /// `max |values|`.
+    pub amax: f64,
+}
+
+/// The α-vector set.
+#[derive(Clone, Debug, Default)]
+pub struct LowerBound {
+    vectors: Vec<Alpha>,
+    next_id: u64,
+}
+
+impl LowerBound {
+    /// A set holding `vectors` (ids are reassigned).
+    pub fn new(vectors: Vec<(u32, Vec<f64>, f64)>) -> LowerBound {
+        let mut set = LowerBound::default();
+        for (a, v, e) in vectors {
+            set.push(a, v, e);
+        }
+        set
+    }
+
+    /// Adds a vector and returns its id.
+    pub fn push(&mut self, action: u32, values: Vec<f64>, err: f64) -> u64 {
+        let amax = values.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let id = self.next_id;
+        self.next_id += 1;
+        self.vectors.push(Alpha {
+            id,
+            action,
+            values,
+            err,
+            amax,
+        });
+        id
+    }
+
+    /// The number of vectors.
+    pub fn len(&self) -> usize {
+        self.vectors.len()
+    }
+
+    /// Whether the set is empty.
+    pub fn is_empty(&self) -> bool {
+        self.vectors.is_empty()
+    }
+
+    /// The id the next vector will get: every vector in the set is older.
+    pub fn stamp(&self) -> u64 {
+        self.next_id
+    }
+
+    /// The vectors, oldest first.
+    pub fn vectors(&self) -> &[Alpha] {
+        &self.vectors
+    }
+
+    /// The vector with `id`, if it was not pruned.
+    pub fn get(&self, id: u64) -> Option<&Alpha> {
+        self.vectors
+            .binary_search_by_key(&id, |v| v.id)
+            .ok()
+            .map(|i| &self.vectors[i])
+    }
+
+    /// The best vector at `b` among those with id ≥ `since`, starting from
+    /// the cached `(id, value)`; a full scan when the cached vector is gone.
+    pub fn best_since(&self, b: &[(u32, f64)], since: u64, cached: Option<(u64, f64)>) -> (u64, f64) {
+        let (mut best, start) = match cached {
+            Some((id, v)) if self.get(id).is_some() => {
+                let start = self.vectors.partition_point(|x| x.id < since);
+                ((id, v), start)
+            }
+            _ => ((u64::MAX, f64::NEG_INFINITY), 0),
+        };
+        for v in &self.vectors[start..] {
+            let x: f64 = b.iter().map(|&(s, p)| p * v.values[s as usize]).sum();
+            if x > best.1 || best.0 == u64::MAX {
+                best = (v.id, x);
+            }
+        }
+        best
+    }
+
+    /// A certified lower bound at `b` from the vector `id`: its computed
+    /// value minus its rounding error and that of the dot product.
+    pub fn certified(&self, id: u64, b: &[(u32, f64)]) -> f64 {
+        match self.get(id) {
+            Some(v) => {
+                let (x, e) = dot_with_error(b, &v.values);
+                x - e - v.err * l1_up(b) - f64::MIN_POSITIVE
+            }
+            None => f64::NEG_INFINITY,
+        }
+    }
+
+    /// Keeps only the vectors whose ids `keep` says to keep.
+    pub fn retain(&mut self, mut keep: impl FnMut(u64) -> bool) {
+        self.vectors.retain(|v| keep(v.id));
+    }
+
+    /// The point-based backup of the vectors chosen per observation:
+    /// `α(s) = R(s,a) + γ Σ_{s'} T(s'|s,a) Σ_o O(o|s',a) α_{choice[o]}(s')`.
+    ///
+    /// `choice[o]` indexes [`LowerBound::vectors`]; `g` is scratch of length
+    /// `|S|`. Returns the values and their error bound.
+    pub fn backup(
+        &self,
+        pomdp: &Pomdp,
+        mags: &Magnitudes,
+        a: u32,
+        choice: &[usize],
+        g: &mut [f64],
+    ) -> (Vec<f64>, f64) {
+        let gamma = pomdp.discount;
+        let obs = &pomdp.observation_probs[a as usize];
+        for (s2, cell) in g.iter_mut().enumerate() {
+            *cell = obs
+                .row(s2)
+                .iter()
+                .map(|(o, q)| q * self.vectors[choice[o as usize]].values[s2])
+                .sum();
+        }
+        let t = &pomdp.transitions[a as usize];
+        let rewards = &pomdp.rewards[a as usize];
+        let values: Vec<f64> = (0..pomdp.n_states())
+            .map(|s| rewards[s] + gamma * t.row(s).dot(g))
+            .collect();
+        let (mut amax, mut err) = (0.0f64, 0.0f64);
+        for &c in choice {
+            amax = amax.max(self.vectors[c].amax);
+            err = err.max(self.vectors[c].err);
+        }
+        let err = mags.alpha_backup_error(gamma, amax) + gamma * mags.mass * err * (1.0 + 4.0 * UNIT);
+        (values, err)
+    }
+
+    /// The lower-bound policy: the vectors without their bookkeeping.
+    pub fn policy(&self) -> AlphaPolicy {
+        AlphaPolicy {
+            vectors: self
+                .vectors
+                .iter()
+                .map(|v| AlphaVector {
+                    action: v.action,
+                    values: v.values.clone(),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The blind-policy vectors, one per action: `α_a ← R_a + γ T_a α_a`,
+/// iterated from a valid start (see the module doc) until the largest change
+/// is below `tolerance`, `max_iterations` or `deadline`.
+pub fn blind(
+    pomdp: &Pomdp,
+    mags: &Magnitudes,
+    tolerance: f64,
+    max_iterations: usize,
+    deadline: Option<Instant>,
+) -> LowerBound {
+    let n = pomdp.n_states();
+    let gamma = pomdp.discount;
+    let (start, start_err) = if gamma < 1.0 {
+        let min_r = pomdp
+            .rewards
+            .iter()
+            .flatten()
+            .fold(f64::INFINITY, |m, &r| m.min(r));
+        let c = min_r / (1.0 - gamma);
+        (c, c.abs() * 8.0 * UNIT)
+    } else {
+        (0.0, 0.0)
+    };
+    let mut set = LowerBound::default();
+    let mut next = vec![0.0; n];
+    for a in 0..pomdp.n_actions() {
+        let t = &pomdp.transitions[a];
+        let r = &pomdp.rewards[a];
+        let mut alpha = vec![start; n];
+        let mut err = start_err;
+        for it in 0..max_iterations {
+            let amax = alpha.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let mut change = 0.0f64;
+            for (s, cell) in next.iter_mut().enumerate() {
+                *cell = r[s] + gamma * t.row(s).dot(&alpha);
+                change = change.max((*cell - alpha[s]).abs());
+            }
+            std::mem::swap(&mut alpha, &mut next);
+            err = mags.alpha_backup_error(gamma, amax) + gamma * mags.mass * err * (1.0 + 4.0 * UNIT);
+            if change <= tolerance || (it % 16 == 15 && deadline.is_some_and(|d| Instant::now() >= d)) {
+                break;
+            }
+        }
+        set.push(a as u32, alpha, err);
+    }
+    set
+}

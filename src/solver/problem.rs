@@ -1,0 +1,250 @@
+//! What every solver does first: check the input and compute the initial
+//! bounds (sound MDP values, QMDP, FIB, blind policies).
+//!
+//! Checking here, once, is what lets the solvers index without bounds
+//! worries: a malformed model is a [`SolverError`], never a panic.
+
+use std::sync::Arc;
+
+use web_time::{Duration, Instant};
+
+use super::lower::{self, LowerBound};
+use super::rounding::Magnitudes;
+use super::upper;
+use super::{SolverConfig, SolverError, StateBounds};
+use crate::model::Pomdp;
+
+/// A checked problem with its initial bounds.
+pub(crate) struct Prepared {
+    pub pomdp: Arc<Pomdp>,
+    pub config: SolverConfig,
+    pub mags: Magnitudes,
+    pub start: Instant,
+    pub deadline: Option<Instant>,
+    /// Sound state values: `corners[s] ≥ V*(e_s)`.
+    pub corners: Vec<f64>,
+    /// QMDP action values `Q[a][s]` from the state values.
+    pub qmdp: Vec<Vec<f64>>,
+    /// FIB action values (equal to `qmdp` when FIB was not asked for).
+    pub fib: Vec<Vec<f64>>,
+    /// The blind-policy vectors.
+    pub lower: LowerBound,
+}
+
+/// How much initialisation to do.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct InitConfig {
+    /// Whether to iterate FIB (else QMDP is the initial upper bound).
+    pub fib: bool,
+}
+
+fn malformed(what: String) -> SolverError {
+    SolverError::Malformed { what }
+}
+
+/// Checks array shapes, the discount, rewards and the state bounds.
+pub(crate) fn check(pomdp: &Pomdp, bounds: &StateBounds, config: &SolverConfig) -> Result<(), SolverError> {
+    let (n, n_a, n_o) = (pomdp.n_states(), pomdp.n_actions(), pomdp.n_observations());
+    let g = pomdp.discount;
+    if !(g > 0.0 && g <= 1.0) {
+        return Err(SolverError::BadDiscount { discount: g });
+    }
+    if !(config.precision >= 0.0) || config.precision.is_infinite() {
+        return Err(SolverError::BadPrecision {
+            precision: config.precision,
+        });
+    }
+    if let Some(t) = config.timeout {
+        if !(t >= 0.0) {
+            return Err(SolverError::BadTimeout { timeout: t });
+        }
+    }
+    if config.precision == 0.0 && config.timeout.is_none() {
+        return Err(SolverError::ZeroPrecisionNeedsTimeout);
+    }
+    if n == 0 || n_a == 0 || n_o == 0 {
+        return Err(malformed(format!(
+            "{n} states, {n_a} actions, {n_o} observations (each must be at least 1)"
+        )));
+    }
+    if pomdp.transitions.len() != n_a || pomdp.observation_probs.len() != n_a || pomdp.rewards.len() != n_a {
+        return Err(malformed(format!(
+            "{n_a} actions but {} transition, {} observation and {} reward tables",
+            pomdp.transitions.len(),
+            pomdp.observation_probs.len(),
+            pomdp.rewards.len()
+        )));
+    }
+    for a in 0..n_a {
+        let (t, o) = (&pomdp.transitions[a], &pomdp.observation_probs[a]);
+        if t.n_rows() != n || t.n_cols() != n {
+            return Err(malformed(format!(
+                "transitions of action {a} are {}×{}, expected {n}×{n}",
+                t.n_rows(),
+                t.n_cols()
+            )));
+        }
+        if o.n_rows() != n || o.n_cols() != n_o {
+            return Err(malformed(format!(
+                "observations of action {a} are {}×{}, expected {n}×{n_o}",
+                o.n_rows(),
+                o.n_cols()
+            )));
+        }
+        for (s, row) in t.rows().enumerate() {
+            if row.cols.iter().any(|&c| c as usize >= n) || row.vals.iter().any(|&v| !(v >= 0.0 && v.is_finite())) {
+                return Err(malformed(format!("transition row of state {s}, action {a} has a bad entry")));
+            }
+        }
+        for (s, row) in o.rows().enumerate() {
+            if row.cols.iter().any(|&c| c as usize >= n_o) || row.vals.iter().any(|&v| !(v >= 0.0 && v.is_finite())) {
+                return Err(malformed(format!("observation row of state {s}, action {a} has a bad entry")));
+            }
+        }
+        if pomdp.rewards[a].len() != n {
+            return Err(malformed(format!(
+                "rewards of action {a} have {} entries, expected {n}",
+                pomdp.rewards[a].len()
+            )));
+        }
+        for (s, &r) in pomdp.rewards[a].iter().enumerate() {
+            if !r.is_finite() {
+                return Err(malformed(format!("reward of state {s}, action {a} is {r}")));
+            }
+            if g == 1.0 && r < 0.0 {
+                return Err(SolverError::NegativeReward {
+                    state: s,
+                    action: a,
+                    reward: r,
+                });
+            }
+        }
+    }
+    let mass: f64 = pomdp.initial.iter().map(|e| e.1).sum();
+    if pomdp.initial.is_empty()
+        || pomdp.initial.iter().any(|&(s, p)| s as usize >= n || !(p > 0.0 && p.is_finite()))
+        || pomdp.initial.windows(2).any(|w| w[0].0 >= w[1].0)
+        || (mass - 1.0).abs() > 1e-6
+    {
+        return Err(malformed(format!(
+            "the initial belief is not a sorted distribution over the states (sum {mass})"
+        )));
+    }
+    for (which, v) in [("upper", &bounds.upper), ("lower", &bounds.lower)] {
+        if let Some(v) = v {
+            if v.len() != n {
+                return Err(SolverError::BoundsLength {
+                    which,
+                    given: v.len(),
+                    states: n,
+                });
+            }
+            if let Some(s) = v.iter().position(|x| !x.is_finite()) {
+                return Err(SolverError::BadBound {
+                    state: s,
+                    reason: format!("{which} bound {} is not finite", v[s]),
+                });
+            }
+        }
+    }
+    if g == 1.0 {
+        let up = bounds.upper.as_ref().ok_or(SolverError::MissingUpper)?;
+        if let Some(s) = up.iter().position(|&x| x < 0.0) {
+            return Err(SolverError::BadBound {
+                state: s,
+                reason: format!("upper bound {} is below 0, the least value at discount 1", up[s]),
+            });
+        }
+    }
+    if let (Some(u), Some(l)) = (&bounds.upper, &bounds.lower) {
+        if let Some(s) = (0..n).find(|&s| l[s] > u[s]) {
+            return Err(SolverError::BadBound {
+                state: s,
+                reason: format!("lower bound {} exceeds upper bound {}", l[s], u[s]),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks the input and computes the initial bounds.
+pub(crate) fn prepare(
+    pomdp: Arc<Pomdp>,
+    bounds: StateBounds,
+    config: SolverConfig,
+    init: InitConfig,
+) -> Result<Prepared, SolverError> {
+    let start = Instant::now();
+    check(&pomdp, &bounds, &config)?;
+    let deadline = config
+        .timeout
+        .map(|t| start + Duration::from_secs_f64(t.min(1e9)));
+    // Initialisation gets at most a quarter of the timeout, and ten seconds.
+    let init_deadline = Some(
+        start
+            + Duration::from_secs_f64(
+                config.timeout.map_or(10.0, |t| (0.25 * t).min(10.0)).min(1e9),
+            ),
+    );
+    let mut mags = Magnitudes::of(&pomdp);
+    let g = pomdp.discount;
+    let tol = (config.precision * 1e-3).max(1e-12);
+    let mut corners = if g < 1.0 {
+        let scale = (mags.reward / (1.0 - g)).max(1.0);
+        let vi_tol = (config.precision * 1e-2 * (1.0 - g)).max(1e-13 * scale);
+        upper::mdp_values(&pomdp, &mags, vi_tol, 100_000, init_deadline)
+    } else {
+        bounds.upper.clone().expect("checked: discount 1 has upper bounds")
+    };
+    if g < 1.0 {
+        if let Some(u) = &bounds.upper {
+            for (c, &x) in corners.iter_mut().zip(u) {
+                *c = c.min(x);
+            }
+        }
+    }
+    mags.value = mags.value.max(corners.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    let qmdp = upper::qmdp(&pomdp, &mags, &corners);
+    let fib = if init.fib {
+        upper::fib(&pomdp, &mags, qmdp.clone(), tol, 1000, init_deadline)
+    } else {
+        qmdp.clone()
+    };
+    for (s, c) in corners.iter_mut().enumerate() {
+        let best = fib.iter().map(|q| q[s]).fold(f64::NEG_INFINITY, f64::max);
+        *c = c.min(best);
+    }
+    let lower = lower::blind(&pomdp, &mags, tol, 100_000, init_deadline);
+    let qmax = fib.iter().chain(&qmdp).flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let amax = lower.vectors().iter().fold(0.0f64, |m, v| m.max(v.amax));
+    let floor = if g < 1.0 {
+        let min_r = pomdp.rewards.iter().flatten().fold(0.0f64, |m, &r| m.min(r));
+        min_r.abs() / (1.0 - g)
+    } else {
+        0.0
+    };
+    mags.value = mags.value.max(qmax).max(amax).max(floor);
+    Ok(Prepared {
+        pomdp,
+        config,
+        mags,
+        start,
+        deadline,
+        corners,
+        qmdp,
+        fib,
+        lower,
+    })
+}
+
+impl Prepared {
+    /// Seconds since creation.
+    pub fn elapsed(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// Whether the timeout has passed.
+    pub fn timed_out(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+}

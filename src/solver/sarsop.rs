@@ -1,0 +1,569 @@
+//! SARSOP: successive approximation of the reachable space under optimal
+//! policies (Kurniawati, Hsu and Lee, RSS 2008), with certified bounds at any
+//! discount in `(0, 1]`.
+//!
+//! **The loop.** A belief graph grows from `b0`. Each *trial* walks down
+//! from the root: at a node `b` at depth `t` it takes the action that
+//! maximises the upper bound `Q̄(b, a)` and the observation that maximises
+//! `p(o | b, a) · (U(b') − L(b') − ε_t γ^{−(t+1)})`, carrying the targets
+//! `L_t`, `U_t` of the paper's Algorithm 2 (the values the child must reach
+//! for the root to reach `L(b0)` and `L(b0) + ε_t`); it stops where
+//! `U(b) ≤ max(U_t, L(b) + ε_t γ^{−t})`. The trial target is
+//! `ε_t = ½ (U(b0) − L(b0))` (the original's "trial improvement factor").
+//! Then every node of the path is backed up, leaf first: one new α-vector
+//! for the best lower-bound action (a point-based backup) and one new
+//! sawtooth point value (an upper-bound backup).
+//!
+//! **Simplifications, said plainly.** The paper's bin heuristic predicts
+//! `V̂(b)` from beliefs with similar bounds; we use `V̂(b) = L(b)`, which makes
+//! its clause of the stopping test always hold, so the test is the upper
+//! target above. δ-dominance is taken with δ → 0 over the graph's beliefs:
+//! when the α set has grown by 10%, a vector survives only if it is the best
+//! at some active belief (the witness test the original applies to its
+//! belief tree). Belief nodes are pruned, as in the paper, where the bounds
+//! rule an action out (`Q̄(b, a) < L(b)`): such subtrees are not sampled,
+//! count as inactive and witness no α-vector. They stay in memory, and their
+//! sawtooth points stay in the upper bound, which they only tighten.
+//!
+//! **Discount 1** (HSVI-RP's lessons, Ho et al., UAI 2024): `γ^{−t}` never
+//! grows, so the depth test uses a pseudo-discount `0.999999` (only there,
+//! never in values), trial depth is capped (64 at first, doubled whenever
+//! the root gap stalls over 16 trials), a belief already on the current path
+//! is not entered again, and children whose gap is zero (an upper bound of
+//! 0, say) are never chosen. Every 10 trials the upper bound is also swept
+//! over all expanded active beliefs (backups only, so still sound), which
+//! lets values flow around loops of the belief graph.
+//!
+//! **Soundness** is the bounds' business: see [`super::lower`] and
+//! [`super::upper`]. The root values printed are the best certified ones
+//! seen, so they only tighten; `lower ≤ upper` is asserted in debug builds.
+//!
+//! **Design notes** (from the original's source). Nodes are interned beliefs
+//! (the graph merges equal beliefs); each caches its best α with the α
+//! stamp it was computed at, and its upper value with the sawtooth log
+//! position, so a refresh compares only against what changed. Buffers
+//! (splitter, backup scratch) are allocated once per solver.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use web_time::Instant;
+
+use super::belief::{BeliefId, BeliefStore, Splitter};
+use super::lower::LowerBound;
+use super::problem::{self, InitConfig, Prepared};
+use super::rounding::{dot_with_error, l1_up};
+use super::upper::UpperBound;
+use super::{AlphaPolicy, Progress, Solver, SolverConfig, SolverError, StateBounds, StopReason};
+use crate::model::Pomdp;
+
+/// A child of a node under one action.
+#[derive(Clone, Copy, Debug)]
+struct Child {
+    observation: u32,
+    probability: f64,
+    node: u32,
+    /// L1 distance between the computed posterior and the stored belief it
+    /// was merged with (0 for a fresh belief): the upper bound at the stored
+    /// belief covers the posterior only up to `value · slack`.
+    slack: f64,
+}
+
+#[derive(Clone, Debug)]
+struct Edge {
+    /// `R(·, a) · b`.
+    reward: f64,
+    children: Vec<Child>,
+}
+
+#[derive(Clone, Debug)]
+struct Node {
+    lower: f64,
+    alpha: Option<(u64, f64)>,
+    alpha_stamp: u64,
+    upper: f64,
+    upper_stamp: usize,
+    edges: Option<Vec<Edge>>,
+}
+
+impl Node {
+    fn fresh() -> Node {
+        Node {
+            lower: f64::NEG_INFINITY,
+            alpha: None,
+            alpha_stamp: 0,
+            upper: f64::INFINITY,
+            upper_stamp: 0,
+            edges: None,
+        }
+    }
+}
+
+/// The SARSOP solver; see the module doc.
+pub struct Sarsop {
+    prep: Prepared,
+    store: BeliefStore,
+    nodes: Vec<Node>,
+    lower: LowerBound,
+    upper: UpperBound,
+    splitter: Splitter,
+    scratch: Vec<f64>,
+    choice: Vec<usize>,
+    q_low: Vec<f64>,
+    q_up: Vec<f64>,
+    path: Vec<u32>,
+    on_path: Vec<bool>,
+    active: Vec<bool>,
+    n_active: usize,
+    best_lower: f64,
+    best_upper: f64,
+    backups: u64,
+    trials: u64,
+    depth_cap: usize,
+    stall_check: (u64, f64),
+    alpha_after_prune: usize,
+    backups_at_node_prune: u64,
+    idle_trials: u32,
+    stop: Option<StopReason>,
+}
+
+const PSEUDO_DISCOUNT: f64 = 0.999_999;
+
+impl Sarsop {
+    /// Checks the problem, computes the initial bounds (FIB after MDP values,
+    /// blind policies) and puts `b0` at the root.
+    pub fn new(pomdp: Arc<Pomdp>, bounds: StateBounds, config: SolverConfig) -> Result<Sarsop, SolverError> {
+        let prep = problem::prepare(pomdp, bounds, config, InitConfig { fib: true })?;
+        let pomdp = prep.pomdp.clone();
+        let mut store = BeliefStore::new(prep.config.belief_tolerance);
+        store.intern(&pomdp.initial);
+        let upper = UpperBound::new(prep.corners.clone(), prep.fib.clone(), prep.mags);
+        let lower = prep.lower.clone();
+        let n_o = pomdp.n_observations();
+        let n_a = pomdp.n_actions();
+        let mut s = Sarsop {
+            store,
+            nodes: vec![Node::fresh()],
+            alpha_after_prune: lower.len(),
+            lower,
+            upper,
+            splitter: Splitter::new(&pomdp),
+            scratch: vec![0.0; pomdp.n_states()],
+            choice: vec![0; n_o],
+            q_low: vec![0.0; n_a],
+            q_up: vec![0.0; n_a],
+            path: Vec::new(),
+            on_path: vec![false],
+            active: vec![true],
+            n_active: 1,
+            best_lower: f64::NEG_INFINITY,
+            best_upper: f64::INFINITY,
+            backups: 0,
+            trials: 0,
+            depth_cap: if pomdp.discount < 1.0 { 100_000 } else { 64 },
+            stall_check: (0, f64::INFINITY),
+            backups_at_node_prune: 0,
+            idle_trials: 0,
+            stop: None,
+            prep,
+        };
+        s.refresh(0);
+        s.update_root();
+        Ok(s)
+    }
+
+    fn gamma(&self) -> f64 {
+        self.prep.pomdp.discount
+    }
+
+    /// Brings a node's cached bounds up to date with the α set and the
+    /// sawtooth log.
+    fn refresh(&mut self, n: u32) {
+        let node = &mut self.nodes[n as usize];
+        let b = self.store.get(BeliefId(n));
+        if node.alpha_stamp < self.lower.stamp() || node.alpha.is_none() {
+            let best = self.lower.best_since(b, node.alpha_stamp, node.alpha);
+            node.alpha = Some(best);
+            node.lower = best.1;
+            node.alpha_stamp = self.lower.stamp();
+        }
+        if node.upper_stamp < self.upper.stamp() || !node.upper.is_finite() {
+            node.upper = self.upper.value_since(&self.store, b, node.upper_stamp, node.upper);
+            node.upper_stamp = self.upper.stamp();
+        }
+    }
+
+    /// Creates the children of `n` under every action.
+    fn expand(&mut self, n: u32) {
+        let pomdp = self.prep.pomdp.clone();
+        let mut edges = Vec::with_capacity(pomdp.n_actions());
+        for a in 0..pomdp.n_actions() as u32 {
+            let b = self.store.get(BeliefId(n)).to_vec();
+            let (reward, _) = dot_with_error(&b, &pomdp.rewards[a as usize]);
+            let count = self.splitter.split(&pomdp, &b, a).len();
+            let mut children = Vec::with_capacity(count);
+            for k in 0..count {
+                let out = self.splitter.outcomes()[k];
+                let post = self.splitter.posterior(&out);
+                let (id, new) = self.store.intern(post);
+                let slack = if new {
+                    0.0
+                } else {
+                    let stored = self.store.get(id);
+                    l1_distance(stored, post)
+                };
+                if new {
+                    self.nodes.push(Node::fresh());
+                    self.on_path.push(false);
+                    self.active.push(true);
+                    self.n_active += 1;
+                }
+                children.push(Child {
+                    observation: out.observation,
+                    probability: out.probability,
+                    node: id.0,
+                    slack,
+                });
+            }
+            edges.push(Edge { reward, children });
+        }
+        self.nodes[n as usize].edges = Some(edges);
+    }
+
+    /// Refreshes the children of `n` and fills `q_low`, `q_up`.
+    fn q_values(&mut self, n: u32) {
+        let edges = self.nodes[n as usize].edges.take().expect("expanded");
+        let gamma = self.gamma();
+        let value = self.prep.mags.value;
+        for (a, e) in edges.iter().enumerate() {
+            let (mut lo, mut hi) = (0.0, 0.0);
+            for c in &e.children {
+                self.refresh(c.node);
+                let child = &self.nodes[c.node as usize];
+                lo += c.probability * child.lower;
+                hi += c.probability * (child.upper + value * c.slack);
+            }
+            self.q_low[a] = e.reward + gamma * lo;
+            self.q_up[a] = e.reward + gamma * hi;
+        }
+        self.nodes[n as usize].edges = Some(edges);
+    }
+
+    /// The point-based backup of both bounds at `n`.
+    fn backup(&mut self, n: u32) {
+        if self.nodes[n as usize].edges.is_none() {
+            self.expand(n);
+        }
+        self.refresh(n);
+        self.q_values(n);
+        self.backups += 1;
+        let pomdp = self.prep.pomdp.clone();
+        let a_star = argmax(&self.q_low);
+        let node = &self.nodes[n as usize];
+        // Lower bound: one α-vector for the best lower action.
+        if self.q_low[a_star] > node.lower + 1e-12 * (1.0 + node.lower.abs()) {
+            let own = node.alpha.expect("refreshed").0;
+            let default = self.position(own);
+            self.choice.fill(default);
+            let edges = node.edges.as_ref().expect("expanded");
+            for c in &edges[a_star].children {
+                let id = self.nodes[c.node as usize].alpha.expect("refreshed").0;
+                self.choice[c.observation as usize] = self.position(id);
+            }
+            let (values, err) =
+                self.lower
+                    .backup(&pomdp, &self.prep.mags, a_star as u32, &self.choice, &mut self.scratch);
+            let b = self.store.get(BeliefId(n));
+            let v: f64 = b.iter().map(|&(s, p)| p * values[s as usize]).sum();
+            let id = self.lower.push(a_star as u32, values, err);
+            let node = &mut self.nodes[n as usize];
+            if v > node.lower {
+                node.lower = v;
+                node.alpha = Some((id, v));
+            }
+            node.alpha_stamp = self.lower.stamp();
+        }
+        // Upper bound: a sawtooth point with the backed-up value.
+        let b = self.store.get(BeliefId(n));
+        let best = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let v = best + self.upper.margin(l1_up(b));
+        if v < self.nodes[n as usize].upper {
+            self.upper.set(&self.store, BeliefId(n), v);
+            self.nodes[n as usize].upper = v;
+        }
+    }
+
+    fn position(&self, id: u64) -> usize {
+        self.lower
+            .vectors()
+            .binary_search_by_key(&id, |v| v.id)
+            .expect("cached α-vectors are refreshed before use")
+    }
+
+    /// Updates the certified root bounds (best seen, so monotone).
+    fn update_root(&mut self) {
+        self.refresh(0);
+        let root = &self.nodes[0];
+        if let Some((id, _)) = root.alpha {
+            let l = self.lower.certified(id, self.store.get(BeliefId(0)));
+            self.best_lower = self.best_lower.max(l);
+        }
+        self.best_upper = self.best_upper.min(root.upper);
+        debug_assert!(
+            self.best_lower <= self.best_upper,
+            "lower bound {} above upper bound {}",
+            self.best_lower,
+            self.best_upper
+        );
+    }
+
+    /// One trial from the root, then backups along its path.
+    fn trial(&mut self, until: Instant) {
+        self.trials += 1;
+        let gamma = self.gamma();
+        let test_gamma = if gamma < 1.0 { gamma } else { PSEUDO_DISCOUNT };
+        let root_lower = self.nodes[0].lower;
+        let root_upper = self.nodes[0].upper;
+        let eps = 0.5 * (root_upper - root_lower);
+        let (mut lt, mut ut) = (root_lower, root_lower + eps);
+        let mut n = 0u32;
+        let mut scale = 1.0;
+        self.path.clear();
+        let nodes_before = self.nodes.len();
+        loop {
+            self.path.push(n);
+            self.on_path[n as usize] = true;
+            if self.nodes[n as usize].edges.is_none() {
+                self.expand(n);
+            }
+            self.refresh(n);
+            let node = &self.nodes[n as usize];
+            if node.upper <= ut.max(node.lower + eps * scale) || self.path.len() > self.depth_cap {
+                break;
+            }
+            self.q_values(n);
+            let a = argmax(&self.q_up);
+            let l_best = self.q_low.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let lp = lt.max(l_best);
+            let up = ut.max(l_best + eps * scale);
+            let next_scale = scale / test_gamma;
+            let node = &self.nodes[n as usize];
+            let edge = &node.edges.as_ref().expect("expanded")[a];
+            let mut pick: Option<(usize, f64)> = None;
+            for (k, c) in edge.children.iter().enumerate() {
+                if self.on_path[c.node as usize] {
+                    continue;
+                }
+                let child = &self.nodes[c.node as usize];
+                let gap = child.upper - child.lower;
+                if gap <= 0.0 {
+                    continue;
+                }
+                let score = c.probability * (gap - eps * next_scale);
+                if pick.is_none_or(|(_, s)| score > s) {
+                    pick = Some((k, score));
+                }
+            }
+            let Some((k, _)) = pick else { break };
+            let c = edge.children[k];
+            let (mut rest_l, mut rest_u) = (0.0, 0.0);
+            for (j, o) in edge.children.iter().enumerate() {
+                if j != k {
+                    let child = &self.nodes[o.node as usize];
+                    rest_l += o.probability * child.lower;
+                    rest_u += o.probability * child.upper;
+                }
+            }
+            lt = ((lp - edge.reward) / gamma - rest_l) / c.probability;
+            ut = ((up - edge.reward) / gamma - rest_u) / c.probability;
+            n = c.node;
+            scale = next_scale;
+        }
+        for &m in &self.path {
+            self.on_path[m as usize] = false;
+        }
+        let (l0, u0) = (self.nodes[0].lower, self.nodes[0].upper);
+        let path = std::mem::take(&mut self.path);
+        for (i, &m) in path.iter().rev().enumerate() {
+            if i % 8 == 7 && Instant::now() >= until {
+                break;
+            }
+            self.backup(m);
+        }
+        self.path = path;
+        self.refresh(0);
+        let changed = self.nodes.len() > nodes_before || self.nodes[0].lower != l0 || self.nodes[0].upper != u0;
+        self.idle_trials = if changed { 0 } else { self.idle_trials + 1 };
+    }
+
+    /// At discount 1: deepen trials when the root gap stalls, and sweep
+    /// upper-bound backups over the graph every 10 trials.
+    fn discount_one_upkeep(&mut self, until: Instant) {
+        let gap = self.nodes[0].upper - self.nodes[0].lower;
+        if self.trials >= self.stall_check.0 + 16 {
+            if gap > 0.99 * self.stall_check.1 {
+                self.depth_cap = (self.depth_cap * 2).min(1 << 20);
+            }
+            self.stall_check = (self.trials, gap);
+        }
+        if self.trials % 10 == 0 {
+            for n in (0..self.nodes.len() as u32).rev() {
+                if n % 8 == 0 && Instant::now() >= until {
+                    break;
+                }
+                if self.active[n as usize] && self.nodes[n as usize].edges.is_some() {
+                    self.upper_backup(n);
+                }
+            }
+        }
+    }
+
+    fn upper_backup(&mut self, n: u32) {
+        self.refresh(n);
+        self.q_values(n);
+        let b = self.store.get(BeliefId(n));
+        let best = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let v = best + self.upper.margin(l1_up(b));
+        if v < self.nodes[n as usize].upper {
+            self.upper.set(&self.store, BeliefId(n), v);
+            self.nodes[n as usize].upper = v;
+        }
+    }
+
+    /// Marks the beliefs reachable from the root through actions the bounds
+    /// do not rule out; when the α set grew by 10%, keeps only the vectors
+    /// that are best at some active belief.
+    fn prune(&mut self) {
+        let grow_alpha = self.lower.len() as f64 > 1.1 * self.alpha_after_prune as f64 + 8.0;
+        let nodes_due = self.backups >= self.backups_at_node_prune + 50;
+        if !grow_alpha && !nodes_due {
+            return;
+        }
+        self.backups_at_node_prune = self.backups;
+        self.active.iter_mut().for_each(|x| *x = false);
+        let mut stack = vec![0u32];
+        self.active[0] = true;
+        let gamma = self.gamma();
+        let value = self.prep.mags.value;
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n as usize];
+            let Some(edges) = &node.edges else { continue };
+            let l = node.lower;
+            for e in edges {
+                // Cached child values: stale uppers are larger, so this never
+                // rules out an action that fresh values would keep.
+                let hi: f64 = e
+                    .children
+                    .iter()
+                    .map(|c| c.probability * (self.nodes[c.node as usize].upper + value * c.slack))
+                    .sum();
+                if e.reward + gamma * hi < l {
+                    continue;
+                }
+                for c in &e.children {
+                    if !self.active[c.node as usize] {
+                        self.active[c.node as usize] = true;
+                        stack.push(c.node);
+                    }
+                }
+            }
+        }
+        self.n_active = self.active.iter().filter(|&&x| x).count();
+        if grow_alpha {
+            let mut witnesses = Vec::new();
+            for n in 0..self.nodes.len() as u32 {
+                if self.active[n as usize] {
+                    self.refresh(n);
+                    witnesses.push(self.nodes[n as usize].alpha.expect("refreshed").0);
+                }
+            }
+            witnesses.sort_unstable();
+            witnesses.dedup();
+            self.lower.retain(|id| witnesses.binary_search(&id).is_ok());
+            self.alpha_after_prune = self.lower.len();
+        }
+    }
+}
+
+fn argmax(x: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &v) in x.iter().enumerate() {
+        if v > x[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+fn l1_distance(x: &[(u32, f64)], y: &[(u32, f64)]) -> f64 {
+    // Same support (the store only merges such beliefs); round up.
+    let d: f64 = x.iter().zip(y).map(|(a, b)| (a.1 - b.1).abs()).sum();
+    super::rounding::up(d * (1.0 + super::rounding::gamma(x.len() + 1)))
+}
+
+impl Solver for Sarsop {
+    fn step(&mut self, budget: Duration) -> Progress {
+        let until = Instant::now() + budget;
+        loop {
+            self.update_root();
+            if self.stop.is_some() {
+                break;
+            }
+            if self.best_upper - self.best_lower <= self.prep.config.precision {
+                self.stop = Some(StopReason::Converged);
+                break;
+            }
+            if self.prep.timed_out() {
+                self.stop = Some(StopReason::Timeout);
+                break;
+            }
+            if self.idle_trials >= 1000 {
+                self.stop = Some(StopReason::Stalled);
+                break;
+            }
+            if Instant::now() >= until {
+                break;
+            }
+            self.trial(until);
+            if self.gamma() >= 1.0 {
+                self.discount_one_upkeep(until);
+            }
+            self.prune();
+        }
+        self.progress()
+    }
+
+    fn progress(&self) -> Progress {
+        Progress {
+            lower: self.best_lower,
+            upper: self.best_upper,
+            alpha_vectors: self.lower.len(),
+            belief_points: self.n_active,
+            elapsed: self.prep.elapsed(),
+            backups: self.backups,
+            stop: self.stop,
+        }
+    }
+
+    fn stop(&mut self) {
+        if self.stop.is_none() {
+            self.stop = Some(StopReason::Stopped);
+        }
+    }
+
+    fn policy(&self) -> AlphaPolicy {
+        self.lower.policy()
+    }
+
+    fn upper_at(&self, b: &[(u32, f64)]) -> f64 {
+        self.upper.value_since(&self.store, b, 0, f64::INFINITY)
+    }
+
+    fn lower_at(&self, b: &[(u32, f64)]) -> f64 {
+        self.lower
+            .vectors()
+            .iter()
+            .map(|v| self.lower.certified(v.id, b))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}

@@ -1,0 +1,336 @@
+//! The upper bound: MDP values, QMDP, FIB and the sawtooth point set.
+//!
+//! **Why it is sound.** Write `V*` for the optimal value extended to
+//! non-negative vectors by `V*(x) = sup_π α_π · x` (sup over policies of
+//! their value vectors): it is convex and positively homogeneous, hence
+//! subadditive, and Lipschitz with constant `max |α_π|` in the L1 norm.
+//! - *MDP values* (γ < 1, [`mdp_values`]): value iteration started from the
+//!   constant `max(R, 0) / (1 − γ·mass)` ≥ `V*`. The Bellman operator is
+//!   monotone and `V*` is its fixpoint, so every iterate of an upper bound is
+//!   an upper bound: stopping early is safe, no residual argument needed. At
+//!   γ = 1 the caller's state upper bounds (the product's sound MDP values)
+//!   take this place: we never iterate from 0 at γ = 1, where VI from below
+//!   stops *under* the true value.
+//! - *QMDP* ([`qmdp`]): one Bellman backup `Q(s,a) = R + γ T_a V` of those
+//!   state values; `max_a Q_a · b ≥ V*(b)` because full observability only
+//!   helps.
+//! - *FIB* ([`fib`], Hauskrecht 2000): `Q'(s,a) = R + γ Σ_o max_{a'} Σ_{s'}
+//!   T O Q(s',a')`. If `max_a Q_a · b ≥ V*(b)` for all `b` then the same
+//!   holds for `Q'` (move `max_{a'}` out of the sum over states), so every
+//!   iterate from QMDP is an upper bound, converged or not.
+//! - *Sawtooth* ([`UpperBound`], Hauskrecht 2000; the original SARSOP's
+//!   upper bound): corner values `c(s) ≥ V*(e_s)` and points `(b_i, v_i)`
+//!   with `v_i ≥ V*(b_i)`. For any `y ≥ 0` and `0 ≤ φ ≤ min_s y(s)/b_i(s)`,
+//!   subadditivity gives `V*(y) ≤ φ v_i + c · (y − φ b_i)`. A point's value
+//!   comes from a backup `max_a [R·b + γ Σ_o p_o U(b_o)]` of this very bound,
+//!   which is ≥ `(B V*)(b) = V*(b)` by monotonicity: a backup of a sound
+//!   upper bound is sound, at any discount, end components or not. A point's
+//!   value is only ever replaced by a smaller backed-up value.
+//!
+//! **Floating point.** Every stored or returned value includes a margin
+//! ([`Magnitudes::upper_margin`], [`Magnitudes::alpha_backup_error`]) that
+//! covers the rounding of the computation that produced it: the child
+//! beliefs are computed inexactly, so `Σ_o p_o U(b_o)` bounds `V*` of the
+//! exact children only up to the L1 distance times the Lipschitz constant,
+//! and each sum has its `γₙ` error. `φ` is shrunk by `4u` so that
+//! `y − φ b_i ≥ 0` holds exactly, and `c · b_i` is stored rounded down.
+//!
+//! **Cost.** A sawtooth evaluation is `O(Σ_i min(|b_i|, |y|))` with early
+//! exits on support mismatch; nodes cache their value and the position in an
+//! update log, so a refresh only scans the points that changed since.
+
+use web_time::Instant;
+
+use super::belief::{BeliefId, BeliefStore};
+use super::rounding::{dot_with_error, l1_up, up, Magnitudes, UNIT};
+use crate::model::Pomdp;
+
+/// Sound MDP state values at γ < 1: value iteration from above (see the
+/// module doc), stopped when the largest change is below `tolerance`.
+pub fn mdp_values(
+    pomdp: &Pomdp,
+    mags: &Magnitudes,
+    tolerance: f64,
+    max_iterations: usize,
+    deadline: Option<Instant>,
+) -> Vec<f64> {
+    let gamma = pomdp.discount;
+    debug_assert!(gamma < 1.0);
+    let r_max = pomdp
+        .rewards
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, &r| m.max(r));
+    let start = up(r_max / (1.0 - gamma * mags.mass).max(f64::MIN_POSITIVE));
+    let n = pomdp.n_states();
+    let mut v = vec![start; n];
+    let mut next = vec![0.0; n];
+    for it in 0..max_iterations {
+        let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let margin = mags.alpha_backup_error(gamma, vmax);
+        let mut change = 0.0f64;
+        for (s, cell) in next.iter_mut().enumerate() {
+            let best = (0..pomdp.n_actions())
+                .map(|a| pomdp.rewards[a][s] + gamma * pomdp.transitions[a].row(s).dot(&v))
+                .fold(f64::NEG_INFINITY, f64::max);
+            // Never above the previous iterate: both are upper bounds.
+            *cell = (best + margin).min(v[s]);
+            change = change.max(v[s] - *cell);
+        }
+        std::mem::swap(&mut v, &mut next);
+        if change <= tolerance || (it % 16 == 15 && deadline.is_some_and(|d| Instant::now() >= d)) {
+            break;
+        }
+    }
+    v
+}
+
+/// QMDP action values from sound state values: `Q[a][s] = R + γ T_a V`
+/// plus its rounding margin.
+pub fn qmdp(pomdp: &Pomdp, mags: &Magnitudes, v: &[f64]) -> Vec<Vec<f64>> {
+    let gamma = pomdp.discount;
+    let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let margin = mags.alpha_backup_error(gamma, vmax);
+    (0..pomdp.n_actions())
+        .map(|a| {
+            (0..pomdp.n_states())
+                .map(|s| pomdp.rewards[a][s] + gamma * pomdp.transitions[a].row(s).dot(v) + margin)
+                .collect()
+        })
+        .collect()
+}
+
+/// FIB iterations from sound action values `q` (see the module doc), until
+/// the largest change is below `tolerance`, `max_iterations` or `deadline`.
+pub fn fib(
+    pomdp: &Pomdp,
+    mags: &Magnitudes,
+    mut q: Vec<Vec<f64>>,
+    tolerance: f64,
+    max_iterations: usize,
+    deadline: Option<Instant>,
+) -> Vec<Vec<f64>> {
+    let gamma = pomdp.discount;
+    let (n_a, n_o) = (pomdp.n_actions(), pomdp.n_observations());
+    let mut acc = vec![0.0; n_o * n_a];
+    let mut used: Vec<u32> = Vec::new();
+    let mut seen = vec![false; n_o];
+    for _ in 0..max_iterations {
+        let qmax = q.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        let margin = mags.alpha_backup_error(gamma, qmax);
+        let mut next = vec![vec![0.0; pomdp.n_states()]; n_a];
+        let mut change = 0.0f64;
+        for a in 0..n_a {
+            let t = &pomdp.transitions[a];
+            let obs = &pomdp.observation_probs[a];
+            for s in 0..pomdp.n_states() {
+                for (s2, p) in t.row(s).iter() {
+                    for (o, po) in obs.row(s2 as usize).iter() {
+                        let w = p * po;
+                        let o = o as usize;
+                        if !seen[o] {
+                            seen[o] = true;
+                            used.push(o as u32);
+                            acc[o * n_a..(o + 1) * n_a].fill(0.0);
+                        }
+                        for (a2, qa2) in q.iter().enumerate() {
+                            acc[o * n_a + a2] += w * qa2[s2 as usize];
+                        }
+                    }
+                }
+                let mut future = 0.0;
+                for &o in &used {
+                    let o = o as usize;
+                    seen[o] = false;
+                    future += acc[o * n_a..(o + 1) * n_a]
+                        .iter()
+                        .copied()
+                        .fold(f64::NEG_INFINITY, f64::max);
+                }
+                used.clear();
+                let value = pomdp.rewards[a][s] + gamma * future + margin;
+                change = change.max((q[a][s] - value).abs());
+                next[a][s] = value;
+            }
+        }
+        q = next;
+        if change <= tolerance || deadline.is_some_and(|d| Instant::now() >= d) {
+            break;
+        }
+    }
+    q
+}
+
+/// `max_a Q_a · b` plus its rounding error: the QMDP or FIB bound at `b`.
+pub fn action_values_at(q: &[Vec<f64>], b: &[(u32, f64)]) -> f64 {
+    q.iter()
+        .map(|qa| {
+            let (x, e) = dot_with_error(b, qa);
+            up(x + e)
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// One sawtooth point.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    belief: BeliefId,
+    value: f64,
+    /// `c · b_i`, rounded down.
+    corner_low: f64,
+}
+
+/// Corner values, optional FIB vectors and the sawtooth point set.
+#[derive(Clone, Debug)]
+pub struct UpperBound {
+    corners: Vec<f64>,
+    fib: Vec<Vec<f64>>,
+    points: Vec<Point>,
+    /// Point index of each belief that has one.
+    point_of: std::collections::HashMap<BeliefId, u32>,
+    /// Indices of points in the order their values were set.
+    log: Vec<u32>,
+    mags: Magnitudes,
+}
+
+impl UpperBound {
+    /// A bound from corner values `c(s) ≥ V*(e_s)` and action vectors `fib`
+    /// with `max_a fib_a · b ≥ V*(b)` (may be empty).
+    pub fn new(corners: Vec<f64>, fib: Vec<Vec<f64>>, mags: Magnitudes) -> UpperBound {
+        UpperBound {
+            corners,
+            fib,
+            points: Vec::new(),
+            point_of: Default::default(),
+            log: Vec::new(),
+            mags,
+        }
+    }
+
+    /// The corner values.
+    pub fn corners(&self) -> &[f64] {
+        &self.corners
+    }
+
+    /// The number of points.
+    pub fn n_points(&self) -> usize {
+        self.points.len()
+    }
+
+    /// The position in the update log: pass it back to
+    /// [`UpperBound::value_since`] to scan only what changed.
+    pub fn stamp(&self) -> usize {
+        self.log.len()
+    }
+
+    /// The bound at `y` from corners and FIB only, with margin.
+    pub fn base(&self, y: &[(u32, f64)]) -> f64 {
+        let (cy, e) = dot_with_error(y, &self.corners);
+        let mut v = up(cy + e);
+        if !self.fib.is_empty() {
+            v = v.min(action_values_at(&self.fib, y));
+        }
+        v
+    }
+
+    /// The bound at `y`, given a value `cached` that was valid when the log
+    /// was at `since` (pass `f64::INFINITY, 0` for none).
+    pub fn value_since(&self, store: &BeliefStore, y: &[(u32, f64)], since: usize, cached: f64) -> f64 {
+        let mut v = cached;
+        if !v.is_finite() || since == 0 {
+            v = v.min(self.base(y));
+        }
+        let fresh = self.log.len().saturating_sub(since);
+        if fresh == 0 {
+            return v;
+        }
+        let cy: f64 = y.iter().map(|&(s, p)| p * self.corners[s as usize]).sum();
+        let margin = self.mags.upper_margin(l1_up(y));
+        let mut best = f64::INFINITY;
+        let mut term = |p: &Point| {
+            if let Some(x) = self.term(store, y, cy, p) {
+                best = best.min(x);
+            }
+        };
+        if fresh < self.points.len() && v.is_finite() {
+            for &i in &self.log[since..] {
+                term(&self.points[i as usize]);
+            }
+        } else {
+            for p in &self.points {
+                term(p);
+            }
+        }
+        v.min(up(best + margin))
+    }
+
+    fn term(&self, store: &BeliefStore, y: &[(u32, f64)], cy: f64, p: &Point) -> Option<f64> {
+        let gain = p.value - p.corner_low;
+        if gain >= 0.0 {
+            return None;
+        }
+        let b = store.get(p.belief);
+        if b.len() > y.len() {
+            return None;
+        }
+        let mut phi = f64::INFINITY;
+        let mut j = 0;
+        for &(s, q) in b {
+            while j < y.len() && y[j].0 < s {
+                j += 1;
+            }
+            if j == y.len() || y[j].0 != s {
+                return None;
+            }
+            phi = phi.min(y[j].1 / q);
+        }
+        let phi = phi * (1.0 - 4.0 * UNIT);
+        Some(cy + phi * gain)
+    }
+
+    /// The stored point value of `belief`, if it has one.
+    pub fn point_value(&self, belief: BeliefId) -> Option<f64> {
+        self.point_of
+            .get(&belief)
+            .map(|&i| self.points[i as usize].value)
+    }
+
+    /// Records `value ≥ V*(belief)` (a backed-up value with its margin):
+    /// adds a point or lowers the existing one. Returns whether it changed.
+    pub fn set(&mut self, store: &BeliefStore, belief: BeliefId, value: f64) -> bool {
+        match self.point_of.get(&belief) {
+            Some(&i) => {
+                let p = &mut self.points[i as usize];
+                if value < p.value {
+                    p.value = value;
+                    self.log.push(i);
+                    true
+                } else {
+                    false
+                }
+            }
+            None => {
+                let b = store.get(belief);
+                let (cb, e) = dot_with_error(b, &self.corners);
+                let corner_low = cb - e - cb.abs() * 4.0 * UNIT;
+                if value >= corner_low {
+                    return false;
+                }
+                let i = self.points.len() as u32;
+                self.points.push(Point {
+                    belief,
+                    value,
+                    corner_low,
+                });
+                self.point_of.insert(belief, i);
+                self.log.push(i);
+                true
+            }
+        }
+    }
+
+    /// The margin to add to a backed-up value at a belief of L1 norm `l1`.
+    pub fn margin(&self, l1: f64) -> f64 {
+        self.mags.upper_margin(l1)
+    }
+}
