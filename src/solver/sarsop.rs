@@ -111,10 +111,14 @@ pub struct Sarsop {
     choice: Vec<usize>,
     q_low: Vec<f64>,
     q_up: Vec<f64>,
+    fresh: Vec<bool>,
     path: Vec<u32>,
     on_path: Vec<bool>,
     active: Vec<bool>,
     n_active: usize,
+    /// Active beliefs that have been expanded (sampled): what the original
+    /// SARSOP reports as its belief count.
+    n_expanded: usize,
     best_lower: f64,
     best_upper: f64,
     backups: u64,
@@ -152,10 +156,12 @@ impl Sarsop {
             choice: vec![0; n_o],
             q_low: vec![0.0; n_a],
             q_up: vec![0.0; n_a],
+            fresh: vec![false; n_a],
             path: Vec::new(),
             on_path: vec![false],
             active: vec![true],
             n_active: 1,
+            n_expanded: 0,
             best_lower: f64::NEG_INFINITY,
             best_upper: f64::INFINITY,
             backups: 0,
@@ -179,17 +185,29 @@ impl Sarsop {
     /// Brings a node's cached bounds up to date with the α set and the
     /// sawtooth log.
     fn refresh(&mut self, n: u32) {
+        self.refresh_lower(n);
+        self.refresh_upper(n);
+    }
+
+    /// Brings a node's upper value up to date with the sawtooth log.
+    fn refresh_upper(&mut self, n: u32) {
         let node = &mut self.nodes[n as usize];
         let b = self.store.get(BeliefId(n));
+        if node.upper_stamp < self.upper.stamp() || !node.upper.is_finite() {
+            node.upper = self.upper.value_since(&self.store, b, node.upper_stamp, node.upper);
+            node.upper_stamp = self.upper.stamp();
+        }
+    }
+
+    /// Brings a node's best α up to date.
+    fn refresh_lower(&mut self, n: u32) {
+        let node = &mut self.nodes[n as usize];
         if node.alpha_stamp < self.lower.stamp() || node.alpha.is_none() {
+            let b = self.store.get(BeliefId(n));
             let best = self.lower.best_since(b, node.alpha_stamp, node.alpha);
             node.alpha = Some(best);
             node.lower = best.1;
             node.alpha_stamp = self.lower.stamp();
-        }
-        if node.upper_stamp < self.upper.stamp() || !node.upper.is_finite() {
-            node.upper = self.upper.value_since(&self.store, b, node.upper_stamp, node.upper);
-            node.upper_stamp = self.upper.stamp();
         }
     }
 
@@ -213,7 +231,11 @@ impl Sarsop {
                     l1_distance(stored, post)
                 };
                 if new {
-                    self.nodes.push(Node::fresh());
+                    // A valid upper value at once (corners and FIB), so the
+                    // lazy max can rank this child before its sawtooth scan.
+                    let mut node = Node::fresh();
+                    node.upper = self.upper.base(post);
+                    self.nodes.push(node);
                     self.on_path.push(false);
                     self.active.push(true);
                     self.n_active += 1;
@@ -228,9 +250,14 @@ impl Sarsop {
             edges.push(Edge { reward, children });
         }
         self.nodes[n as usize].edges = Some(edges);
+        self.n_expanded += 1;
     }
 
-    /// Refreshes the children of `n` and fills `q_low`, `q_up`.
+    /// Fills `q_low` (children's lower bounds refreshed) and `q_up`, where
+    /// only the children of the leading actions are refreshed: cached upper
+    /// values are never below fresh ones, so once the best action's children
+    /// are fresh its value is the exact maximum (a lazy max). The other
+    /// entries of `q_up` stay valid upper bounds.
     fn q_values(&mut self, n: u32) {
         let edges = self.nodes[n as usize].edges.take().expect("expanded");
         let gamma = self.gamma();
@@ -238,13 +265,28 @@ impl Sarsop {
         for (a, e) in edges.iter().enumerate() {
             let (mut lo, mut hi) = (0.0, 0.0);
             for c in &e.children {
-                self.refresh(c.node);
+                self.refresh_lower(c.node);
                 let child = &self.nodes[c.node as usize];
                 lo += c.probability * child.lower;
                 hi += c.probability * (child.upper + value * c.slack);
             }
             self.q_low[a] = e.reward + gamma * lo;
             self.q_up[a] = e.reward + gamma * hi;
+            self.fresh[a] = false;
+        }
+        loop {
+            let a = argmax(&self.q_up);
+            if self.fresh[a] {
+                break;
+            }
+            let e = &edges[a];
+            let mut hi = 0.0;
+            for c in &e.children {
+                self.refresh_upper(c.node);
+                hi += c.probability * (self.nodes[c.node as usize].upper + value * c.slack);
+            }
+            self.q_up[a] = e.reward + gamma * hi;
+            self.fresh[a] = true;
         }
         self.nodes[n as usize].edges = Some(edges);
     }
@@ -469,11 +511,14 @@ impl Sarsop {
             }
         }
         self.n_active = self.active.iter().filter(|&&x| x).count();
+        self.n_expanded = (0..self.nodes.len())
+            .filter(|&n| self.active[n] && self.nodes[n].edges.is_some())
+            .count();
         if grow_alpha {
             let mut witnesses = Vec::new();
             for n in 0..self.nodes.len() as u32 {
                 if self.active[n as usize] {
-                    self.refresh(n);
+                    self.refresh_lower(n);
                     witnesses.push(self.nodes[n as usize].alpha.expect("refreshed").0);
                 }
             }
@@ -538,7 +583,7 @@ impl Solver for Sarsop {
             lower: self.best_lower,
             upper: self.best_upper,
             alpha_vectors: self.lower.len(),
-            belief_points: self.n_active,
+            belief_points: self.n_expanded,
             elapsed: self.prep.elapsed(),
             backups: self.backups,
             stop: self.stop,

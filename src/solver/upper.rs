@@ -178,6 +178,16 @@ struct Point {
     value: f64,
     /// `c · b_i`, rounded down.
     corner_low: f64,
+    /// A 64-bit Bloom signature of `b_i`'s support: a point whose support
+    /// has a bit outside `y`'s cannot have `φ > 0` at `y`.
+    bloom: u64,
+}
+
+/// The Bloom signature of a support.
+fn bloom(b: &[(u32, f64)]) -> u64 {
+    b.iter().fold(0u64, |m, &(s, _)| {
+        m | 1u64 << ((s as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58)
+    })
 }
 
 /// Corner values, optional FIB vectors and the sawtooth point set.
@@ -246,8 +256,12 @@ impl UpperBound {
         }
         let cy: f64 = y.iter().map(|&(s, p)| p * self.corners[s as usize]).sum();
         let margin = self.mags.upper_margin(l1_up(y));
+        let y_bloom = bloom(y);
         let mut best = f64::INFINITY;
         let mut term = |p: &Point| {
+            if p.bloom & !y_bloom != 0 {
+                return;
+            }
             if let Some(x) = self.term(store, y, cy, p) {
                 best = best.min(x);
             }
@@ -321,6 +335,7 @@ impl UpperBound {
                     belief,
                     value,
                     corner_low,
+                    bloom: bloom(b),
                 });
                 self.point_of.insert(belief, i);
                 self.log.push(i);
