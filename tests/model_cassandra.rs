@@ -51,7 +51,8 @@ fn err(text: &str) -> cassandra::ParseError {
     }
 }
 
-const HEAD: &str = "discount: 0.9\nvalues: reward\nstates: a b c\nactions: x y\nobservations: o1 o2\n";
+const HEAD: &str =
+    "discount: 0.9\nvalues: reward\nstates: a b c\nactions: x y\nobservations: o1 o2\n";
 
 #[test]
 fn tiger_is_read_with_names_identity_uniform_and_rewards() {
@@ -162,10 +163,27 @@ fn rewards_on_next_states_and_observations_are_reduced_to_expectations() {
 fn errors_carry_line_and_column() {
     let e = err(&format!("{HEAD}T: x : a : q 1\n"));
     assert_eq!((e.line, e.column), (6, 12));
-    assert!(matches!(e.kind, ParseErrorKind::UnknownName { kind: "state", .. }), "{e}");
-    assert!(e.to_string().starts_with("line 6, column 12: unknown state `q`"), "{e}");
+    assert!(
+        matches!(e.kind, ParseErrorKind::UnknownName { kind: "state", .. }),
+        "{e}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with("line 6, column 12: unknown state `q`"),
+        "{e}"
+    );
     let e = err(&format!("{HEAD}T: x : a : 7 1\n"));
-    assert!(matches!(e.kind, ParseErrorKind::Index { index: 7, count: 3, .. }), "{e}");
+    assert!(
+        matches!(
+            e.kind,
+            ParseErrorKind::Index {
+                index: 7,
+                count: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let e = err(&format!("{HEAD}T: x : a : b abc\n"));
     assert_eq!((e.line, e.column), (6, 14));
     let e = err(&format!("{HEAD}O: x : a\n0.5\n"));

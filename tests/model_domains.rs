@@ -10,7 +10,9 @@ fn model(spec: &str) -> Pomdp {
 }
 
 fn index(m: &Pomdp, list: &[String], name: &str) -> usize {
-    list.iter().position(|s| s == name).unwrap_or_else(|| panic!("no `{name}` in {}", m.n_states()))
+    list.iter()
+        .position(|s| s == name)
+        .unwrap_or_else(|| panic!("no `{name}` in {}", m.n_states()))
 }
 
 #[test]
@@ -26,7 +28,11 @@ fn sizes_match_the_paper_and_every_builtin_validates() {
     ];
     for (spec, s, a, o) in expected {
         let m = model(spec);
-        assert_eq!((m.n_states(), m.n_actions(), m.n_observations()), (s, a, o), "{spec}");
+        assert_eq!(
+            (m.n_states(), m.n_actions(), m.n_observations()),
+            (s, a, o),
+            "{spec}"
+        );
     }
     for b in builtin_specs() {
         let m = model(&b.spec);
@@ -51,7 +57,10 @@ fn gridworld_probabilities() {
     assert_eq!(row.get(cell(1, 2) as u32), 0.7);
     assert_eq!(row.get(cell(2, 1) as u32), 0.1);
     assert_eq!(row.get(cell(1, 1) as u32), 0.2);
-    assert_eq!(m.transitions[right].row(cell(5, 5)).get(cell(6, 5) as u32), 0.7);
+    assert_eq!(
+        m.transitions[right].row(cell(5, 5)).get(cell(6, 5) as u32),
+        0.7
+    );
     // Observations: 1/4 in a corner, 1/6 on an edge, 1/9 inside, 1/101 in T.
     let o = &m.observation_probs[up];
     assert_eq!(o.row(cell(1, 1)).get(cell(2, 2) as u32), 0.25);
@@ -69,7 +78,10 @@ fn gridworld_probabilities() {
     assert_eq!(m.labels.state["A"], [cell(9, 3) as u32]);
     assert_eq!(m.labels.state["B"], [cell(8, 8) as u32]);
     assert_eq!(m.labels.state["C"], [cell(4, 3) as u32, cell(4, 6) as u32]);
-    assert!(m.transitions.iter().all(|t| (0..100).all(|s| t.row(s).get(100) == 0.0)));
+    assert!(m
+        .transitions
+        .iter()
+        .all(|t| (0..100).all(|s| t.row(s).get(100) == 0.0)));
     let small = model("gridworld:3");
     assert_eq!(small.labels.state["A"], [8]);
     assert_eq!(small.labels.state["B"], [6]);
@@ -77,7 +89,10 @@ fn gridworld_probabilities() {
     let custom = model("gridworld:4:goal=4,4;1,4:wall=2,2");
     assert_eq!(custom.n_states(), 17);
     assert_eq!(custom.labels.state["goal"], [12, 15]);
-    assert!(matches!(load_model("gridworld:4:goal=5,5"), Err(LoadError::Domain { .. })));
+    assert!(matches!(
+        load_model("gridworld:4:goal=5,5"),
+        Err(LoadError::Domain { .. })
+    ));
 }
 
 #[test]
@@ -88,23 +103,41 @@ fn rocksample_probabilities_and_labels() {
     let (good, bad, none) = (0u32, 1u32, 2u32);
     // Rock 1 at (2,3): η = 1 at distance 0, in both directions.
     let on_rock = s("x2y3_GBG");
-    assert_eq!(m.observation_probs[a("check_1")].row(on_rock).get(good), 1.0);
+    assert_eq!(
+        m.observation_probs[a("check_1")].row(on_rock).get(good),
+        1.0
+    );
     assert_eq!(m.observation_probs[a("check_1")].row(on_rock).len(), 1);
-    assert_eq!(m.observation_probs[a("check_2")].row(on_rock).get(bad), 0.5 * (1.0 + (-(5.0f64).sqrt() / 10.0).exp()));
+    assert_eq!(
+        m.observation_probs[a("check_2")].row(on_rock).get(bad),
+        0.5 * (1.0 + (-(5.0f64).sqrt() / 10.0).exp())
+    );
     // From the start (1,1), rock 1 is at distance √5.
     let start = s("x1y1_BBB");
     let eta = domains::rocksample_sensor(5f64.sqrt());
     assert_eq!(m.observation_probs[a("check_1")].row(start).get(bad), eta);
-    assert_eq!(m.observation_probs[a("check_1")].row(start).get(good), 1.0 - eta);
+    assert_eq!(
+        m.observation_probs[a("check_1")].row(start).get(good),
+        1.0 - eta
+    );
     assert_eq!(m.observation_probs[a("north")].row(start).get(none), 1.0);
     // Moves: deterministic, clamped, `east` at x = 5 exits.
-    assert_eq!(m.transitions[a("north")].row(start).cols, &[s("x1y2_BBB") as u32]);
+    assert_eq!(
+        m.transitions[a("north")].row(start).cols,
+        &[s("x1y2_BBB") as u32]
+    );
     assert_eq!(m.transitions[a("west")].row(start).cols, &[start as u32]);
     let exit = s("exit");
-    assert_eq!(m.transitions[a("east")].row(s("x5y4_GGG")).cols, &[exit as u32]);
+    assert_eq!(
+        m.transitions[a("east")].row(s("x5y4_GGG")).cols,
+        &[exit as u32]
+    );
     assert_eq!(m.rewards[a("east")][s("x5y4_GGG")], 10.0);
     // Sampling a good rock makes it bad and is labelled `good` on `sample`.
-    assert_eq!(m.transitions[a("sample")].row(on_rock).cols, &[s("x2y3_BBG") as u32]);
+    assert_eq!(
+        m.transitions[a("sample")].row(on_rock).cols,
+        &[s("x2y3_BBG") as u32]
+    );
     let sample = a("sample") as u32;
     assert!(m.labels.state_action["good"].contains(&(on_rock as u32, sample)));
     assert!(m.labels.state_action["bad"].contains(&(s("x2y3_BBG") as u32, sample)));
@@ -113,8 +146,14 @@ fn rocksample_probabilities_and_labels() {
     assert_eq!(m.terminal, [exit as u32]);
     // Start (1,1), uniform over the 8 rock configurations.
     assert_eq!(m.initial.len(), 8);
-    assert!(m.initial.iter().all(|&(st, p)| m.states[st as usize].starts_with("x1y1_") && p == 0.125));
-    assert!(matches!(parse_spec("rocksample:6:2"), Err(LoadError::Spec { .. })));
+    assert!(m
+        .initial
+        .iter()
+        .all(|&(st, p)| m.states[st as usize].starts_with("x1y1_") && p == 0.125));
+    assert!(matches!(
+        parse_spec("rocksample:6:2"),
+        Err(LoadError::Spec { .. })
+    ));
 }
 
 #[test]
@@ -171,7 +210,10 @@ fn shipped_models_equal_the_generators() {
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
         let generated = model(spec);
         assert!(text == json::write(&generated), "{file} differs from `{spec}`: regenerate with `pomcheck convert {spec} -o models/{file}`");
-        assert!(load_model(path.to_str().unwrap()).unwrap() == generated, "{file}");
+        assert!(
+            load_model(path.to_str().unwrap()).unwrap() == generated,
+            "{file}"
+        );
     }
 }
 
@@ -181,7 +223,10 @@ fn layouts_describe_agents_cells_and_rocks() {
     assert_eq!((g.width, g.height, g.positions.len()), (10, 10, 101));
     assert_eq!(g.positions[12], vec![[3, 2]]);
     assert!(g.positions[100].is_empty());
-    assert!(g.cells.iter().any(|c| c.label == "A" && (c.x, c.y) == (9, 3)));
+    assert!(g
+        .cells
+        .iter()
+        .any(|c| c.label == "A" && (c.x, c.y) == (9, 3)));
     let r = layout("rocksample:5:3").unwrap();
     assert_eq!(r.rocks, vec![[2, 3], [4, 4], [4, 2]]);
     assert_eq!(r.positions.len(), 201);

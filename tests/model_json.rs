@@ -7,7 +7,14 @@ use pomcheck::model::{cassandra, validate};
 
 #[test]
 fn generated_domains_round_trip_through_json_and_pomdp() {
-    for spec in ["gridworld:3", "gridworld:10", "rocksample:4:2", "rocksample:5:3", "drone:5", "drone:5:unrestricted"] {
+    for spec in [
+        "gridworld:3",
+        "gridworld:10",
+        "rocksample:4:2",
+        "rocksample:5:3",
+        "drone:5",
+        "drone:5:unrestricted",
+    ] {
         let m = load_model(spec).unwrap();
         let back = json::parse(&json::write(&m)).unwrap_or_else(|e| panic!("{spec}: {e}"));
         assert!(back == m, "{spec}: JSON write → parse changed the model");
@@ -15,7 +22,10 @@ fn generated_domains_round_trip_through_json_and_pomdp() {
         no_labels.labels = Default::default();
         no_labels.terminal.clear();
         let back = cassandra::parse(&cassandra::write(&m)).unwrap();
-        assert!(back == no_labels, "{spec}: .pomdp write → parse changed the model");
+        assert!(
+            back == no_labels,
+            "{spec}: .pomdp write → parse changed the model"
+        );
     }
 }
 
@@ -23,7 +33,11 @@ fn generated_domains_round_trip_through_json_and_pomdp() {
 fn benchmarks_round_trip_through_json() {
     for name in ["Tiger.pomdp", "Hallway.pomdp", "TagAvoid.pomdp"] {
         let local = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/benchmarks");
-        let dir = if local.is_dir() { local } else { "/work/shared/benchmarks".into() };
+        let dir = if local.is_dir() {
+            local
+        } else {
+            "/work/shared/benchmarks".into()
+        };
         let m = cassandra::parse(&std::fs::read_to_string(dir.join(name)).unwrap()).unwrap();
         assert!(json::parse(&json::write(&m)).unwrap() == m, "{name}");
     }
@@ -60,7 +74,11 @@ fn a_small_hand_written_model_parses() {
 fn errors_carry_line_column_and_field_names() {
     let bad = SMALL.replace("\"discount\": 0.95", "\"discount\": \"high\"");
     match json::parse(&bad) {
-        Err(JsonError::Syntax { line, column, message }) => {
+        Err(JsonError::Syntax {
+            line,
+            column,
+            message,
+        }) => {
             assert_eq!(line, 2);
             assert!(column > 10, "{column}");
             assert!(message.contains("invalid type"), "{message}");
@@ -70,15 +88,27 @@ fn errors_carry_line_column_and_field_names() {
     let bad = SMALL.replace("\"discount\"", "\"discout\"");
     let e = json::parse(&bad).unwrap_err().to_string();
     assert!(e.contains("discout") && e.starts_with("line 2"), "{e}");
-    let bad = SMALL.replace("\"listen\": [[[0, 1]], [[1, 1]]]", "\"listen\": [[[0, 1]], [[5, 1]]]");
+    let bad = SMALL.replace(
+        "\"listen\": [[[0, 1]], [[1, 1]]]",
+        "\"listen\": [[[0, 1]], [[5, 1]]]",
+    );
     let e = json::parse(&bad).unwrap_err().to_string();
-    assert_eq!(e, "field `transitions.listen[1]`: index 5 is out of range (there are 2)");
+    assert_eq!(
+        e,
+        "field `transitions.listen[1]`: index 5 is out of range (there are 2)"
+    );
     let bad = SMALL.replace("\"listen\": [[[0, 1]], [[1, 1]]],", "");
     let e = json::parse(&bad).unwrap_err().to_string();
     assert_eq!(e, "field `transitions.listen`: missing");
     let bad = SMALL.replace("\"l\": [0]", "\"l\": [2]");
-    assert!(json::parse(&bad).unwrap_err().to_string().contains("labels.state.l"));
-    assert!(matches!(json::parse("{"), Err(JsonError::Syntax { line: 1, .. })));
+    assert!(json::parse(&bad)
+        .unwrap_err()
+        .to_string()
+        .contains("labels.state.l"));
+    assert!(matches!(
+        json::parse("{"),
+        Err(JsonError::Syntax { line: 1, .. })
+    ));
 }
 
 #[test]
@@ -97,7 +127,16 @@ fn label_sidecars_and_flags_resolve_names_and_indices() {
     let e = labels::apply(&mut m, &labels::parse_flag("goal=x9y9").unwrap()).unwrap_err();
     assert_eq!(e.to_string(), "label `goal`: unknown state `x9y9`");
     let spec = labels::parse_sidecar(r#"{"state_action": {"p": [["x1y1", "jump"]]}}"#).unwrap();
-    assert!(matches!(labels::apply(&mut m, &spec), Err(LabelError::Unknown { kind: "action", .. })));
-    assert!(matches!(labels::parse_flag("nameless"), Err(LabelError::Flag { .. })));
-    assert!(matches!(labels::parse_sidecar("{\n \"states\": {}}"), Err(LabelError::Syntax { line: 2, .. })));
+    assert!(matches!(
+        labels::apply(&mut m, &spec),
+        Err(LabelError::Unknown { kind: "action", .. })
+    ));
+    assert!(matches!(
+        labels::parse_flag("nameless"),
+        Err(LabelError::Flag { .. })
+    ));
+    assert!(matches!(
+        labels::parse_sidecar("{\n \"states\": {}}"),
+        Err(LabelError::Syntax { line: 2, .. })
+    ));
 }

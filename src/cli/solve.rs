@@ -114,7 +114,11 @@ pub fn run(args: Args) -> CliResult {
         );
         println!(
             "{} α-vectors, {} beliefs, {} backups, load {:.2} s, solve {:.2} s",
-            report.alpha_vectors, report.belief_points, report.backups, report.load_seconds, report.solve_seconds
+            report.alpha_vectors,
+            report.belief_points,
+            report.backups,
+            report.load_seconds,
+            report.solve_seconds
         );
     }
     Ok(())

@@ -498,7 +498,9 @@ impl<'a> Parser<'a> {
                 observations: 1,
                 ..ModelShape::default()
             };
-            self.limit.check(&shape).map_err(|e| err_at(&first, e.into()))?;
+            self.limit
+                .check(&shape)
+                .map_err(|e| err_at(&first, e.into()))?;
             Names {
                 names: (0..n).map(|i| i.to_string()).collect(),
                 index: HashMap::new(),
@@ -518,7 +520,10 @@ impl<'a> Parser<'a> {
                     break;
                 }
                 self.lex.next();
-                if index.insert(t.text.to_string(), names.len() as u32).is_some() {
+                if index
+                    .insert(t.text.to_string(), names.len() as u32)
+                    .is_some()
+                {
                     return Err(err_at(
                         &t,
                         ParseErrorKind::Preamble(format!(
@@ -775,8 +780,7 @@ impl<'a> Parser<'a> {
             let t = self.lex.peek();
             if t.is_word("uniform") {
                 self.lex.next();
-                let rows = expand(a, self.n(Sec::Action)).len() as u64
-                    * expand(s, ns).len() as u64;
+                let rows = expand(a, self.n(Sec::Action)).len() as u64 * expand(s, ns).len() as u64;
                 self.grow(&t, (n_cols as u64).saturating_mul(rows))?;
                 let p = 1.0 / n_cols as f64;
                 for ai in expand(a, self.n(Sec::Action)) {
@@ -932,7 +936,8 @@ impl<'a> Parser<'a> {
         };
         let transitions = to_matrix(tables.trans, ns);
         let observation_probs = to_matrix(tables.obs, no);
-        let mut rewards = expected_rewards(&self.rewards, &transitions, &observation_probs, na, ns, no);
+        let mut rewards =
+            expected_rewards(&self.rewards, &transitions, &observation_probs, na, ns, no);
         if self.cost {
             for r in rewards.iter_mut().flatten() {
                 *r = -*r;
@@ -1160,7 +1165,11 @@ pub fn write(m: &Pomdp) -> String {
     let actions = Decl::new(&m.actions);
     let observations = Decl::new(&m.observations);
     out.push_str("# written by pomcheck\n");
-    for (kind, d) in [("state", &states), ("action", &actions), ("observation", &observations)] {
+    for (kind, d) in [
+        ("state", &states),
+        ("action", &actions),
+        ("observation", &observations),
+    ] {
         if !d.by_name && d.names.iter().enumerate().any(|(i, n)| *n != i.to_string()) {
             let _ = writeln!(out, "# {kind} names (not Cassandra identifiers):");
             for (i, n) in d.names.iter().enumerate() {

@@ -167,7 +167,10 @@ pub fn parse_with(text: &str, limit: MemoryLimit) -> Result<Pomdp, JsonError> {
     for (name, states) in f.labels.state {
         let mut v = states;
         if let Some(&s) = v.iter().find(|&&s| s as usize >= ns) {
-            return Err(field(format!("labels.state.{name}"), format!("state {s} is out of range")));
+            return Err(field(
+                format!("labels.state.{name}"),
+                format!("state {s} is out of range"),
+            ));
         }
         v.sort_unstable();
         v.dedup();
@@ -277,7 +280,11 @@ pub fn write(m: &Pomdp) -> String {
         })
         .collect();
     out.push_str(&state.join(","));
-    out.push_str(if state.is_empty() { "},\n" } else { "\n    },\n" });
+    out.push_str(if state.is_empty() {
+        "},\n"
+    } else {
+        "\n    },\n"
+    });
     out.push_str("    \"state_action\": {");
     let sa: Vec<String> = m
         .labels
@@ -289,9 +296,19 @@ pub fn write(m: &Pomdp) -> String {
         })
         .collect();
     out.push_str(&sa.join(","));
-    out.push_str(if sa.is_empty() { "}\n  },\n" } else { "\n    }\n  },\n" });
+    out.push_str(if sa.is_empty() {
+        "}\n  },\n"
+    } else {
+        "\n    }\n  },\n"
+    });
     table(&mut out, "transitions", &m.actions, &m.transitions, false);
-    table(&mut out, "observation_probs", &m.actions, &m.observation_probs, false);
+    table(
+        &mut out,
+        "observation_probs",
+        &m.actions,
+        &m.observation_probs,
+        false,
+    );
     out.push_str("  \"rewards\": {");
     let rewards: Vec<String> = m
         .rewards

@@ -107,23 +107,61 @@ pub struct BuiltinSpec {
 /// The paper's built-in domains with their sizes (the paper's Table 1).
 pub fn builtin_specs() -> Vec<BuiltinSpec> {
     let rows: [(&str, &str, usize, usize, usize); 8] = [
-        ("gridworld:3", "3×3 grid world of Figure 1 (A (3,3), B (1,3), C (2,2))", 10, 4, 10),
-        ("gridworld:10", "10×10 grid world of Table 1 (A, B, C regions)", 101, 4, 101),
+        (
+            "gridworld:3",
+            "3×3 grid world of Figure 1 (A (3,3), B (1,3), C (2,2))",
+            10,
+            4,
+            10,
+        ),
+        (
+            "gridworld:10",
+            "10×10 grid world of Table 1 (A, B, C regions)",
+            101,
+            4,
+            101,
+        ),
         ("rocksample:4:2", "RockSample [4,4] with 2 rocks", 65, 7, 3),
         ("rocksample:5:3", "RockSample [5,5] with 3 rocks", 201, 8, 3),
-        ("rocksample:7:8", "RockSample [7,7] with 8 rocks", 12545, 13, 3),
-        ("drone:5", "drone surveillance 5×5, restricted agent", 626, 5, 10),
-        ("drone:5:unrestricted", "drone surveillance 5×5, unrestricted agent (U)", 626, 5, 10),
-        ("drone:7:unrestricted", "drone surveillance 7×7, unrestricted agent (U)", 2402, 5, 10),
+        (
+            "rocksample:7:8",
+            "RockSample [7,7] with 8 rocks",
+            12545,
+            13,
+            3,
+        ),
+        (
+            "drone:5",
+            "drone surveillance 5×5, restricted agent",
+            626,
+            5,
+            10,
+        ),
+        (
+            "drone:5:unrestricted",
+            "drone surveillance 5×5, unrestricted agent (U)",
+            626,
+            5,
+            10,
+        ),
+        (
+            "drone:7:unrestricted",
+            "drone surveillance 7×7, unrestricted agent (U)",
+            2402,
+            5,
+            10,
+        ),
     ];
     rows.iter()
-        .map(|&(spec, description, states, actions, observations)| BuiltinSpec {
-            spec: spec.into(),
-            description: description.into(),
-            states,
-            actions,
-            observations,
-        })
+        .map(
+            |&(spec, description, states, actions, observations)| BuiltinSpec {
+                spec: spec.into(),
+                description: description.into(),
+                states,
+                actions,
+                observations,
+            },
+        )
         .collect()
 }
 
@@ -182,9 +220,7 @@ pub fn parse_spec(spec: &str) -> Result<Spec, LoadError> {
             let (n, k) = (int(spec, parts[1])?, int(spec, parts[2])?);
             RockSampleConfig::standard(n, k)
                 .map(Spec::RockSample)
-                .ok_or_else(|| {
-                    spec_err(spec, "rock positions are known for 4:2, 5:3 and 7:8 only")
-                })
+                .ok_or_else(|| spec_err(spec, "rock positions are known for 4:2, 5:3 and 7:8 only"))
         }
         "drone" => {
             let n = int(spec, parts.get(1).copied().unwrap_or(""))?;
@@ -203,7 +239,10 @@ pub fn parse_spec(spec: &str) -> Result<Spec, LoadError> {
             }
             Ok(Spec::Drone(DroneConfig { size: n, agent }))
         }
-        _ => Err(spec_err(spec, "expected gridworld:…, rocksample:…, drone:… or a path")),
+        _ => Err(spec_err(
+            spec,
+            "expected gridworld:…, rocksample:…, drone:… or a path",
+        )),
     }
 }
 

@@ -318,8 +318,16 @@ fn check_matrix(
     n_cols: usize,
 ) -> Result<(), ModelError> {
     let action = &m.actions[a];
-    shape(&format!("{kind} table of `{action}` (rows)"), m.n_states(), mat.n_rows())?;
-    shape(&format!("{kind} table of `{action}` (columns)"), n_cols, mat.n_cols())?;
+    shape(
+        &format!("{kind} table of `{action}` (rows)"),
+        m.n_states(),
+        mat.n_rows(),
+    )?;
+    shape(
+        &format!("{kind} table of `{action}` (columns)"),
+        n_cols,
+        mat.n_cols(),
+    )?;
     for (s, row) in mat.rows().enumerate() {
         let mut sum = 0.0;
         for (c, p) in row.iter() {

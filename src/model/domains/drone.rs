@@ -149,7 +149,11 @@ pub fn drone(config: &DroneConfig) -> Result<Pomdp, DomainError> {
                         buf.push((nd.index(n) * cells + gi, 1.0));
                     } else {
                         let p = 1.0 / targets.len() as f64;
-                        buf.extend(targets.iter().map(|c| (nd.index(n) * cells + c.index(n), p)));
+                        buf.extend(
+                            targets
+                                .iter()
+                                .map(|c| (nd.index(n) * cells + c.index(n), p)),
+                        );
                     }
                 }
                 _ => buf.push((term, 1.0)),
@@ -168,9 +172,10 @@ pub fn drone(config: &DroneConfig) -> Result<Pomdp, DomainError> {
     obs.push_row(&mut [(DET, 1.0)]);
     let mut labels = Labels::default();
     let b_index = b_cell.index(n);
-    labels
-        .state
-        .insert("b".into(), (0..cells).map(|g| b_index * cells + g).collect());
+    labels.state.insert(
+        "b".into(),
+        (0..cells).map(|g| b_index * cells + g).collect(),
+    );
     labels
         .state
         .insert("det".into(), (0..cells).map(|c| c * cells + c).collect());

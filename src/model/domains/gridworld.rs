@@ -10,7 +10,6 @@
 //! over all observations. The initial belief is uniform over all states, `T`
 //! included. Labels are cells (`A`, `B`, `C` regions).
 
-
 use super::{check_memory, Cell, DomainError, GridLayout, LabelledCell};
 use crate::model::memory::ModelShape;
 use crate::model::{Labels, Pomdp, SparseMatrix};

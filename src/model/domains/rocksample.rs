@@ -143,9 +143,20 @@ pub fn rocksample(config: &RockSampleConfig) -> Result<Pomdp, DomainError> {
     for s in 0..exit {
         let cell = Cell::from_index(s / per_cell, n);
         let bits: String = (0..k)
-            .map(|r| if (s % per_cell) >> r & 1 == 1 { 'G' } else { 'B' })
+            .map(|r| {
+                if (s % per_cell) >> r & 1 == 1 {
+                    'G'
+                } else {
+                    'B'
+                }
+            })
             .collect();
-        states.push(format!("x{}y{}_{}", cell.x, cell.y, if k == 0 { "-" } else { &bits }));
+        states.push(format!(
+            "x{}y{}_{}",
+            cell.x,
+            cell.y,
+            if k == 0 { "-" } else { &bits }
+        ));
     }
     states.push("exit".into());
     let mut actions: Vec<String> = ["north", "east", "south", "west", "sample"]
@@ -156,9 +167,7 @@ pub fn rocksample(config: &RockSampleConfig) -> Result<Pomdp, DomainError> {
     let mut transitions = Vec::with_capacity(na);
     let mut observation_probs = Vec::with_capacity(na);
     let mut rewards = vec![vec![0.0; ns]; na];
-    let none_rows = || {
-        SparseMatrix::from_rows(3, (0..ns).map(|_| [(NONE, 1.0)]))
-    };
+    let none_rows = || SparseMatrix::from_rows(3, (0..ns).map(|_| [(NONE, 1.0)]));
     for (a, &mv) in moves.iter().enumerate() {
         let mut t = SparseMatrix::with_cols(ns);
         for s in 0..exit {
