@@ -9,7 +9,9 @@ use pomcheck::solver::{self, policy_xml, SolverConfig, SolverKind, StateBounds, 
 fn bench_path(name: &str) -> Option<String> {
     let local = format!("{}/../shared/benchmarks/{name}", env!("CARGO_MANIFEST_DIR"));
     let shared = format!("/work/shared/benchmarks/{name}");
-    [local, shared].into_iter().find(|p| std::path::Path::new(p).exists())
+    [local, shared]
+        .into_iter()
+        .find(|p| std::path::Path::new(p).exists())
 }
 
 fn solve(name: &str, precision: f64) -> Option<solver::Solution> {
@@ -20,28 +22,45 @@ fn solve(name: &str, precision: f64) -> Option<solver::Solution> {
         timeout: Some(30.0),
         ..SolverConfig::default()
     };
-    Some(solver::solve(SolverKind::Sarsop, Arc::new(pomdp), StateBounds::default(), config).expect("solves"))
+    Some(
+        solver::solve(
+            SolverKind::Sarsop,
+            Arc::new(pomdp),
+            StateBounds::default(),
+            config,
+        )
+        .expect("solves"),
+    )
 }
 
 #[test]
 fn tiger_file_contains_the_original_bounds() {
-    let Some(s) = solve("Tiger.pomdp", 1e-3) else { return };
+    let Some(s) = solve("Tiger.pomdp", 1e-3) else {
+        return;
+    };
     let p = &s.progress;
     assert_eq!(p.stop, Some(StopReason::Converged), "{p:?}");
     // The original: [19.3711, 19.3721] (4 decimals).
-    assert!(p.lower <= 19.37115 && p.upper >= 19.37105 && p.gap() <= 1e-3, "{p:?}");
+    assert!(
+        p.lower <= 19.37115 && p.upper >= 19.37105 && p.gap() <= 1e-3,
+        "{p:?}"
+    );
     let xml = policy_xml::write(&s.policy);
     assert!(xml.contains(&format!("numVectors=\"{}\"", s.policy.vectors.len())));
 }
 
 #[test]
 fn rocksample_4_4_converges_to_the_original_value() {
-    let Some(s) = solve("RockSample_4_4.pomdp", 1e-3) else { return };
+    let Some(s) = solve("RockSample_4_4.pomdp", 1e-3) else {
+        return;
+    };
     let p = &s.progress;
     assert_eq!(p.stop, Some(StopReason::Converged), "{p:?}");
     // The original converged at 17.9245 (both bounds, 4 decimals).
     assert!(p.lower <= 17.92455 && p.upper >= 17.92445, "{p:?}");
     // Its policy acts at b0 with the value it claims.
-    let b0 = load_model(&bench_path("RockSample_4_4.pomdp").unwrap()).unwrap().initial;
+    let b0 = load_model(&bench_path("RockSample_4_4.pomdp").unwrap())
+        .unwrap()
+        .initial;
     assert!((s.policy.value(&b0) - p.lower).abs() < 1e-6);
 }

@@ -191,7 +191,7 @@ pub struct SolverConfig {
     /// Beliefs whose entries agree within this are merged (default `1e-12`).
     pub belief_tolerance: f64,
     /// The largest grid [`lovejoy::Lovejoy`] builds before it refuses
-    /// (default 1,000,000 points).
+    /// (default 100,000 points; each costs |A| · |O| interpolations).
     pub max_grid_points: usize,
     /// Seed for the solvers' random choices (default 0; SARSOP makes none).
     pub seed: u64,
@@ -203,7 +203,7 @@ impl Default for SolverConfig {
             precision: 1e-3,
             timeout: None,
             belief_tolerance: 1e-12,
-            max_grid_points: 1_000_000,
+            max_grid_points: 100_000,
             seed: 0,
         }
     }

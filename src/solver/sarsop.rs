@@ -390,7 +390,10 @@ impl Sarsop {
             }
             self.refresh(n);
             let node = &self.nodes[n as usize];
-            if node.upper <= ut.max(node.lower + eps * scale) || self.path.len() > self.depth_cap {
+            if node.upper <= ut.max(node.lower + eps * scale)
+                || self.path.len() > self.depth_cap
+                || (self.path.len() % 16 == 0 && Instant::now() >= until)
+            {
                 break;
             }
             self.q_values(n);
