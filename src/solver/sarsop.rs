@@ -112,6 +112,7 @@ pub struct Sarsop {
     q_low: Vec<f64>,
     q_up: Vec<f64>,
     fresh: Vec<bool>,
+    order: Vec<usize>,
     path: Vec<u32>,
     on_path: Vec<bool>,
     active: Vec<bool>,
@@ -161,6 +162,7 @@ impl Sarsop {
             q_low: vec![0.0; n_a],
             q_up: vec![0.0; n_a],
             fresh: vec![false; n_a],
+            order: Vec::with_capacity(n_a),
             path: Vec::new(),
             on_path: vec![false],
             active: vec![true],
@@ -269,14 +271,11 @@ impl Sarsop {
         let gamma = self.gamma();
         let value = self.prep.mags.value;
         for (a, e) in edges.iter().enumerate() {
-            let (mut lo, mut hi) = (0.0, 0.0);
-            for c in &e.children {
-                self.refresh_lower(c.node);
-                let child = &self.nodes[c.node as usize];
-                lo += c.probability * child.lower;
-                hi += c.probability * (child.upper + value * c.slack);
-            }
-            self.q_low[a] = e.reward + gamma * lo;
+            let hi: f64 = e
+                .children
+                .iter()
+                .map(|c| c.probability * (self.nodes[c.node as usize].upper + value * c.slack))
+                .sum();
             self.q_up[a] = e.reward + gamma * hi;
             self.fresh[a] = false;
         }
@@ -293,6 +292,30 @@ impl Sarsop {
             }
             self.q_up[a] = e.reward + gamma * hi;
             self.fresh[a] = true;
+        }
+        // Lower values, in decreasing order of the upper ones: an action
+        // whose upper value is below the best lower value found cannot be
+        // the lower argmax, so its children are not refreshed (its entry is
+        // −∞, never a stale value that could name a pruned α).
+        self.order.clear();
+        self.order.extend(0..edges.len());
+        let q_up = &self.q_up;
+        self.order.sort_by(|&x, &y| q_up[y].total_cmp(&q_up[x]));
+        let mut best = f64::NEG_INFINITY;
+        for i in 0..self.order.len() {
+            let a = self.order[i];
+            if self.q_up[a] < best {
+                self.q_low[a] = f64::NEG_INFINITY;
+                continue;
+            }
+            let e = &edges[a];
+            let mut lo = 0.0;
+            for c in &e.children {
+                self.refresh_lower(c.node);
+                lo += c.probability * self.nodes[c.node as usize].lower;
+            }
+            self.q_low[a] = e.reward + gamma * lo;
+            best = best.max(self.q_low[a]);
         }
         self.nodes[n as usize].edges = Some(edges);
     }

@@ -171,6 +171,25 @@ pub fn action_values_at(q: &[Vec<f64>], b: &[(u32, f64)]) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// The sawtooth term of point `p` at the belief scattered in `dense`:
+/// `c·y + φ (v_i − c·b_i)`, or `None` when `φ = 0` or the point cannot help.
+fn term(store: &BeliefStore, dense: &[f64], cy: f64, p: &Point) -> Option<f64> {
+    let gain = p.value - p.corner_low;
+    if gain >= 0.0 {
+        return None;
+    }
+    let mut phi = f64::INFINITY;
+    for &(s, q) in store.get(p.belief) {
+        let x = dense[s as usize];
+        if x <= 0.0 {
+            return None;
+        }
+        phi = phi.min(x / q);
+    }
+    let phi = phi * (1.0 - 4.0 * UNIT);
+    Some(cy + phi * gain)
+}
+
 /// One sawtooth point.
 #[derive(Clone, Copy, Debug)]
 struct Point {
@@ -181,6 +200,8 @@ struct Point {
     /// A 64-bit Bloom signature of `b_i`'s support: a point whose support
     /// has a bit outside `y`'s cannot have `φ > 0` at `y`.
     bloom: u64,
+    /// `|supp(b_i)|`.
+    len: usize,
 }
 
 /// The Bloom signature of a support.
@@ -201,12 +222,15 @@ pub struct UpperBound {
     /// Indices of points in the order their values were set.
     log: Vec<u32>,
     mags: Magnitudes,
+    /// Scratch: the belief being evaluated, scattered (zero elsewhere).
+    dense: std::cell::RefCell<Vec<f64>>,
 }
 
 impl UpperBound {
     /// A bound from corner values `c(s) ≥ V*(e_s)` and action vectors `fib`
     /// with `max_a fib_a · b ≥ V*(b)` (may be empty).
     pub fn new(corners: Vec<f64>, fib: Vec<Vec<f64>>, mags: Magnitudes) -> UpperBound {
+        let n = corners.len();
         UpperBound {
             corners,
             fib,
@@ -214,6 +238,7 @@ impl UpperBound {
             point_of: Default::default(),
             log: Vec::new(),
             mags,
+            dense: std::cell::RefCell::new(vec![0.0; n]),
         }
     }
 
@@ -264,11 +289,15 @@ impl UpperBound {
         let margin = self.mags.upper_margin(l1_up(y));
         let y_bloom = bloom(y);
         let mut best = f64::INFINITY;
+        let mut dense = self.dense.borrow_mut();
+        for &(s, p) in y {
+            dense[s as usize] = p;
+        }
         let mut term = |p: &Point| {
-            if p.bloom & !y_bloom != 0 {
+            if p.bloom & !y_bloom != 0 || p.len > y.len() {
                 return;
             }
-            if let Some(x) = self.term(store, y, cy, p) {
+            if let Some(x) = term(store, &dense, cy, p) {
                 best = best.min(x);
             }
         };
@@ -281,31 +310,10 @@ impl UpperBound {
                 term(p);
             }
         }
+        for &(s, _) in y {
+            dense[s as usize] = 0.0;
+        }
         v.min(up(best + margin))
-    }
-
-    fn term(&self, store: &BeliefStore, y: &[(u32, f64)], cy: f64, p: &Point) -> Option<f64> {
-        let gain = p.value - p.corner_low;
-        if gain >= 0.0 {
-            return None;
-        }
-        let b = store.get(p.belief);
-        if b.len() > y.len() {
-            return None;
-        }
-        let mut phi = f64::INFINITY;
-        let mut j = 0;
-        for &(s, q) in b {
-            while j < y.len() && y[j].0 < s {
-                j += 1;
-            }
-            if j == y.len() || y[j].0 != s {
-                return None;
-            }
-            phi = phi.min(y[j].1 / q);
-        }
-        let phi = phi * (1.0 - 4.0 * UNIT);
-        Some(cy + phi * gain)
     }
 
     /// The stored point value of `belief`, if it has one.
@@ -342,6 +350,7 @@ impl UpperBound {
                     value,
                     corner_low,
                     bloom: bloom(b),
+                    len: b.len(),
                 });
                 self.point_of.insert(belief, i);
                 self.log.push(i);
