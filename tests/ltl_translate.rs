@@ -1,6 +1,8 @@
 //! The translator against the direct semantics of LTL on lasso words:
 //! random formulas, the specification patterns and the paper's formulas.
 
+mod common;
+
 use pomcheck::automaton::{translate, Dra};
 use pomcheck::ltl::{self, lasso, nnf::Store, random, Formula};
 use rand::rngs::StdRng;
@@ -32,7 +34,7 @@ fn check(f: &Formula, dra: &Dra, rng: &mut StdRng, n_words: usize) -> Result<(),
 }
 
 fn dac_patterns() -> Vec<String> {
-    let text = include_str!("../../../shared/reference/dac-patterns.ltl");
+    let text = common::read_shared("reference/dac-patterns.ltl");
     text.lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
