@@ -75,8 +75,7 @@ fn odd_specs_give_errors_not_panics() {
         let _ = layout(spec);
     }
     assert!(load_model("no-such-file.pomdp").is_err());
-    assert!(load_model("model.prism")
-        .unwrap_err()
-        .to_string()
-        .contains("not supported yet"));
+    let missing = load_model("no-such-file.prism").unwrap_err().to_string();
+    assert!(missing.contains("no-such-file.prism"), "{missing}");
+    assert!(load_model("model.unknown-format").is_err());
 }
