@@ -1,34 +1,55 @@
 // The page's only door to the core: one module Web Worker, requests as promises.
 //
 // `request(kind, fields, onProgress)` posts {id, kind, ...fields} and resolves with the result (or
-// rejects with {stage, message}). If the worker dies (a Rust panic, out of memory), every pending
-// request is rejected with a readable message and a fresh worker is started for the next one.
+// rejects with {stage, message, column?, caret?}). If the worker dies (a Rust panic, out of memory,
+// a load failure), every pending request is rejected with a readable message and a fresh worker is
+// started for the next one. `stop()` asks the running check to stop; if the worker does not answer
+// within STOP_GRACE_MS it is terminated, and the check resolves with its last progress.
 
+const STOP_GRACE_MS = 150;
 let worker = null;
 let nextId = 1;
 const pending = new Map();
 let readyPromise = null;
+let generation = 0;
 
 function spawn() {
+  generation += 1;
+  const me = generation;
   worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
   let markReady;
-  readyPromise = new Promise((ok) => { markReady = ok; });
+  let markFailed;
+  readyPromise = new Promise((ok, fail) => { markReady = ok; markFailed = fail; });
+  readyPromise.catch(() => {});
   worker.onmessage = (event) => {
+    if (me !== generation) return;
     const msg = event.data;
     if (msg.kind === 'ready') { markReady(msg.version); return; }
-    const entry = pending.get(msg.id);
-    if (msg.kind === 'error' && msg.id === undefined) { failAll(msg); return; }
-    if (!entry) return;
-    if (msg.kind === 'progress') entry.onProgress?.(msg);
-    else {
-      pending.delete(msg.id);
-      if (msg.kind === 'result') entry.resolve(msg.value);
-      else entry.reject({ stage: msg.stage, message: msg.message });
+    if (msg.kind === 'error' && msg.id === undefined) {
+      markFailed(msg);
+      failAll(msg);
+      return;
     }
+    const entry = pending.get(msg.id);
+    if (!entry) return;
+    if (msg.kind === 'progress') {
+      if (msg.value?.phase === 'started') entry.started = msg.value;
+      else entry.last = msg.value;
+      entry.onProgress?.(msg.value);
+      return;
+    }
+    pending.delete(msg.id);
+    if (msg.kind === 'result') entry.resolve(msg.value);
+    else {
+      const { kind: _kind, id: _id, ...error } = msg;
+      entry.reject(error);
+    }
+    if (msg.fatal) restart();
   };
   worker.onerror = (event) => {
     event.preventDefault?.();
-    failAll({ stage: 'worker', message: `the solver worker crashed: ${event.message || 'unknown error'}; a fresh worker was started` });
+    if (me !== generation) return;
+    failAll({ stage: 'worker', fatal: true, message: `the solver worker crashed: ${event.message || 'unknown error'}; a fresh worker was started` });
   };
 }
 
@@ -50,12 +71,40 @@ export function ready() {
   return readyPromise;
 }
 
-/** Sends one request to the worker. */
+/** Sends one request to the worker; `onProgress` receives each progress value of a check. */
 export function request(kind, fields = {}, onProgress = null) {
   if (!worker) spawn();
   const id = nextId++;
   return new Promise((resolve, reject) => {
-    pending.set(id, { resolve, reject, onProgress });
+    pending.set(id, { kind, resolve, reject, onProgress, last: null });
     worker.postMessage({ id, kind, ...fields });
   });
+}
+
+/**
+ * Stops the running check. Resolves once it has answered: with its own final message if the worker
+ * answers within STOP_GRACE_MS, otherwise after terminating the worker, the check resolving with
+ * its last progress marked `stopped` and `restarted` (the solver is then gone).
+ */
+export function stop() {
+  const checks = [...pending.entries()].filter(([, e]) => e.kind === 'check');
+  if (checks.length === 0) return Promise.resolve();
+  worker.postMessage({ kind: 'stop' });
+  const settled = checks.map(([, entry]) => new Promise((ok) => {
+    const { resolve, reject } = entry;
+    entry.resolve = (v) => { resolve(v); ok(); };
+    entry.reject = (e) => { reject(e); ok(); };
+  }));
+  const timer = setTimeout(() => {
+    for (const [id, entry] of checks) {
+      if (!pending.has(id)) continue;
+      pending.delete(id);
+      const started = entry.started ?? {};
+      entry.resolve({ ...started, progress: entry.last, stopped: true, restarted: true });
+    }
+    for (const entry of pending.values()) entry.reject({ stage: 'worker', message: 'cancelled by stop' });
+    pending.clear();
+    restart();
+  }, STOP_GRACE_MS);
+  return Promise.all(settled).finally(() => clearTimeout(timer));
 }

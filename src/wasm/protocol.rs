@@ -1,0 +1,272 @@
+//! The worker protocol: every request the page can send and every answer it gets, as serde types.
+//!
+//! The page posts `{id, kind, ...fields}` to the worker; the worker hands the object to
+//! [`super::Session::handle`], which deserialises it into a [`Request`] (tagged by `kind`, named
+//! fields, snake case), runs it and serialises the answer. A malformed request (unknown kind,
+//! missing or mistyped field) is an [`ErrorReply`] with stage `protocol`, never a panic. Extra
+//! fields (the page's `id`) are ignored.
+//!
+//! Typing the protocol here rather than in JavaScript keeps one definition of every message; the
+//! alternative, hand-written JS objects checked field by field in the worker, drifts from the core.
+
+use serde::{Deserialize, Serialize};
+
+/// One request from the page.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Request {
+    /// The crate version.
+    Version,
+    /// The built-in models (the paper's domains, the classic benchmarks) with their sizes.
+    Catalog,
+    /// Loads a model into the session, replacing any previous one (and its check).
+    LoadModel {
+        /// Where the model comes from.
+        source: ModelSource,
+    },
+    /// Parses a formula: its normal form and atomic propositions, or an error with a column.
+    ParseFormula {
+        /// The formula, Spot syntax.
+        text: String,
+    },
+    /// The automaton of a formula (view and DOT), without a model.
+    Automaton {
+        /// The formula, Spot syntax.
+        formula: String,
+    },
+    /// Prepares a check on the loaded model: automaton, product, solver. The worker then calls
+    /// [`Request::Step`] until the answer says `done`.
+    Check {
+        /// The formula, Spot syntax.
+        formula: String,
+        /// The solver.
+        #[serde(default = "default_solver")]
+        solver: String,
+        /// The target gap UB − LB.
+        #[serde(default = "default_precision")]
+        precision: f64,
+        /// Wall-clock limit of the solve, in milliseconds.
+        #[serde(default = "default_timeout_ms")]
+        timeout_ms: u64,
+    },
+    /// Runs the prepared solver for about `budget_ms` milliseconds.
+    Step {
+        /// The time budget of this slice.
+        budget_ms: f64,
+    },
+    /// The policy's action at a belief over product states.
+    PolicyAction {
+        /// Sparse belief: `(product state, probability)` pairs.
+        belief: Vec<(usize, f64)>,
+    },
+    /// Simulates one episode of the policy.
+    Simulate {
+        /// The random seed.
+        seed: u64,
+        /// The episode length limit.
+        #[serde(default = "default_max_steps")]
+        max_steps: usize,
+    },
+    /// Simulates a batch of episodes: the estimate and its 95% interval as they grow.
+    MonteCarlo {
+        /// How many episodes.
+        episodes: usize,
+        /// The random seed.
+        seed: u64,
+        /// The episode length limit.
+        #[serde(default = "default_max_steps")]
+        max_steps: usize,
+    },
+    /// A file for download: `hoa`, `dot`, `product`, `policy_json`, `policy_xml`, `result_json`.
+    Export {
+        /// Which file.
+        what: String,
+    },
+    /// Test hook: panics deliberately, so the tests can check that a crash reaches the page and a
+    /// fresh worker takes over. Not reachable from the page's controls.
+    DebugPanic,
+}
+
+fn default_solver() -> String {
+    "sarsop".to_string()
+}
+fn default_precision() -> f64 {
+    1e-3
+}
+fn default_timeout_ms() -> u64 {
+    60_000
+}
+fn default_max_steps() -> usize {
+    200
+}
+
+/// Where a model comes from.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ModelSource {
+    /// A built-in spec such as `rocksample:5:3`.
+    Builtin {
+        /// The spec.
+        spec: String,
+    },
+    /// Cassandra `.pomdp` text, with an optional JSON label sidecar.
+    Cassandra {
+        /// The model text.
+        text: String,
+        /// The label sidecar (JSON text), if any.
+        #[serde(default)]
+        labels: Option<String>,
+    },
+    /// Pomcheck's JSON model format (labels included).
+    Json {
+        /// The model text.
+        text: String,
+    },
+}
+
+/// A failed request, as the page shows it.
+#[derive(Clone, Debug, Serialize)]
+pub struct ErrorReply {
+    /// The pipeline stage: `protocol`, `model`, `formula`, `automaton`, `product`, `solver`, …
+    pub stage: String,
+    /// The message (lower case, no final period).
+    pub message: String,
+    /// For a formula error: the 1-based column.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub column: Option<usize>,
+    /// For a formula error: the source with a caret under the column.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub caret: Option<String>,
+}
+
+impl ErrorReply {
+    /// An error of `stage` with `message`.
+    pub fn new(stage: &str, message: impl ToString) -> ErrorReply {
+        ErrorReply { stage: stage.to_string(), message: message.to_string(), column: None, caret: None }
+    }
+}
+
+/// One entry of the model catalog.
+#[derive(Clone, Debug, Serialize)]
+pub struct CatalogEntry {
+    /// The spec to load it with.
+    pub spec: String,
+    /// The group the picker shows it under.
+    pub group: String,
+    /// One line.
+    pub description: String,
+    /// |S|.
+    pub states: usize,
+    /// |A|.
+    pub actions: usize,
+    /// |Ω|.
+    pub observations: usize,
+    /// Example formulas.
+    pub formulas: Vec<NamedFormula>,
+}
+
+/// An example formula.
+#[derive(Clone, Debug, Serialize)]
+pub struct NamedFormula {
+    /// Its short name (`φ1`).
+    pub name: String,
+    /// Its text.
+    pub text: String,
+}
+
+/// A loaded model, as the page shows it.
+#[derive(Clone, Debug, Serialize)]
+pub struct ModelInfo {
+    /// A display name.
+    pub name: String,
+    /// |S|.
+    pub states: usize,
+    /// |A|.
+    pub actions: usize,
+    /// |Ω|.
+    pub observations: usize,
+    /// The atomic propositions the model labels.
+    pub aps: Vec<String>,
+    /// Names of states, actions and observations.
+    pub names: Names,
+    /// The grid drawing of a grid domain.
+    pub layout: Option<GridView>,
+}
+
+/// Names of a model's states, actions and observations.
+#[derive(Clone, Debug, Serialize)]
+pub struct Names {
+    /// State names.
+    pub states: Vec<String>,
+    /// Action names.
+    pub actions: Vec<String>,
+    /// Observation names.
+    pub observations: Vec<String>,
+}
+
+/// What the rollout view needs to draw a grid domain. Coordinates are 1-based `(x, y)`, y up.
+#[derive(Clone, Debug, Serialize)]
+pub struct GridView {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// The agents drawn (`robot`; `drone`, `agent`).
+    pub agents: Vec<String>,
+    /// Per model state, each agent's cell; `None` for a state off the grid (the terminal state).
+    pub positions: Vec<Option<Vec<(usize, usize)>>>,
+    /// Labelled cells.
+    pub cells: Vec<LabelledCell>,
+}
+
+/// A labelled cell of a grid.
+#[derive(Clone, Debug, Serialize)]
+pub struct LabelledCell {
+    /// Column.
+    pub x: usize,
+    /// Row.
+    pub y: usize,
+    /// Its label.
+    pub label: String,
+}
+
+/// A parsed formula.
+#[derive(Clone, Debug, Serialize)]
+pub struct ParsedFormula {
+    /// The formula as the core prints it.
+    pub formula: String,
+    /// Its atomic propositions.
+    pub atoms: Vec<String>,
+}
+
+/// A check's progress after one slice.
+#[derive(Clone, Debug, Serialize)]
+pub struct StepReply {
+    /// The certified lower bound.
+    pub lower: f64,
+    /// The certified upper bound.
+    pub upper: f64,
+    /// |Γ|.
+    pub alpha_vectors: usize,
+    /// Belief points in the search tree.
+    pub belief_points: usize,
+    /// Solve seconds so far.
+    pub elapsed: f64,
+    /// Backups so far.
+    pub backups: u64,
+    /// Whether the solve is over.
+    pub done: bool,
+    /// Why it ended: `converged`, `timeout`, … (empty while running).
+    pub reason: String,
+}
+
+/// A file for download.
+#[derive(Clone, Debug, Serialize)]
+pub struct ExportReply {
+    /// Suggested file name.
+    pub filename: String,
+    /// MIME type.
+    pub mime: String,
+    /// The contents.
+    pub text: String,
+}
