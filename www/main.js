@@ -374,7 +374,7 @@ async function start() {
     setRunning(false);
     if (hash.formula !== undefined && hash.model) check();
   } catch (e) {
-    ui.status.textContent = 'error';
+    if (!ui.status.textContent.startsWith('pomcheck')) ui.status.textContent = 'error';
     showError(e);
   }
 }
