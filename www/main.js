@@ -279,7 +279,7 @@ async function check() {
 
 async function drawAutomaton(automaton) {
   state.automaton = automaton;
-  ui.pairs.textContent = `${automaton.view.states} states, initial q${automaton.view.initial}; ${describePairs(automaton.view.pairs)}`;
+  ui.pairs.textContent = `${automaton.view.states.length} states, initial q${automaton.view.initial}; ${describePairs(automaton.view.pairs)}`;
   try {
     state.automatonSvg = await renderAutomaton(ui.automaton, automaton.dot);
   } catch (e) {

@@ -217,6 +217,8 @@ pub struct GridView {
     pub positions: Vec<Option<Vec<(usize, usize)>>>,
     /// Labelled cells.
     pub cells: Vec<LabelledCell>,
+    /// RockSample: per state, whether each rock is good (in the order of the `rock k` cells).
+    pub rock_bits: Vec<Vec<bool>>,
 }
 
 /// A labelled cell of a grid.

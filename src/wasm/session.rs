@@ -1,13 +1,31 @@
 //! The session behind the worker: the pipeline's values between requests.
+//!
+//! One `Session` per worker. `load_model` replaces the model (and drops any check); `check`
+//! builds automaton, product and solver and keeps them, so `step`, `simulate`, `monte_carlo` and
+//! `export` work on the last check.
 
-use super::protocol::{ErrorReply, Request};
+use super::protocol::{
+    CatalogEntry, ErrorReply, GridView, LabelledCell, ModelInfo, ModelSource, Names, NamedFormula,
+    ParsedFormula, Request,
+};
+use crate::automaton::{self, view::AutomatonView, Dra};
+use crate::ltl::{self, Formula};
+use crate::model::{self, domains::GridLayout, Pomdp};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
 /// One page's state in the core: the loaded model and the running or finished check.
 #[wasm_bindgen]
 #[derive(Default)]
-pub struct Session {}
+pub struct Session {
+    model: Option<LoadedModel>,
+}
+
+/// A loaded model and what the page needs to draw it.
+struct LoadedModel {
+    pomdp: Pomdp,
+    layout: Option<GridLayout>,
+}
 
 #[wasm_bindgen]
 impl Session {
@@ -28,17 +46,161 @@ impl Session {
 impl Session {
     fn answer(&mut self, request: Request) -> Result<JsValue, ErrorReply> {
         match request {
-            Request::Version => Ok(to_js(&crate::VERSION)),
+            Request::Version => Ok(to_js(crate::VERSION)),
+            Request::Catalog => Ok(to_js(&catalog())),
+            Request::LoadModel { source } => {
+                let loaded = load(&source)?;
+                let info = model_info(&loaded, &source);
+                self.model = Some(loaded);
+                Ok(to_js(&info))
+            }
+            Request::ParseFormula { text } => {
+                let f = parse_formula(&text)?;
+                Ok(to_js(&ParsedFormula { formula: f.to_string(), atoms: f.atoms() }))
+            }
+            Request::Automaton { formula } => {
+                let dra = translate(&parse_formula(&formula)?)?;
+                Ok(to_js(&automaton_reply(&dra)))
+            }
             Request::DebugPanic => {
                 super::debug_panic();
-                unreachable!()
+                Ok(JsValue::NULL)
             }
             other => Err(ErrorReply::new("protocol", format!("not available yet: {other:?}"))),
         }
     }
 }
 
-fn to_js<T: Serialize + ?Sized>(value: &T) -> JsValue {
+/// The paper's formulas for each built-in domain (`domains.md`).
+fn example_formulas(spec: &str) -> Vec<NamedFormula> {
+    let named = |pairs: &[(&str, &str)]| {
+        pairs
+            .iter()
+            .map(|(n, t)| NamedFormula { name: n.to_string(), text: t.to_string() })
+            .collect()
+    };
+    if spec.starts_with("gridworld") {
+        named(&[("φ1", "!C U A & !C U B"), ("φ2", "G !C")])
+    } else if spec.starts_with("rocksample") {
+        named(&[("φ3", "F good & F exit & G !bad"), ("φ2", "F good & F exit"), ("φ1", "G !bad")])
+    } else if spec.starts_with("drone") {
+        named(&[("φ", "!det U b")])
+    } else {
+        Vec::new()
+    }
+}
+
+fn catalog() -> Vec<CatalogEntry> {
+    model::load::builtin_specs()
+        .into_iter()
+        .map(|b| CatalogEntry {
+            formulas: example_formulas(&b.spec),
+            group: "The paper's domains".to_string(),
+            spec: b.spec,
+            description: b.description,
+            states: b.states,
+            actions: b.actions,
+            observations: b.observations,
+        })
+        .collect()
+}
+
+fn load(source: &ModelSource) -> Result<LoadedModel, ErrorReply> {
+    let err = |e: &dyn std::fmt::Display| ErrorReply::new("model", e);
+    let (pomdp, layout) = match source {
+        ModelSource::Builtin { spec } => {
+            if !model::load::is_spec(spec) {
+                return Err(ErrorReply::new("model", format!("unknown model spec `{spec}`")));
+            }
+            (model::load::generate(spec).map_err(|e| err(&e))?, model::domains::layout(spec))
+        }
+        ModelSource::Cassandra { text, labels } => {
+            let mut m = model::cassandra::parse(text).map_err(|e| err(&e))?;
+            model::load::renormalise(&mut m, model::load::LoadConfig::default().renormalise_tolerance);
+            if let Some(labels) = labels.as_deref().filter(|l| !l.trim().is_empty()) {
+                let spec = model::labels::parse_sidecar(labels).map_err(|e| err(&e))?;
+                model::labels::apply(&mut m, &spec).map_err(|e| err(&e))?;
+            }
+            (m, None)
+        }
+        ModelSource::Json { text } => (model::json::parse(text).map_err(|e| err(&e))?, None),
+    };
+    model::validate(&pomdp).map_err(|e| err(&e))?;
+    Ok(LoadedModel { pomdp, layout })
+}
+
+fn model_info(loaded: &LoadedModel, source: &ModelSource) -> ModelInfo {
+    let m = &loaded.pomdp;
+    ModelInfo {
+        name: match source {
+            ModelSource::Builtin { spec } => spec.clone(),
+            ModelSource::Cassandra { .. } => "your .pomdp model".to_string(),
+            ModelSource::Json { .. } => "your JSON model".to_string(),
+        },
+        states: m.states.len(),
+        actions: m.actions.len(),
+        observations: m.observations.len(),
+        aps: m.labels.names().into_iter().map(str::to_string).collect(),
+        names: Names {
+            states: m.states.clone(),
+            actions: m.actions.clone(),
+            observations: m.observations.clone(),
+        },
+        layout: loaded.layout.as_ref().map(grid_view),
+    }
+}
+
+/// The layout in the protocol's shape; RockSample's rocks become labelled cells.
+fn grid_view(l: &GridLayout) -> GridView {
+    let mut cells: Vec<LabelledCell> = l
+        .cells
+        .iter()
+        .map(|c| LabelledCell { x: c.x as usize, y: c.y as usize, label: c.label.clone() })
+        .collect();
+    for (k, r) in l.rocks.iter().enumerate() {
+        cells.push(LabelledCell { x: r[0] as usize, y: r[1] as usize, label: format!("rock {}", k + 1) });
+    }
+    GridView {
+        width: l.width as usize,
+        height: l.height as usize,
+        agents: l.agents.clone(),
+        positions: l
+            .positions
+            .iter()
+            .map(|p| {
+                (!p.is_empty()).then(|| p.iter().map(|c| (c[0] as usize, c[1] as usize)).collect())
+            })
+            .collect(),
+        cells,
+        rock_bits: l.rock_bits.clone(),
+    }
+}
+
+fn parse_formula(text: &str) -> Result<Formula, ErrorReply> {
+    ltl::parse(text).map_err(|e| ErrorReply {
+        stage: "formula".to_string(),
+        message: format!("column {}: {}", e.column(), e.message()),
+        column: Some(e.column()),
+        caret: Some(e.render(text)),
+    })
+}
+
+fn translate(f: &Formula) -> Result<Dra, ErrorReply> {
+    automaton::translate(f).map_err(|e| ErrorReply::new("automaton", e))
+}
+
+/// The automaton as the page draws it.
+#[derive(Serialize)]
+struct AutomatonReply {
+    view: AutomatonView,
+    dot: String,
+}
+
+fn automaton_reply(dra: &Dra) -> AutomatonReply {
+    AutomatonReply { view: AutomatonView::of(dra), dot: automaton::dot::to_dot(dra) }
+}
+
+pub(super) fn to_js<T: Serialize + ?Sized>(value: &T) -> JsValue {
     value
         .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
         .unwrap_or(JsValue::NULL)

@@ -63,6 +63,22 @@ function drawGrid(ctx, canvas, step, layout) {
     ctx.strokeRect(px + 2, py + 2, size - 4, size - 4);
     ctx.fillText(label, px + size / 2, py + size * 0.22);
   }
+  // RockSample: each rock's probability of being good under the belief, and its true state.
+  if (layout.rock_bits?.length) {
+    const rocks = (layout.cells ?? []).filter((c) => /^rock \d+$/.test(c.label));
+    const good = new Float64Array(rocks.length);
+    for (const [s, p] of step.belief) (layout.rock_bits[s] ?? []).forEach((g, k) => { if (g) good[k] += p; });
+    const truth = layout.rock_bits[step.model_state] ?? [];
+    rocks.forEach((c, k) => {
+      const [px, py] = cell(c.x, c.y);
+      ctx.fillStyle = 'rgba(26,127,55,0.25)';
+      ctx.fillRect(px + 4, py + size - 4 - (size - 8) * good[k], size - 8, (size - 8) * good[k]);
+      ctx.fillStyle = '#1f2328';
+      ctx.font = `${Math.max(9, Math.floor(size * 0.2))}px ui-monospace, monospace`;
+      ctx.fillText(`P(good) ${(100 * good[k]).toFixed(0)}%`, px + size / 2, py + size * 0.42);
+      if (truth.length) ctx.fillText(truth[k] ? 'good' : 'bad', px + size / 2, py + size * 0.85);
+    });
+  }
   const truePos = layout.positions[step.model_state];
   if (truePos) {
     truePos.forEach(([x, y], k) => {
