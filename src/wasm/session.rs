@@ -8,6 +8,8 @@ use super::protocol::{
     CatalogEntry, ErrorReply, GridView, LabelledCell, ModelInfo, ModelSource, Names, NamedFormula,
     ParsedFormula, Request,
 };
+use super::check::{Check, ProductReply};
+use super::rollout;
 use crate::automaton::{self, view::AutomatonView, Dra};
 use crate::ltl::{self, Formula};
 use crate::model::{self, domains::GridLayout, Pomdp};
@@ -19,10 +21,12 @@ use wasm_bindgen::prelude::*;
 #[derive(Default)]
 pub struct Session {
     model: Option<LoadedModel>,
+    check: Option<Check>,
 }
 
 /// A loaded model and what the page needs to draw it.
 struct LoadedModel {
+    name: String,
     pomdp: Pomdp,
     layout: Option<GridLayout>,
 }
@@ -43,14 +47,39 @@ impl Session {
     }
 }
 
+/// What `check` answers before the solver runs.
+#[derive(Serialize)]
+struct Started {
+    automaton: AutomatonReply,
+    product: ProductReply,
+}
+
+fn no_model() -> ErrorReply {
+    ErrorReply::new("model", "no model is loaded")
+}
+
+fn no_check() -> ErrorReply {
+    ErrorReply::new("check", "no check has run yet")
+}
+
 impl Session {
+    fn check_ref(&self) -> Result<&Check, ErrorReply> {
+        self.check.as_ref().ok_or_else(no_check)
+    }
+
+    fn check_mut(&mut self) -> Result<&mut Check, ErrorReply> {
+        self.check.as_mut().ok_or_else(no_check)
+    }
+
     fn answer(&mut self, request: Request) -> Result<JsValue, ErrorReply> {
         match request {
             Request::Version => Ok(to_js(crate::VERSION)),
             Request::Catalog => Ok(to_js(&catalog())),
             Request::LoadModel { source } => {
+                self.check = None;
+                self.model = None;
                 let loaded = load(&source)?;
-                let info = model_info(&loaded, &source);
+                let info = model_info(&loaded);
                 self.model = Some(loaded);
                 Ok(to_js(&info))
             }
@@ -66,7 +95,45 @@ impl Session {
                 super::debug_panic();
                 Ok(JsValue::NULL)
             }
-            other => Err(ErrorReply::new("protocol", format!("not available yet: {other:?}"))),
+            Request::Check { formula, solver, precision, timeout_ms } => {
+                self.check = None;
+                let model = self.model.as_ref().ok_or_else(no_model)?;
+                let f = parse_formula(&formula)?;
+                let dra = translate(&f)?;
+                let automaton = automaton_reply(&dra);
+                let check = Check::new(&model.pomdp, &formula, dra, &solver, precision, timeout_ms)?;
+                let product = check.product_reply();
+                self.check = Some(check);
+                Ok(to_js(&Started { automaton, product }))
+            }
+            Request::Step { budget_ms } => Ok(to_js(&self.check_mut()?.step(budget_ms))),
+            Request::PolicyAction { belief } => {
+                let check = self.check_ref()?;
+                let n = check.pomdp.n_states();
+                let mut b: Vec<(u32, f64)> = Vec::with_capacity(belief.len());
+                for (s, p) in belief {
+                    if s >= n || !(p.is_finite() && p >= 0.0) {
+                        return Err(ErrorReply::new("policy", format!("belief entry ({s}, {p}) is not a probability of one of the {n} product states")));
+                    }
+                    b.push((s as u32, p));
+                }
+                b.sort_by_key(|e| e.0);
+                let a = check.policy().action(&b);
+                Ok(to_js(&(a, check.pomdp.actions.get(a as usize))))
+            }
+            Request::Simulate { seed, max_steps } => {
+                Ok(to_js(&rollout::simulate(self.check_ref()?, seed, max_steps.min(10_000))))
+            }
+            Request::MonteCarlo { episodes, seed, max_steps } => Ok(to_js(&rollout::monte_carlo(
+                self.check_ref()?,
+                episodes.min(1_000_000),
+                seed,
+                max_steps.min(10_000),
+            ))),
+            Request::Export { what } => {
+                let name = self.model.as_ref().map_or("", |m| m.name.as_str());
+                Ok(to_js(&self.check_ref()?.export(&what, name)?))
+            }
         }
     }
 }
@@ -126,17 +193,18 @@ fn load(source: &ModelSource) -> Result<LoadedModel, ErrorReply> {
         ModelSource::Json { text } => (model::json::parse(text).map_err(|e| err(&e))?, None),
     };
     model::validate(&pomdp).map_err(|e| err(&e))?;
-    Ok(LoadedModel { pomdp, layout })
+    let name = match source {
+        ModelSource::Builtin { spec } => spec.clone(),
+        ModelSource::Cassandra { .. } => "your .pomdp model".to_string(),
+        ModelSource::Json { .. } => "your JSON model".to_string(),
+    };
+    Ok(LoadedModel { name, pomdp, layout })
 }
 
-fn model_info(loaded: &LoadedModel, source: &ModelSource) -> ModelInfo {
+fn model_info(loaded: &LoadedModel) -> ModelInfo {
     let m = &loaded.pomdp;
     ModelInfo {
-        name: match source {
-            ModelSource::Builtin { spec } => spec.clone(),
-            ModelSource::Cassandra { .. } => "your .pomdp model".to_string(),
-            ModelSource::Json { .. } => "your JSON model".to_string(),
-        },
+        name: loaded.name.clone(),
         states: m.states.len(),
         actions: m.actions.len(),
         observations: m.observations.len(),
