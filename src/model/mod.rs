@@ -16,11 +16,13 @@
 
 pub mod cassandra;
 pub mod domains;
+pub mod drn;
 pub mod json;
 pub mod labels;
 pub mod load;
 pub mod memory;
 pub mod pomdp;
+pub mod prism;
 pub mod sparse;
 pub mod validate;
 
