@@ -8,7 +8,8 @@ const SITE = [
   './', './index.html', './www/style.css', './www/main.js', './www/api.js', './www/worker.js',
   './www/draw-worker.js', './www/hash.js', './www/format.js', './www/views/automaton.js',
   './www/views/plots.js', './www/views/rollout.js', './www/pkg/pomcheck.js', './www/pkg/pomcheck_bg.wasm',
-  './www/vendor/viz.js', './www/vendor/uPlot.esm.js', './www/vendor/uPlot.min.css',
+  './www/models/index.json', './www/models/tiger.pomdp', './www/models/tiger.labels.json',
+  './www/models/hallway.pomdp', './www/models/hallway.labels.json', './www/vendor/viz.js', './www/vendor/uPlot.esm.js', './www/vendor/uPlot.min.css',
 ];
 
 self.addEventListener('install', (event) => {

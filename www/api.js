@@ -12,6 +12,10 @@ let nextId = 1;
 const pending = new Map();
 let readyPromise = null;
 let generation = 0;
+const restartListeners = [];
+
+/** Calls `listener(error)` whenever a crashed worker is replaced (its state is gone). */
+export function onRestart(listener) { restartListeners.push(listener); }
 
 function spawn() {
   generation += 1;
@@ -43,8 +47,8 @@ function spawn() {
     else {
       const { kind: _kind, id: _id, ...error } = msg;
       entry.reject(error);
+      if (msg.fatal) failAll(error);
     }
-    if (msg.fatal) restart();
   };
   worker.onerror = (event) => {
     event.preventDefault?.();
@@ -57,6 +61,7 @@ function failAll(error) {
   for (const entry of pending.values()) entry.reject(error);
   pending.clear();
   restart();
+  for (const listener of restartListeners) listener(error);
 }
 
 /** Terminates the worker (cancelling whatever it runs) and starts a fresh one. */
@@ -105,6 +110,7 @@ export function stop() {
     for (const entry of pending.values()) entry.reject({ stage: 'worker', message: 'cancelled by stop' });
     pending.clear();
     restart();
+    for (const listener of restartListeners) listener(null);
   }, STOP_GRACE_MS);
   return Promise.all(settled).finally(() => clearTimeout(timer));
 }

@@ -2,10 +2,10 @@
 //
 // State that matters for sharing (model, formula, solver, precision, timeout) lives in the URL hash;
 // opening a URL with a formula in its hash loads the model and runs the check.
-import { ready, request, stop } from './api.js';
-import { renderAutomaton, highlightState, describePairs } from './views/automaton.js';
+import { ready, request, stop, onRestart } from './api.js';
+import { renderAutomaton, inlineAutomaton, highlightState, describePairs, warmUp } from './views/automaton.js';
 import { BoundPlots, MonteCarloPlot } from './views/plots.js';
-import { drawStep, describeStep } from './views/rollout.js';
+import { drawStep, describeStep, drawPlaceholder } from './views/rollout.js';
 import { readHash, writeHash } from './hash.js';
 import { floorTo, ceilTo, download } from './format.js';
 
@@ -29,6 +29,17 @@ const state = {
 const plots = new BoundPlots($('bound-plot'), $('gap-plot'));
 const mcPlot = new MonteCarloPlot($('mc-plot'));
 window.addEventListener('resize', () => { plots.resize(); mcPlot.resize(); });
+
+// A crashed worker was replaced: it has no model, no check. Say so, and reload the model lazily.
+onRestart((error) => {
+  state.model = null;
+  state.result = null;
+  state.episode = null;
+  state.automatonSvg = null;
+  stopPlaying();
+  showError(error);
+  setRunning(state.running);
+});
 
 // A documented test hook: the end-to-end tests send raw requests (e.g. `debug_panic`) through it.
 window.pomcheck = { request, stop, state };
@@ -84,6 +95,15 @@ function fillCatalog(catalog) {
 
 function catalogEntry(spec) { return state.catalog.find((e) => e.spec === spec); }
 
+/** The load request of a catalog entry: a core built-in, or a classic benchmark file of the site. */
+async function sourceOf(spec) {
+  const entry = catalogEntry(spec);
+  if (!entry?.model) return { kind: 'builtin', spec };
+  const base = new URL('./models/', import.meta.url);
+  const [text, labels] = await Promise.all([entry.model, entry.labels].map((f) => (f ? fetch(new URL(f, base)).then((r) => r.text()) : null)));
+  return { kind: 'cassandra', text, labels };
+}
+
 async function loadModel(source) {
   const serial = ++state.loadSerial;
   state.model = null;
@@ -124,7 +144,7 @@ async function selectModel(spec, keepFormula = false) {
     ui.modelInfo.textContent = 'paste a model below and load it';
     return;
   }
-  await loadModel({ kind: 'builtin', spec });
+  await loadModel(await sourceOf(spec));
   if (!keepFormula) {
     const first = catalogEntry(spec)?.formulas?.[0];
     if (first) ui.formula.value = first.text;
@@ -185,41 +205,54 @@ function settings() {
   };
 }
 
-function fact(name, value) {
-  const div = document.createElement('div');
-  const dt = document.createElement('dt');
-  const dd = document.createElement('dd');
-  dt.textContent = name;
-  dd.textContent = value;
-  div.append(dt, dd);
-  return div;
+// The result facts are updated in place (one text node each), not rebuilt: during a solve they
+// change up to 25 times a second and a rebuild would re-lay-out the page each time.
+const factCells = new Map();
+function setFact(name, value) {
+  let dd = factCells.get(name);
+  if (!dd) {
+    const div = document.createElement('div');
+    const dt = document.createElement('dt');
+    dd = document.createElement('dd');
+    dt.textContent = name;
+    div.append(dt, dd);
+    ui.facts.append(div);
+    factCells.set(name, dd);
+  }
+  if (dd.textContent !== value) dd.textContent = value;
 }
 
-function showFacts(started, progress, extra = {}) {
+const FACT_ORDER = ['ε = UB − LB', '|Γ| (α-vectors)', 'belief points', 'backups', 'solve time', 'automaton states',
+  'product states', 'MECs', 'success states', 'product + MEC time', 'MDP value (upper)'];
+
+function clearFacts() {
   ui.facts.innerHTML = '';
+  factCells.clear();
+  for (const name of FACT_ORDER) setFact(name, '—');
+}
+
+function showFacts(started, progress) {
   const p = started?.product;
-  const rows = [];
   if (progress) {
-    rows.push(['ε = UB − LB', (progress.upper - progress.lower).toExponential(2)]);
-    rows.push(['|Γ| (α-vectors)', progress.alpha_vectors]);
-    rows.push(['belief points', progress.belief_points]);
-    rows.push(['backups', progress.backups]);
-    rows.push(['solve time', `${progress.elapsed.toFixed(2)} s`]);
+    setFact('ε = UB − LB', Math.max(0, progress.upper - progress.lower).toExponential(2));
+    setFact('|Γ| (α-vectors)', String(progress.alpha_vectors));
+    setFact('belief points', String(progress.belief_points));
+    setFact('backups', String(progress.backups));
+    setFact('solve time', `${progress.elapsed.toFixed(2)} s`);
   }
   if (p) {
-    rows.push(['automaton states', p.automaton_states]);
-    rows.push(['product states', p.product_states]);
-    rows.push(['MECs', p.mecs]);
-    rows.push(['success states', p.success_states]);
-    rows.push(['product time', `${(p.product_seconds + p.mec_seconds).toFixed(3)} s`]);
+    setFact('automaton states', String(p.automaton_states));
+    setFact('product states', String(p.product_states));
+    setFact('MECs', String(p.mecs));
+    setFact('success states', String(p.success_states));
+    setFact('product + MEC time', `${(p.product_seconds + p.mec_seconds).toFixed(3)} s`);
+    if (p.mdp_value) setFact('MDP value (upper)', ceilTo(Math.min(1, p.mdp_value[1]), 6));
   }
-  for (const [k, v] of Object.entries(extra)) rows.push([k, v]);
-  for (const [k, v] of rows) ui.facts.append(fact(k, String(v)));
 }
 
 function showBounds(lower, upper) {
-  ui.lower.textContent = floorTo(lower, 6);
-  ui.upper.textContent = ceilTo(upper, 6);
+  ui.lower.textContent = floorTo(Math.max(0, lower), 6);
+  ui.upper.textContent = ceilTo(Math.min(1, upper), 6);
 }
 
 async function check() {
@@ -227,25 +260,37 @@ async function check() {
   showError(null);
   const spec = ui.model.value;
   if (!state.model) {
+    ui.runState.textContent = 'loading the model';
+    setRunning(true);
     if (spec === 'custom') await loadOwn();
-    else await loadModel({ kind: 'builtin', spec });
-    if (!state.model) return;
+    else await loadModel(await sourceOf(spec));
+    setRunning(false);
+    if (!state.model) { ui.runState.textContent = 'failed'; ui.runState.className = 'badge failed'; return; }
   }
   const formula = ui.formula.value;
   const config = settings();
+  if (!(config.precision >= 0) || !(config.timeout_ms > 0)) {
+    showError({ stage: 'settings', message: 'precision must be a number ≥ 0 and the timeout a number of seconds > 0' });
+    return;
+  }
   if (spec !== 'custom') writeHash({ model: spec, formula, ...config });
   ui.share.href = location.href;
   state.result = null;
   state.episode = null;
+  state.automatonSvg = null;
   stopPlaying();
   plots.reset();
+  drawPlaceholder(ui.canvas, 'solving…');
+  ui.rolloutText.textContent = '';
   ui.lower.textContent = '…';
   ui.upper.textContent = '…';
   ui.runState.textContent = 'solving';
   ui.runState.className = 'badge';
-  ui.facts.innerHTML = '';
+  clearFacts();
   setRunning(true);
   let started = null;
+  let latest = null;
+  let frame = 0;
   try {
     const result = await request('check', { formula, ...config }, (msg) => {
       if (msg.phase === 'started') {
@@ -254,26 +299,37 @@ async function check() {
         drawAutomaton(msg.automaton);
       } else {
         plots.update(msg);
-        showBounds(msg.lower, msg.upper);
-        showFacts(started, msg);
+        latest = msg;
+        if (!frame) {
+          frame = setTimeout(() => requestAnimationFrame(() => {
+            frame = 0;
+            if (!latest) return;
+            showBounds(latest.lower, latest.upper);
+            showFacts(started, latest);
+          }), 200);
+        }
       }
     });
+    latest = null;
     state.result = result;
     const p = result.progress;
     if (p) { showBounds(p.lower, p.upper); showFacts(result.product ? result : started, p); }
     ui.runState.textContent = result.stopped ? (result.restarted ? 'stopped (worker restarted)' : 'stopped') : (p?.reason ?? 'done');
     ui.runState.className = result.stopped ? 'badge stopped' : 'badge';
     if (!started && result.automaton) drawAutomaton(result.automaton);
+    drawPlaceholder(ui.canvas, result.restarted ? 'the solver was stopped hard: check again for a policy' : 'press “New episode” to simulate the policy');
   } catch (e) {
     ui.lower.textContent = '—';
     ui.upper.textContent = '—';
     ui.runState.textContent = 'failed';
     ui.runState.className = 'badge failed';
+    drawPlaceholder(ui.canvas, 'the check failed: see the message on the left');
     if (e.stage === 'formula') { ui.formulaError.textContent = e.caret ?? e.message; ui.formulaError.hidden = false; }
     showError(e);
     if (e.fatal) state.model = null; // the fresh worker has no model loaded
   } finally {
     setRunning(false);
+    if (state.automatonSvg && ui.automaton.querySelector('img')) inlineAutomaton(ui.automaton, state.automatonSvg);
   }
 }
 
@@ -281,7 +337,7 @@ async function drawAutomaton(automaton) {
   state.automaton = automaton;
   ui.pairs.textContent = `${automaton.view.states.length} states, initial q${automaton.view.initial}; ${describePairs(automaton.view.pairs)}`;
   try {
-    state.automatonSvg = await renderAutomaton(ui.automaton, automaton.dot);
+    state.automatonSvg = await renderAutomaton(ui.automaton, automaton.dot, { inline: !state.running });
   } catch (e) {
     ui.automaton.textContent = `could not draw the automaton: ${e.message}`;
   }
@@ -362,16 +418,19 @@ async function start() {
   try {
     const version = await ready();
     ui.status.textContent = `pomcheck ${version} (wasm, in a Web Worker)`;
-    fillCatalog(await request('catalog'));
+    const classic = await fetch(new URL('./models/index.json', import.meta.url)).then((r) => r.json()).catch(() => []);
+    fillCatalog([...(await request('catalog')), ...classic]);
     const hash = readHash();
     if (hash.solver) ui.solver.value = hash.solver;
     if (hash.precision) ui.precision.value = hash.precision;
     if (hash.timeout_ms) ui.timeout.value = String(hash.timeout_ms / 1000);
     const spec = hash.model && catalogEntry(hash.model) ? hash.model : state.catalog[0]?.spec ?? 'custom';
+    if (hash.model && !catalogEntry(hash.model)) showError({ stage: 'link', message: `unknown model '${hash.model}' in the link` });
     ui.model.value = spec;
     if (hash.formula !== undefined) ui.formula.value = hash.formula;
     await selectModel(spec, hash.formula !== undefined);
     setRunning(false);
+    await warmUp();
     if (hash.formula !== undefined && hash.model) check();
   } catch (e) {
     if (!ui.status.textContent.startsWith('pomcheck')) ui.status.textContent = 'error';
@@ -382,4 +441,5 @@ async function start() {
 if ('serviceWorker' in navigator && location.protocol.startsWith('http')) {
   navigator.serviceWorker.register(new URL('../sw.js', import.meta.url)).catch(() => {});
 }
+drawPlaceholder(ui.canvas, 'check a formula, then simulate its policy here');
 start();

@@ -52,7 +52,9 @@ function call(msg) {
     if (panic !== undefined || e instanceof WebAssembly.RuntimeError) {
       self.postMessage({
         id, kind: 'error', stage: 'panic', fatal: true,
-        message: `the core crashed (${panic ?? e.message}); a fresh worker was started`,
+        message: panic !== undefined
+          ? `the core crashed (${panic}); a fresh worker was started`
+          : `the core crashed or ran out of memory (${e.message}); a fresh worker was started`,
       });
       self.close();
     } else {
@@ -79,7 +81,7 @@ async function runCheck(msg) {
       self.postMessage({ id, kind: 'result', value: { ...started.value, progress: last, stopped: true } });
       break;
     }
-    const step = call({ id, kind: 'step', budget_ms: SLICE_MS });
+    const step = call({ id, kind: 'step', budget_ms: msg.slice_ms ?? SLICE_MS });
     if (!step.ok) break;
     last = step.value;
     self.postMessage({ id, kind: 'progress', value: { phase: 'solving', ...last } });

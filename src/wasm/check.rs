@@ -66,9 +66,14 @@ impl Check {
         precision: f64,
         timeout_ms: u64,
     ) -> Result<Check, ErrorReply> {
-        let kind: SolverKind = solver_name.parse().map_err(|e| ErrorReply::new("solver", e))?;
+        let kind: SolverKind = solver_name
+            .parse()
+            .map_err(|e| ErrorReply::new("solver", e))?;
         if !(precision.is_finite() && precision >= 0.0) {
-            return Err(ErrorReply::new("solver", format!("precision {precision} is not a non-negative number")));
+            return Err(ErrorReply::new(
+                "solver",
+                format!("precision {precision} is not a non-negative number"),
+            ));
         }
         let problem = product::build(model, &dra, &ProductConfig::default())
             .map_err(|e| ErrorReply::new("product", e))?;

@@ -8,7 +8,9 @@
 //! Cost: one (de)serialisation per request; the solver runs in slices of the page's choosing, so
 //! the worker can post progress and see `stop` between them.
 
+mod check;
 pub mod protocol;
+mod rollout;
 mod session;
 
 pub use session::Session;

@@ -142,7 +142,12 @@ pub struct ErrorReply {
 impl ErrorReply {
     /// An error of `stage` with `message`.
     pub fn new(stage: &str, message: impl ToString) -> ErrorReply {
-        ErrorReply { stage: stage.to_string(), message: message.to_string(), column: None, caret: None }
+        ErrorReply {
+            stage: stage.to_string(),
+            message: message.to_string(),
+            column: None,
+            caret: None,
+        }
     }
 }
 
@@ -217,7 +222,9 @@ pub struct GridView {
     pub positions: Vec<Option<Vec<(usize, usize)>>>,
     /// Labelled cells.
     pub cells: Vec<LabelledCell>,
-    /// RockSample: per state, whether each rock is good (in the order of the `rock k` cells).
+    /// RockSample: the rocks' cells, in rock order; empty otherwise.
+    pub rocks: Vec<(usize, usize)>,
+    /// RockSample: per state, whether each rock is good; empty otherwise.
     pub rock_bits: Vec<Vec<bool>>,
 }
 

@@ -103,7 +103,11 @@ enum End {
 
 impl<'a> Simulator<'a> {
     fn new(check: &'a Check) -> Simulator<'a> {
-        Simulator { check, policy: check.policy(), splitter: Splitter::new(&check.pomdp) }
+        Simulator {
+            check,
+            policy: check.policy(),
+            splitter: Splitter::new(&check.pomdp),
+        }
     }
 
     /// Runs one episode; `record` sees every step (state, action, observation, belief).
@@ -111,13 +115,15 @@ impl<'a> Simulator<'a> {
         &mut self,
         rng: &mut StdRng,
         max_steps: usize,
-        mut record: impl FnMut(u32, Option<u32>, &[(u32, f64)]) -> (),
+        mut record: impl FnMut(u32, Option<u32>, &[(u32, f64)]),
         mut record_action: impl FnMut(u32),
     ) -> End {
         let pomdp = &*self.check.pomdp;
         let problem = &self.check.problem;
         let done = problem.done();
-        let Some(mut s) = sample(rng, pomdp.initial.iter().copied()) else { return End::Failed };
+        let Some(mut s) = sample(rng, pomdp.initial.iter().copied()) else {
+            return End::Failed;
+        };
         let mut belief = pomdp.initial.clone();
         record(s, None, &belief);
         for _ in 0..max_steps {
@@ -129,10 +135,27 @@ impl<'a> Simulator<'a> {
             }
             let a = self.policy.action(&belief);
             record_action(a);
-            let Some(next) = sample(rng, pomdp.transitions[a as usize].row(s as usize).iter()) else { return End::Failed };
-            let Some(o) = sample(rng, pomdp.observation_probs[a as usize].row(next as usize).iter()) else { return End::Failed };
-            let outcome = self.splitter.split(pomdp, &belief, a).iter().find(|x| x.observation == o).copied();
-            let Some(outcome) = outcome else { return End::Failed };
+            let Some(next) = sample(rng, pomdp.transitions[a as usize].row(s as usize).iter())
+            else {
+                return End::Failed;
+            };
+            let Some(o) = sample(
+                rng,
+                pomdp.observation_probs[a as usize]
+                    .row(next as usize)
+                    .iter(),
+            ) else {
+                return End::Failed;
+            };
+            let outcome = self
+                .splitter
+                .split(pomdp, &belief, a)
+                .iter()
+                .find(|x| x.observation == o)
+                .copied();
+            let Some(outcome) = outcome else {
+                return End::Failed;
+            };
             belief = self.splitter.posterior(&outcome).to_vec();
             s = next;
             record(s, Some(o), &belief);
@@ -181,7 +204,10 @@ pub fn simulate(check: &Check, seed: u64, max_steps: usize) -> Episode {
     for (step, a) in steps.iter_mut().zip(actions) {
         step.action = Some(a);
     }
-    Episode { steps, satisfied: matches!(end, End::Satisfied) }
+    Episode {
+        steps,
+        satisfied: matches!(end, End::Satisfied),
+    }
 }
 
 /// Wilson's 95% score interval for `k` successes in `n`.
@@ -212,14 +238,23 @@ pub fn monte_carlo(check: &Check, episodes: usize, seed: u64, max_steps: usize) 
         }
         if i % every == 0 || i == episodes {
             let (low, high) = wilson(satisfied, i);
-            points.push(McPoint { episodes: i, estimate: satisfied as f64 / i as f64, low, high });
+            points.push(McPoint {
+                episodes: i,
+                estimate: satisfied as f64 / i as f64,
+                low,
+                high,
+            });
         }
     }
     let (low, high) = wilson(satisfied, episodes);
     MonteCarlo {
         episodes,
         satisfied,
-        estimate: if episodes == 0 { 0.0 } else { satisfied as f64 / episodes as f64 },
+        estimate: if episodes == 0 {
+            0.0
+        } else {
+            satisfied as f64 / episodes as f64
+        },
         low,
         high,
         cut,

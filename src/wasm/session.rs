@@ -4,11 +4,11 @@
 //! builds automaton, product and solver and keeps them, so `step`, `simulate`, `monte_carlo` and
 //! `export` work on the last check.
 
+use super::check::{Check, ProductReply};
 use super::protocol::{
-    CatalogEntry, ErrorReply, GridView, LabelledCell, ModelInfo, ModelSource, Names, NamedFormula,
+    CatalogEntry, ErrorReply, GridView, LabelledCell, ModelInfo, ModelSource, NamedFormula, Names,
     ParsedFormula, Request,
 };
-use super::check::{Check, ProductReply};
 use super::rollout;
 use crate::automaton::{self, view::AutomatonView, Dra};
 use crate::ltl::{self, Formula};
@@ -41,8 +41,12 @@ impl Session {
 
     /// Answers one protocol request (`{kind, ...}`); throws an `ErrorReply` object on failure.
     pub fn handle(&mut self, request: JsValue) -> Result<JsValue, JsValue> {
-        let request: Request = serde_wasm_bindgen::from_value(request)
-            .map_err(|e| to_js(&ErrorReply::new("protocol", format!("malformed request: {e}"))))?;
+        let request: Request = serde_wasm_bindgen::from_value(request).map_err(|e| {
+            to_js(&ErrorReply::new(
+                "protocol",
+                format!("malformed request: {e}"),
+            ))
+        })?;
         self.answer(request).map_err(|e| to_js(&e))
     }
 }
@@ -85,7 +89,10 @@ impl Session {
             }
             Request::ParseFormula { text } => {
                 let f = parse_formula(&text)?;
-                Ok(to_js(&ParsedFormula { formula: f.to_string(), atoms: f.atoms() }))
+                Ok(to_js(&ParsedFormula {
+                    formula: f.to_string(),
+                    atoms: f.atoms(),
+                }))
             }
             Request::Automaton { formula } => {
                 let dra = translate(&parse_formula(&formula)?)?;
@@ -95,13 +102,19 @@ impl Session {
                 super::debug_panic();
                 Ok(JsValue::NULL)
             }
-            Request::Check { formula, solver, precision, timeout_ms } => {
+            Request::Check {
+                formula,
+                solver,
+                precision,
+                timeout_ms,
+            } => {
                 self.check = None;
                 let model = self.model.as_ref().ok_or_else(no_model)?;
                 let f = parse_formula(&formula)?;
                 let dra = translate(&f)?;
                 let automaton = automaton_reply(&dra);
-                let check = Check::new(&model.pomdp, &formula, dra, &solver, precision, timeout_ms)?;
+                let check =
+                    Check::new(&model.pomdp, &formula, dra, &solver, precision, timeout_ms)?;
                 let product = check.product_reply();
                 self.check = Some(check);
                 Ok(to_js(&Started { automaton, product }))
@@ -121,10 +134,16 @@ impl Session {
                 let a = check.policy().action(&b);
                 Ok(to_js(&(a, check.pomdp.actions.get(a as usize))))
             }
-            Request::Simulate { seed, max_steps } => {
-                Ok(to_js(&rollout::simulate(self.check_ref()?, seed, max_steps.min(10_000))))
-            }
-            Request::MonteCarlo { episodes, seed, max_steps } => Ok(to_js(&rollout::monte_carlo(
+            Request::Simulate { seed, max_steps } => Ok(to_js(&rollout::simulate(
+                self.check_ref()?,
+                seed,
+                max_steps.min(10_000),
+            ))),
+            Request::MonteCarlo {
+                episodes,
+                seed,
+                max_steps,
+            } => Ok(to_js(&rollout::monte_carlo(
                 self.check_ref()?,
                 episodes.min(1_000_000),
                 seed,
@@ -143,13 +162,20 @@ fn example_formulas(spec: &str) -> Vec<NamedFormula> {
     let named = |pairs: &[(&str, &str)]| {
         pairs
             .iter()
-            .map(|(n, t)| NamedFormula { name: n.to_string(), text: t.to_string() })
+            .map(|(n, t)| NamedFormula {
+                name: n.to_string(),
+                text: t.to_string(),
+            })
             .collect()
     };
     if spec.starts_with("gridworld") {
         named(&[("φ1", "!C U A & !C U B"), ("φ2", "G !C")])
     } else if spec.starts_with("rocksample") {
-        named(&[("φ3", "F good & F exit & G !bad"), ("φ2", "F good & F exit"), ("φ1", "G !bad")])
+        named(&[
+            ("φ3", "F good & F exit & G !bad"),
+            ("φ2", "F good & F exit"),
+            ("φ1", "G !bad"),
+        ])
     } else if spec.starts_with("drone") {
         named(&[("φ", "!det U b")])
     } else {
@@ -177,13 +203,22 @@ fn load(source: &ModelSource) -> Result<LoadedModel, ErrorReply> {
     let (pomdp, layout) = match source {
         ModelSource::Builtin { spec } => {
             if !model::load::is_spec(spec) {
-                return Err(ErrorReply::new("model", format!("unknown model spec `{spec}`")));
+                return Err(ErrorReply::new(
+                    "model",
+                    format!("unknown model spec `{spec}`"),
+                ));
             }
-            (model::load::generate(spec).map_err(|e| err(&e))?, model::domains::layout(spec))
+            (
+                model::load::generate(spec).map_err(|e| err(&e))?,
+                model::domains::layout(spec),
+            )
         }
         ModelSource::Cassandra { text, labels } => {
             let mut m = model::cassandra::parse(text).map_err(|e| err(&e))?;
-            model::load::renormalise(&mut m, model::load::LoadConfig::default().renormalise_tolerance);
+            model::load::renormalise(
+                &mut m,
+                model::load::LoadConfig::default().renormalise_tolerance,
+            );
             if let Some(labels) = labels.as_deref().filter(|l| !l.trim().is_empty()) {
                 let spec = model::labels::parse_sidecar(labels).map_err(|e| err(&e))?;
                 model::labels::apply(&mut m, &spec).map_err(|e| err(&e))?;
@@ -198,7 +233,11 @@ fn load(source: &ModelSource) -> Result<LoadedModel, ErrorReply> {
         ModelSource::Cassandra { .. } => "your .pomdp model".to_string(),
         ModelSource::Json { .. } => "your JSON model".to_string(),
     };
-    Ok(LoadedModel { name, pomdp, layout })
+    Ok(LoadedModel {
+        name,
+        pomdp,
+        layout,
+    })
 }
 
 fn model_info(loaded: &LoadedModel) -> ModelInfo {
@@ -218,16 +257,9 @@ fn model_info(loaded: &LoadedModel) -> ModelInfo {
     }
 }
 
-/// The layout in the protocol's shape; RockSample's rocks become labelled cells.
+/// The layout in the protocol's shape.
 fn grid_view(l: &GridLayout) -> GridView {
-    let mut cells: Vec<LabelledCell> = l
-        .cells
-        .iter()
-        .map(|c| LabelledCell { x: c.x as usize, y: c.y as usize, label: c.label.clone() })
-        .collect();
-    for (k, r) in l.rocks.iter().enumerate() {
-        cells.push(LabelledCell { x: r[0] as usize, y: r[1] as usize, label: format!("rock {}", k + 1) });
-    }
+    let cell = |c: [u32; 2]| (c[0] as usize, c[1] as usize);
     GridView {
         width: l.width as usize,
         height: l.height as usize,
@@ -235,11 +267,18 @@ fn grid_view(l: &GridLayout) -> GridView {
         positions: l
             .positions
             .iter()
-            .map(|p| {
-                (!p.is_empty()).then(|| p.iter().map(|c| (c[0] as usize, c[1] as usize)).collect())
+            .map(|p| (!p.is_empty()).then(|| p.iter().copied().map(cell).collect()))
+            .collect(),
+        cells: l
+            .cells
+            .iter()
+            .map(|c| LabelledCell {
+                x: c.x as usize,
+                y: c.y as usize,
+                label: c.label.clone(),
             })
             .collect(),
-        cells,
+        rocks: l.rocks.iter().copied().map(cell).collect(),
         rock_bits: l.rock_bits.clone(),
     }
 }
@@ -265,7 +304,10 @@ struct AutomatonReply {
 }
 
 fn automaton_reply(dra: &Dra) -> AutomatonReply {
-    AutomatonReply { view: AutomatonView::of(dra), dot: automaton::dot::to_dot(dra) }
+    AutomatonReply {
+        view: AutomatonView::of(dra),
+        dot: automaton::dot::to_dot(dra),
+    }
 }
 
 pub(super) fn to_js<T: Serialize + ?Sized>(value: &T) -> JsValue {

@@ -44,8 +44,9 @@ test('the bound plots take live points, the gap on a log scale', async () => {
       const t = i * 0.1;
       plots.update({ elapsed: t, lower: 0.875 * (1 - Math.exp(-t)), upper: 0.875 + 0.125 * Math.exp(-2 * t) });
     }
-    await new Promise((ok) => requestAnimationFrame(() => requestAnimationFrame(ok)));
-    return Number(document.getElementById('bound-plot').dataset.points);
+    const el = document.getElementById('bound-plot');
+    for (let i = 0; i < 100 && el.dataset.points !== '60'; i++) await new Promise((ok) => setTimeout(ok, 20));
+    return Number(el.dataset.points);
   });
   assert.equal(points, 60);
   assert.equal(await page.locator('#gap-plot canvas').count(), 1);

@@ -18,15 +18,179 @@ fn ask(session: &mut Session, request: Value) -> Result<Value, Value> {
 fn version_matches_the_crate() {
     assert_eq!(pomcheck::wasm::version(), env!("CARGO_PKG_VERSION"));
     let mut s = Session::new();
-    assert_eq!(ask(&mut s, json!({"kind": "version", "id": 7})).unwrap(), json!(env!("CARGO_PKG_VERSION")));
+    assert_eq!(
+        ask(&mut s, json!({"kind": "version", "id": 7})).unwrap(),
+        json!(env!("CARGO_PKG_VERSION"))
+    );
 }
 
 #[wasm_bindgen_test]
 fn a_malformed_request_is_a_protocol_error() {
     let mut s = Session::new();
-    for bad in [json!({"kind": "no_such_request"}), json!({"no_kind": 1}), json!(42), json!({"kind": "step"}), json!({"kind": "parse_formula", "text": 3})] {
+    for bad in [
+        json!({"kind": "no_such_request"}),
+        json!({"no_kind": 1}),
+        json!(42),
+        json!({"kind": "step"}),
+        json!({"kind": "parse_formula", "text": 3}),
+    ] {
         let err = ask(&mut s, bad.clone()).expect_err(&format!("{bad} was accepted"));
         assert_eq!(err["stage"], "protocol", "{bad}: {err}");
-        assert!(err["message"].as_str().unwrap().starts_with("malformed request"), "{err}");
+        assert!(
+            err["message"]
+                .as_str()
+                .unwrap()
+                .starts_with("malformed request"),
+            "{err}"
+        );
     }
+}
+
+#[wasm_bindgen_test]
+fn the_catalog_lists_the_paper_domains_with_formulas() {
+    let mut s = Session::new();
+    let catalog = ask(&mut s, json!({"kind": "catalog"})).unwrap();
+    let specs: Vec<&str> = catalog
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["spec"].as_str().unwrap())
+        .collect();
+    for spec in ["gridworld:10", "rocksample:5:3", "drone:5"] {
+        assert!(specs.contains(&spec), "{specs:?}");
+    }
+    let rs = catalog
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["spec"] == "rocksample:5:3")
+        .unwrap();
+    assert_eq!(rs["states"], 201);
+    assert_eq!(rs["formulas"][0]["text"], "F good & F exit & G !bad");
+}
+
+#[wasm_bindgen_test]
+fn a_builtin_model_loads_with_its_layout_and_labels() {
+    let mut s = Session::new();
+    let info = ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "builtin", "spec": "gridworld:3"}}),
+    )
+    .unwrap();
+    assert_eq!(info["states"], 10);
+    assert_eq!(info["aps"], json!(["A", "B", "C"]));
+    let layout = &info["layout"];
+    assert_eq!(
+        (layout["width"].as_u64(), layout["height"].as_u64()),
+        (Some(3), Some(3))
+    );
+    assert_eq!(layout["positions"].as_array().unwrap().len(), 10);
+    assert_eq!(
+        layout["positions"][9],
+        Value::Null,
+        "the terminal state is off the grid"
+    );
+}
+
+#[wasm_bindgen_test]
+fn bad_models_and_formulas_are_typed_errors() {
+    let mut s = Session::new();
+    let err = ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "builtin", "spec": "rocksample:0:0"}}),
+    )
+    .unwrap_err();
+    assert_eq!(err["stage"], "model", "{err}");
+    let text = "discount: 0.95\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\nT: 0 : 0 : 5 1.0\n";
+    let err = ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "cassandra", "text": text}}),
+    )
+    .unwrap_err();
+    assert_eq!(err["stage"], "model");
+    assert!(err["message"].as_str().unwrap().contains("line 6"), "{err}");
+    let err = ask(&mut s, json!({"kind": "parse_formula", "text": "F (a &"})).unwrap_err();
+    assert_eq!(err["stage"], "formula");
+    assert_eq!(err["column"], 7);
+    assert!(err["caret"].as_str().unwrap().contains('^'), "{err}");
+    let err = ask(&mut s, json!({"kind": "step", "budget_ms": 10})).unwrap_err();
+    assert_eq!(err["stage"], "check", "stepping before a check: {err}");
+}
+
+#[wasm_bindgen_test]
+fn a_check_steps_to_certified_bounds_then_simulates_and_exports() {
+    let mut s = Session::new();
+    ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "builtin", "spec": "gridworld:3"}}),
+    )
+    .unwrap();
+    let started = ask(
+        &mut s,
+        json!({"kind": "check", "formula": "G !C", "precision": 1e-6, "timeout_ms": 10000}),
+    )
+    .unwrap();
+    assert!(started["automaton"]["dot"]
+        .as_str()
+        .unwrap()
+        .starts_with("digraph"));
+    assert!(started["product"]["product_states"].as_u64().unwrap() > 0);
+    let mut last = Value::Null;
+    for _ in 0..200 {
+        last = ask(&mut s, json!({"kind": "step", "budget_ms": 20})).unwrap();
+        if last["done"] == true {
+            break;
+        }
+    }
+    assert_eq!(last["done"], true, "{last}");
+    let (lower, upper) = (
+        last["lower"].as_f64().unwrap(),
+        last["upper"].as_f64().unwrap(),
+    );
+    assert!(
+        lower <= upper + 1e-12 && upper - lower <= 1e-6 + 1e-12,
+        "{last}"
+    );
+    // G !C on the 3×3 grid: only the terminal state avoids C forever (1/10 of b0).
+    assert!((lower - 0.1).abs() < 1e-6, "{last}");
+
+    let episode = ask(
+        &mut s,
+        json!({"kind": "simulate", "seed": 3, "max_steps": 50}),
+    )
+    .unwrap();
+    let steps = episode["steps"].as_array().unwrap();
+    assert!(!steps.is_empty());
+    for step in steps {
+        let mass: f64 = step["belief"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e[1].as_f64().unwrap())
+            .sum();
+        assert!(mass <= 1.0 + 1e-9, "{step}");
+    }
+    let mc = ask(
+        &mut s,
+        json!({"kind": "monte_carlo", "episodes": 20000, "seed": 5, "max_steps": 100}),
+    )
+    .unwrap();
+    let (lo, hi) = (mc["low"].as_f64().unwrap(), mc["high"].as_f64().unwrap());
+    assert!(
+        lo <= upper && hi >= lower,
+        "Monte Carlo [{lo}, {hi}] misses [{lower}, {upper}]"
+    );
+    for (what, start) in [
+        ("hoa", "HOA: v1"),
+        ("dot", "digraph"),
+        ("policy_xml", "<?xml"),
+    ] {
+        let file = ask(&mut s, json!({"kind": "export", "what": what})).unwrap();
+        assert!(
+            file["text"].as_str().unwrap().starts_with(start),
+            "{what}: {file}"
+        );
+    }
+    let err = ask(&mut s, json!({"kind": "export", "what": "png"})).unwrap_err();
+    assert_eq!(err["stage"], "export");
 }

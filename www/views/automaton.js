@@ -4,6 +4,11 @@ let drawWorker = null;
 let nextId = 1;
 const waiting = new Map();
 
+/** Starts the draw worker and compiles Graphviz ahead of the first check. */
+export function warmUp() {
+  return draw('digraph { }').catch(() => {});
+}
+
 function draw(dot) {
   if (!drawWorker) {
     drawWorker = new Worker(new URL('../draw-worker.js', import.meta.url), { type: 'module' });
@@ -21,13 +26,31 @@ function draw(dot) {
   });
 }
 
-/** Renders DOT into `container` as SVG; resolves with the SVG text. Rejects on a Graphviz error. */
-export async function renderAutomaton(container, dot) {
+/**
+ * Renders DOT into `container`; resolves with the SVG text. Rejects on a Graphviz error. While a
+ * solve runs the drawing is shown as an image (decoded off the main thread, no DOM to lay out);
+ * `inlineAutomaton` swaps in the inline SVG afterwards, whose nodes a rollout can highlight.
+ */
+export async function renderAutomaton(container, dot, { inline = true } = {}) {
   const svg = await draw(dot);
-  container.innerHTML = svg;
-  const el = container.querySelector('svg');
-  el.setAttribute('data-testid', 'automaton-svg');
+  if (inline) inlineAutomaton(container, svg);
+  else {
+    const img = new Image();
+    img.alt = 'the automaton';
+    img.dataset.testid = 'automaton-svg';
+    img.src = URL.createObjectURL(new Blob([svg], { type: 'image/svg+xml' }));
+    img.decoding = 'async';
+    container.replaceChildren(img);
+  }
   return svg;
+}
+
+/** Replaces `container`'s content by the inline SVG `svg`. */
+export function inlineAutomaton(container, svg) {
+  const old = container.querySelector('img');
+  if (old) URL.revokeObjectURL(old.src);
+  container.innerHTML = svg;
+  container.querySelector('svg').setAttribute('data-testid', 'automaton-svg');
 }
 
 /** Marks automaton state `q` (an index into the view's states) as the current one. */

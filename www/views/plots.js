@@ -7,6 +7,9 @@ import uPlot from '../vendor/uPlot.esm.js';
 const LB = '#1a7f37';
 const UB = '#cf222e';
 const EST = '#0b5fff';
+// At most this often while solving: each redraw repaints two canvases, and on a loaded machine
+// that is tens of milliseconds of main-thread time.
+const REDRAW_MS = 250;
 
 function widthOf(el) { return Math.max(260, Math.floor(el.clientWidth || el.parentElement?.clientWidth || 400)); }
 
@@ -39,6 +42,8 @@ export class BoundPlots {
   }
 
   reset() {
+    clearTimeout(this.frame);
+    this.frame = 0;
     this.t = []; this.lb = []; this.ub = []; this.gap = [];
     this.redraw();
   }
@@ -47,7 +52,17 @@ export class BoundPlots {
   update(p) {
     this.t.push(p.elapsed); this.lb.push(p.lower); this.ub.push(p.upper);
     this.gap.push(Math.max(p.upper - p.lower, 1e-12));
-    if (!this.frame) this.frame = requestAnimationFrame(() => { this.frame = 0; this.redraw(); });
+    // One chart per frame, so no single task paints both.
+    if (!this.frame) {
+      this.frame = setTimeout(() => requestAnimationFrame(() => {
+        this.bounds.setData([this.t, this.lb, this.ub]);
+        requestAnimationFrame(() => {
+          this.frame = 0;
+          this.gapPlot.setData([this.t, this.gap]);
+          this.boundEl.dataset.points = String(this.t.length);
+        });
+      }), REDRAW_MS);
+    }
   }
 
   redraw() {

@@ -63,20 +63,29 @@ function drawGrid(ctx, canvas, step, layout) {
     ctx.strokeRect(px + 2, py + 2, size - 4, size - 4);
     ctx.fillText(label, px + size / 2, py + size * 0.22);
   }
-  // RockSample: each rock's probability of being good under the belief, and its true state.
-  if (layout.rock_bits?.length) {
-    const rocks = (layout.cells ?? []).filter((c) => /^rock \d+$/.test(c.label));
-    const good = new Float64Array(rocks.length);
+  // RockSample: each rock as a disc filled by its probability of being good under the belief,
+  // labelled with its number and (small) its true state.
+  if (layout.rocks?.length) {
+    const good = new Float64Array(layout.rocks.length);
     for (const [s, p] of step.belief) (layout.rock_bits[s] ?? []).forEach((g, k) => { if (g) good[k] += p; });
     const truth = layout.rock_bits[step.model_state] ?? [];
-    rocks.forEach((c, k) => {
-      const [px, py] = cell(c.x, c.y);
-      ctx.fillStyle = 'rgba(26,127,55,0.25)';
-      ctx.fillRect(px + 4, py + size - 4 - (size - 8) * good[k], size - 8, (size - 8) * good[k]);
+    layout.rocks.forEach(([x, y], k) => {
+      const [px, py] = cell(x, y);
+      const r = size * 0.3;
+      const cx = px + size / 2;
+      const cy = py + size * 0.42;
+      ctx.beginPath();
+      ctx.arc(cx, cy, r, 0, 2 * Math.PI);
+      ctx.fillStyle = `rgba(26,127,55,${0.1 + 0.8 * good[k]})`;
+      ctx.fill();
+      ctx.lineWidth = 1.5;
+      ctx.strokeStyle = '#1a7f37';
+      ctx.stroke();
       ctx.fillStyle = '#1f2328';
-      ctx.font = `${Math.max(9, Math.floor(size * 0.2))}px ui-monospace, monospace`;
-      ctx.fillText(`P(good) ${(100 * good[k]).toFixed(0)}%`, px + size / 2, py + size * 0.42);
-      if (truth.length) ctx.fillText(truth[k] ? 'good' : 'bad', px + size / 2, py + size * 0.85);
+      ctx.font = `bold ${Math.max(9, Math.floor(size * 0.22))}px system-ui, sans-serif`;
+      ctx.fillText(`R${k + 1}`, cx, cy);
+      ctx.font = `${Math.max(8, Math.floor(size * 0.16))}px system-ui, sans-serif`;
+      ctx.fillText(`${(100 * good[k]).toFixed(0)}%${truth.length ? ` · ${truth[k] ? 'good' : 'bad'}` : ''}`, cx, py + size * 0.88);
     });
   }
   const truePos = layout.positions[step.model_state];
@@ -97,7 +106,8 @@ function drawGrid(ctx, canvas, step, layout) {
   ctx.font = '12px system-ui, sans-serif';
   ctx.textAlign = 'left';
   const legend = (layout.agents ?? ['agent']).map((a, k) => `${a}: ${k === 0 ? 'blue' : 'orange'}`).join('   ');
-  ctx.fillText(`${legend}   ○ true position${terminal > 0 ? `   terminal: ${(100 * terminal).toFixed(1)}%` : ''}`, 6, canvas.height - 10);
+  const rocks = layout.rocks?.length ? '   rock: P(good) under the belief · true state' : '';
+  ctx.fillText(`${legend}   ○ true position${rocks}${terminal > 0 ? `   terminal: ${(100 * terminal).toFixed(1)}%` : ''}`, 6, canvas.height - 10);
 }
 
 function drawBars(ctx, canvas, step, names) {
@@ -122,11 +132,21 @@ function drawBars(ctx, canvas, step, names) {
   });
 }
 
+/** Writes a hint on an empty canvas. */
+export function drawPlaceholder(canvas, text) {
+  const ctx = canvas.getContext('2d');
+  ctx.clearRect(0, 0, canvas.width, canvas.height);
+  ctx.fillStyle = '#656d76';
+  ctx.font = '14px system-ui, sans-serif';
+  ctx.textAlign = 'center';
+  ctx.fillText(text, canvas.width / 2, canvas.height / 2);
+}
+
 /** A one-line text description of step `t`. */
 export function describeStep(episode, t, names) {
   const s = episode.steps[t];
   const n = (list, i) => (i === null || i === undefined ? '—' : (list?.[i] ?? String(i)));
-  return `step ${t}/${episode.steps.length - 1}: state ${n(names.states, s.model_state)}, automaton q${s.automaton_state}`
+  return `step ${t}/${episode.steps.length - 1}: state ${n(names.states, s.model_state)}, automaton ${s.automaton_state === null ? 'done' : `q${s.automaton_state}`}`
     + `, action ${n(names.actions, s.action)}, observation ${n(names.observations, s.observation)}`
     + (t === episode.steps.length - 1 ? `\nepisode ${episode.satisfied ? 'satisfies' : 'does not satisfy'} φ` : '');
 }
