@@ -86,9 +86,15 @@ fn doors(acc: f64, alarm: f64) -> Pomdp {
     let blank = SparseMatrix::from_rows(3, (0..n).map(|_| vec![(2, 1.0)]));
     let reward: Vec<f64> = (0..n).map(|s| if s == 2 { 1.0 } else { 0.0 }).collect();
     Pomdp {
-        states: ["left", "right", "success", "done", "fail"].map(String::from).to_vec(),
-        actions: ["listen", "open-left", "open-right"].map(String::from).to_vec(),
-        observations: ["hear-left", "hear-right", "none"].map(String::from).to_vec(),
+        states: ["left", "right", "success", "done", "fail"]
+            .map(String::from)
+            .to_vec(),
+        actions: ["listen", "open-left", "open-right"]
+            .map(String::from)
+            .to_vec(),
+        observations: ["hear-left", "hear-right", "none"]
+            .map(String::from)
+            .to_vec(),
         discount: 1.0,
         transitions: vec![listen, open(0), open(1)],
         observation_probs: vec![hear, blank.clone(), blank],
@@ -171,7 +177,9 @@ fn grid() -> (Pomdp, Vec<f64>) {
         transitions.push(SparseMatrix::from_rows(n, rows));
     }
     let observe = SparseMatrix::identity(n);
-    let reward: Vec<f64> = (0..n).map(|s| if s as u32 == success { 1.0 } else { 0.0 }).collect();
+    let reward: Vec<f64> = (0..n)
+        .map(|s| if s as u32 == success { 1.0 } else { 0.0 })
+        .collect();
     let pomdp = Pomdp {
         states: (0..n).map(|s| format!("s{s}")).collect(),
         actions: ["n", "s", "e", "w"].map(String::from).to_vec(),
@@ -229,14 +237,20 @@ fn run_checked(
 ) -> Progress {
     let mut s = solver::create(kind, Arc::new(pomdp), bounds, cfg).expect("solver builds");
     let mut last = s.progress();
-    assert!(last.lower <= truth + tol && truth - tol <= last.upper, "{kind}: initial {last:?} vs {truth}");
+    assert!(
+        last.lower <= truth + tol && truth - tol <= last.upper,
+        "{kind}: initial {last:?} vs {truth}"
+    );
     for _ in 0..100_000 {
         let p = s.step(Duration::from_millis(20));
         assert!(
             p.lower <= truth + tol && truth <= p.upper + tol,
             "{kind}: {p:?} does not bracket {truth}"
         );
-        assert!(p.lower >= last.lower && p.upper <= last.upper, "{kind}: bounds loosened: {last:?} then {p:?}");
+        assert!(
+            p.lower >= last.lower && p.upper <= last.upper,
+            "{kind}: bounds loosened: {last:?} then {p:?}"
+        );
         assert!(p.lower <= p.upper);
         last = p;
         if last.stop.is_some() {
@@ -252,10 +266,20 @@ fn run_checked(
 #[test]
 fn tiger_brackets_its_optimum() {
     // The original SARSOP's final bounds at 1e-3: [19.3711, 19.3721].
-    let p = run_checked(SolverKind::Sarsop, tiger(), StateBounds::default(), config(1e-2, 20.0), 19.3716, 6e-4);
+    let p = run_checked(
+        SolverKind::Sarsop,
+        tiger(),
+        StateBounds::default(),
+        config(1e-2, 20.0),
+        19.3716,
+        6e-4,
+    );
     assert_eq!(p.stop, Some(StopReason::Converged), "{p:?}");
     assert!(p.gap() <= 1e-2);
-    assert!(p.lower <= 19.3711 + 1e-9 && p.upper >= 19.3721 - 1e-2, "{p:?}");
+    assert!(
+        p.lower <= 19.3711 + 1e-9 && p.upper >= 19.3721 - 1e-2,
+        "{p:?}"
+    );
     assert!(p.elapsed < 10.0, "{p:?}");
 }
 
@@ -263,11 +287,32 @@ fn tiger_brackets_its_optimum() {
 fn tiger_upper_bounds_are_ordered() {
     let pomdp = tiger();
     let b0 = pomdp.initial.clone();
-    let qmdp = solver::create(SolverKind::Qmdp, Arc::new(pomdp.clone()), StateBounds::default(), config(1e-2, 5.0)).unwrap();
-    let fib = solver::create(SolverKind::Fib, Arc::new(pomdp.clone()), StateBounds::default(), config(1e-2, 5.0)).unwrap();
-    let sarsop = solver::solve(SolverKind::Sarsop, Arc::new(pomdp), StateBounds::default(), config(1e-2, 10.0)).unwrap();
+    let qmdp = solver::create(
+        SolverKind::Qmdp,
+        Arc::new(pomdp.clone()),
+        StateBounds::default(),
+        config(1e-2, 5.0),
+    )
+    .unwrap();
+    let fib = solver::create(
+        SolverKind::Fib,
+        Arc::new(pomdp.clone()),
+        StateBounds::default(),
+        config(1e-2, 5.0),
+    )
+    .unwrap();
+    let sarsop = solver::solve(
+        SolverKind::Sarsop,
+        Arc::new(pomdp),
+        StateBounds::default(),
+        config(1e-2, 10.0),
+    )
+    .unwrap();
     let (q, f, s) = (qmdp.upper_at(&b0), fib.upper_at(&b0), sarsop.progress.upper);
-    assert!(q >= f - 1e-9 && f >= s - 1e-9 && s >= 19.3711, "qmdp {q}, fib {f}, sarsop {s}");
+    assert!(
+        q >= f - 1e-9 && f >= s - 1e-9 && s >= 19.3711,
+        "qmdp {q}, fib {f}, sarsop {s}"
+    );
     // The textbook figures: QMDP ≈ 0.5·(10 + γ·V) well above FIB's.
     assert!(q > s + 1.0, "qmdp {q} should be loose on Tiger");
 }
@@ -279,14 +324,36 @@ fn doors_at_discount_one_converge_to_the_dp_value() {
         assert!(truth > 0.5 && truth < 1.0, "{truth}");
         let pomdp = doors(acc, alarm);
         let bounds = reach_upper(&pomdp, &[3, 4]);
-        let p = run_checked(SolverKind::Sarsop, pomdp.clone(), bounds.clone(), config(1e-4, 20.0), truth, 1e-9);
-        assert_eq!(p.stop, Some(StopReason::Converged), "acc {acc}: {p:?} vs {truth}");
+        let p = run_checked(
+            SolverKind::Sarsop,
+            pomdp.clone(),
+            bounds.clone(),
+            config(1e-4, 20.0),
+            truth,
+            1e-9,
+        );
+        assert_eq!(
+            p.stop,
+            Some(StopReason::Converged),
+            "acc {acc}: {p:?} vs {truth}"
+        );
         // QMDP ≥ FIB ≥ SARSOP upper ≥ truth at the initial belief.
         let b0 = pomdp.initial.clone();
-        let q = solver::create(SolverKind::Qmdp, Arc::new(pomdp.clone()), bounds.clone(), config(1e-4, 5.0)).unwrap();
-        let f = solver::create(SolverKind::Fib, Arc::new(pomdp), bounds, config(1e-4, 5.0)).unwrap();
+        let q = solver::create(
+            SolverKind::Qmdp,
+            Arc::new(pomdp.clone()),
+            bounds.clone(),
+            config(1e-4, 5.0),
+        )
+        .unwrap();
+        let f =
+            solver::create(SolverKind::Fib, Arc::new(pomdp), bounds, config(1e-4, 5.0)).unwrap();
         let (q, f) = (q.upper_at(&b0), f.upper_at(&b0));
-        assert!(q >= f - 1e-12 && f >= p.upper - 1e-12 && p.upper >= truth, "{q} {f} {}", p.upper);
+        assert!(
+            q >= f - 1e-12 && f >= p.upper - 1e-12 && p.upper >= truth,
+            "{q} {f} {}",
+            p.upper
+        );
     }
 }
 
@@ -296,7 +363,14 @@ fn fully_observable_grid_has_the_mdp_value() {
     let truth = v[0];
     assert!(truth > 0.3 && truth < 1.0, "{truth}");
     let bounds = reach_upper(&pomdp, &[10, 11]);
-    let p = run_checked(SolverKind::Sarsop, pomdp, bounds, config(1e-6, 20.0), truth, 1e-9);
+    let p = run_checked(
+        SolverKind::Sarsop,
+        pomdp,
+        bounds,
+        config(1e-6, 20.0),
+        truth,
+        1e-9,
+    );
     assert_eq!(p.stop, Some(StopReason::Converged), "{p:?} vs {truth}");
 }
 
@@ -317,8 +391,20 @@ fn no_path_to_success_is_zero_at_once() {
         upper: Some(vec![0.0, 0.0, 1.0, 0.0, 0.0]),
         lower: None,
     };
-    for kind in [SolverKind::Sarsop, SolverKind::Qmdp, SolverKind::Fib, SolverKind::Lovejoy { resolution: 3 }] {
-        let p = run_checked(kind, pomdp.clone(), bounds.clone(), config(1e-6, 5.0), 0.0, 1e-12);
+    for kind in [
+        SolverKind::Sarsop,
+        SolverKind::Qmdp,
+        SolverKind::Fib,
+        SolverKind::Lovejoy { resolution: 3 },
+    ] {
+        let p = run_checked(
+            kind,
+            pomdp.clone(),
+            bounds.clone(),
+            config(1e-6, 5.0),
+            0.0,
+            1e-12,
+        );
         assert_eq!(p.stop, Some(StopReason::Converged), "{kind}: {p:?}");
         assert!(p.upper <= 1e-9 && p.lower <= 0.0, "{kind}: {p:?}");
         assert!(p.elapsed < 1.0);
@@ -331,7 +417,14 @@ fn already_satisfied_is_one() {
     pomdp.initial = vec![(2, 1.0)];
     let bounds = reach_upper(&pomdp, &[3, 4]);
     for kind in [SolverKind::Sarsop, SolverKind::Fib, SolverKind::Pbvi] {
-        let p = run_checked(kind, pomdp.clone(), bounds.clone(), config(1e-6, 5.0), 1.0, 1e-12);
+        let p = run_checked(
+            kind,
+            pomdp.clone(),
+            bounds.clone(),
+            config(1e-6, 5.0),
+            1.0,
+            1e-12,
+        );
         assert_eq!(p.stop, Some(StopReason::Converged), "{kind}: {p:?}");
         assert!(p.lower >= 1.0 - 1e-9, "{kind}: {p:?}");
     }
@@ -342,69 +435,141 @@ fn other_solvers_bracket_known_values() {
     let truth = doors_value(0.85, 0.1);
     let pomdp = doors(0.85, 0.1);
     let bounds = reach_upper(&pomdp, &[3, 4]);
-    for kind in [SolverKind::Lovejoy { resolution: 4 }, SolverKind::Pbvi, SolverKind::Qmdp] {
-        run_checked(kind, pomdp.clone(), bounds.clone(), config(1e-6, 5.0), truth, 1e-12);
+    for kind in [
+        SolverKind::Lovejoy { resolution: 4 },
+        SolverKind::Pbvi,
+        SolverKind::Qmdp,
+    ] {
+        run_checked(
+            kind,
+            pomdp.clone(),
+            bounds.clone(),
+            config(1e-6, 5.0),
+            truth,
+            1e-12,
+        );
     }
-    for kind in [SolverKind::Lovejoy { resolution: 8 }, SolverKind::Pbvi, SolverKind::Fib] {
-        run_checked(kind, tiger(), StateBounds::default(), config(1e-3, 5.0), 19.3716, 6e-4);
+    for kind in [
+        SolverKind::Lovejoy { resolution: 8 },
+        SolverKind::Pbvi,
+        SolverKind::Fib,
+    ] {
+        run_checked(
+            kind,
+            tiger(),
+            StateBounds::default(),
+            config(1e-3, 5.0),
+            19.3716,
+            6e-4,
+        );
     }
 }
 
 #[test]
 fn bad_input_is_an_error_or_an_honest_answer() {
-    let create = |p: Pomdp, b: StateBounds, c: SolverConfig| solver::create(SolverKind::Sarsop, Arc::new(p), b, c).err();
+    let create = |p: Pomdp, b: StateBounds, c: SolverConfig| {
+        solver::create(SolverKind::Sarsop, Arc::new(p), b, c).err()
+    };
     // Precision 0 without a timeout would never stop.
     let c = SolverConfig {
         precision: 0.0,
         ..SolverConfig::default()
     };
-    assert_eq!(create(tiger(), StateBounds::default(), c), Some(SolverError::ZeroPrecisionNeedsTimeout));
+    assert_eq!(
+        create(tiger(), StateBounds::default(), c),
+        Some(SolverError::ZeroPrecisionNeedsTimeout)
+    );
     // Discount above 1.
     let mut bad = tiger();
     bad.discount = 1.5;
-    assert_eq!(create(bad, StateBounds::default(), SolverConfig::default()), Some(SolverError::BadDiscount { discount: 1.5 }));
+    assert_eq!(
+        create(bad, StateBounds::default(), SolverConfig::default()),
+        Some(SolverError::BadDiscount { discount: 1.5 })
+    );
     // Discount 1 without upper bounds, or with a negative reward.
     let d = doors(0.85, 0.1);
-    assert_eq!(create(d.clone(), StateBounds::default(), SolverConfig::default()), Some(SolverError::MissingUpper));
+    assert_eq!(
+        create(d.clone(), StateBounds::default(), SolverConfig::default()),
+        Some(SolverError::MissingUpper)
+    );
     let mut neg = d.clone();
     neg.rewards[0][0] = -1.0;
     assert!(matches!(
         create(neg, reach_upper(&d, &[]), SolverConfig::default()),
-        Some(SolverError::NegativeReward { state: 0, action: 0, .. })
+        Some(SolverError::NegativeReward {
+            state: 0,
+            action: 0,
+            ..
+        })
     ));
     // Wrong bound lengths and shapes.
     let short = StateBounds {
         upper: Some(vec![1.0]),
         lower: None,
     };
-    assert!(matches!(create(d.clone(), short, SolverConfig::default()), Some(SolverError::BoundsLength { .. })));
+    assert!(matches!(
+        create(d.clone(), short, SolverConfig::default()),
+        Some(SolverError::BoundsLength { .. })
+    ));
     let mut broken = tiger();
     broken.rewards.pop();
-    assert!(matches!(create(broken, StateBounds::default(), SolverConfig::default()), Some(SolverError::Malformed { .. })));
+    assert!(matches!(
+        create(broken, StateBounds::default(), SolverConfig::default()),
+        Some(SolverError::Malformed { .. })
+    ));
     // Too large a grid is refused.
     let c = SolverConfig {
         max_grid_points: 3,
         ..SolverConfig::default()
     };
     assert!(matches!(
-        solver::create(SolverKind::Lovejoy { resolution: 8 }, Arc::new(tiger()), StateBounds::default(), c).err(),
+        solver::create(
+            SolverKind::Lovejoy { resolution: 8 },
+            Arc::new(tiger()),
+            StateBounds::default(),
+            c
+        )
+        .err(),
         Some(SolverError::GridTooLarge { .. })
     ));
     // Timeout 0: the initial bounds, at once, still valid.
-    let p = run_checked(SolverKind::Sarsop, tiger(), StateBounds::default(), config(1e-3, 0.0), 19.3716, 6e-4);
+    let p = run_checked(
+        SolverKind::Sarsop,
+        tiger(),
+        StateBounds::default(),
+        config(1e-3, 0.0),
+        19.3716,
+        6e-4,
+    );
     assert_eq!(p.stop, Some(StopReason::Timeout));
     assert!(p.elapsed < 0.5 && p.backups == 0, "{p:?}");
     // Precision 0 with a timeout runs to the timeout.
-    let p = run_checked(SolverKind::Sarsop, tiger(), StateBounds::default(), config(0.0, 0.5), 19.3716, 6e-4);
+    let p = run_checked(
+        SolverKind::Sarsop,
+        tiger(),
+        StateBounds::default(),
+        config(0.0, 0.5),
+        19.3716,
+        6e-4,
+    );
     // It either runs to the timeout or stops when rounding margins are all
     // that is left of the gap (about 2e-9 on Tiger: margin / (1 − γ)).
-    assert!(matches!(p.stop, Some(StopReason::Timeout | StopReason::Stalled)), "{p:?}");
+    assert!(
+        matches!(p.stop, Some(StopReason::Timeout | StopReason::Stalled)),
+        "{p:?}"
+    );
     assert!(p.gap() < 1e-8, "{p:?}");
 }
 
 #[test]
 fn stop_is_honoured() {
-    let mut s = solver::create(SolverKind::Sarsop, Arc::new(tiger()), StateBounds::default(), config(0.0, 60.0)).unwrap();
+    let mut s = solver::create(
+        SolverKind::Sarsop,
+        Arc::new(tiger()),
+        StateBounds::default(),
+        config(0.0, 60.0),
+    )
+    .unwrap();
     s.stop();
     let t = std::time::Instant::now();
     let p = s.step(Duration::from_secs(10));
@@ -421,7 +586,11 @@ fn step_respects_its_budget() {
         for _ in 0..5 {
             let t = std::time::Instant::now();
             s.step(Duration::from_millis(50));
-            assert!(t.elapsed() < Duration::from_millis(150), "{:?}", t.elapsed());
+            assert!(
+                t.elapsed() < Duration::from_millis(150),
+                "{:?}",
+                t.elapsed()
+            );
         }
     }
 }

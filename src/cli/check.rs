@@ -1,15 +1,196 @@
-//! `pomcheck check`.
+//! `pomcheck check`: certified bounds on `Pr^max(b0 ⊨ φ)` for a model and
+//! a formula, through [`crate::pipeline`].
+//!
+//! Human output: `LB ≤ Pr^max(b0 ⊨ φ) ≤ UB` and the sizes and timings;
+//! `--json` prints one object with the keys `lower`, `upper`, `gap`,
+//! `alpha_vectors`, `belief_points`, `automaton_states`, `product_states`,
+//! `success_states`, `mec_seconds`, `solve_seconds`, `total_seconds`,
+//! `converged` (and a few extra ones). `--policy-out FILE` writes the policy:
+//! as the original SARSOP's `.policy` XML when the name ends in `.policy` or
+//! `.xml` (over the states of the `.pomdp` that `pomcheck product` writes),
+//! as JSON otherwise.
 
-use super::CliResult;
+use serde_json::{json, Value};
+
+use super::common::ModelArgs;
+use super::{CliError, CliResult};
+use crate::pipeline::{self, CheckConfig, CheckReport, Checked};
+use crate::solver::{policy_xml, SolverKind};
+
+/// Solver options shared by `check` and `simulate`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct SolveOptions {
+    /// The solver: sarsop, qmdp, fib, pbvi, lovejoy, lovejoy:M.
+    #[arg(long, default_value = "sarsop")]
+    pub solver: String,
+    /// Stop when upper − lower ≤ EPS at the initial belief (0 needs --timeout).
+    #[arg(long, value_name = "EPS", default_value_t = 1e-3)]
+    pub precision: f64,
+    /// Stop the solver after this many seconds.
+    #[arg(long, value_name = "SECONDS")]
+    pub timeout: Option<f64>,
+    /// Solve the discounted success value at this discount instead of the
+    /// reachability problem at discount 1 (the paper's reference setting).
+    #[arg(long, value_name = "GAMMA")]
+    pub discount: Option<f64>,
+}
+
+impl SolveOptions {
+    /// The check configuration these options describe.
+    pub fn config(&self) -> Result<CheckConfig, CliError> {
+        let solver: SolverKind = self.solver.parse()?;
+        Ok(CheckConfig {
+            solver,
+            precision: self.precision,
+            timeout: self.timeout,
+            discount: self.discount,
+            ..CheckConfig::default()
+        })
+    }
+}
 
 /// Arguments of `pomcheck check`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Positional inputs.
-    pub inputs: Vec<String>,
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The LTL formula, in Spot's syntax (e.g. `!C U A & !C U B`).
+    pub formula: String,
+    /// Solver options.
+    #[command(flatten)]
+    pub solve: SolveOptions,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the policy here (`.policy`/`.xml`: SARSOP XML; otherwise JSON).
+    #[arg(long, value_name = "FILE")]
+    pub policy_out: Option<String>,
+}
+
+/// Loads the model and runs the pipeline.
+pub fn run_check(
+    model: &ModelArgs,
+    formula: &str,
+    solve: &SolveOptions,
+) -> Result<Checked, CliError> {
+    let config = solve.config()?;
+    let m = model.load()?;
+    Ok(pipeline::check_full(&m, formula, &config)?)
+}
+
+/// The report as a JSON object.
+pub fn report_json(r: &CheckReport) -> Value {
+    json!({
+        "lower": r.lower,
+        "upper": r.upper,
+        "gap": r.gap,
+        "alpha_vectors": r.alpha_vectors,
+        "belief_points": r.belief_points,
+        "automaton_states": r.automaton_states,
+        "product_states": r.product_states,
+        "problem_states": r.problem_states,
+        "success_states": r.success_states,
+        "mec_seconds": r.mec_seconds,
+        "prepare_seconds": r.prepare_seconds,
+        "solve_seconds": r.solve_seconds,
+        "total_seconds": r.total_seconds,
+        "converged": r.converged,
+        "stop": r.stop,
+        "shortcut": r.shortcut,
+        "mdp_upper": r.mdp_upper,
+        "discount": r.discount,
+        "solver": r.solver,
+        "backups": r.backups,
+    })
+}
+
+/// The policy as JSON: the problem's state and action names and the vectors.
+pub fn policy_json(checked: &Checked) -> Value {
+    let p = &checked.prepared.problem.pomdp;
+    let vectors: Vec<Value> = checked
+        .policy
+        .vectors
+        .iter()
+        .map(|v| json!({"action": v.action, "values": v.values}))
+        .collect();
+    json!({
+        "states": p.states,
+        "actions": p.actions,
+        "vectors": vectors,
+    })
+}
+
+/// Writes the policy to `path` in the format its extension says.
+pub fn write_policy(path: &str, checked: &Checked) -> CliResult {
+    let text = if path.ends_with(".policy") || path.ends_with(".xml") {
+        policy_xml::write(&checked.policy)
+    } else {
+        serde_json::to_string_pretty(&policy_json(checked))?
+    };
+    std::fs::write(path, text).map_err(|e| format!("cannot write `{path}`: {e}"))?;
+    Ok(())
+}
+
+/// The human-readable report lines.
+pub fn report_lines(r: &CheckReport) -> Vec<String> {
+    let value = if r.discount < 1.0 {
+        format!("V_γ={}(b0 ⊨ φ)", r.discount)
+    } else {
+        "Pr^max(b0 ⊨ φ)".to_string()
+    };
+    vec![
+        format!("{:.6} ≤ {value} ≤ {:.6}", r.lower, r.upper),
+        format!(
+            "gap {:.3e} ({}, {}), solver {}, {} backups",
+            r.gap,
+            if r.converged {
+                "converged"
+            } else {
+                "not converged"
+            },
+            r.stop,
+            r.solver,
+            r.backups
+        ),
+        format!(
+            "automaton {} states{}, product {} states, {} success, reachability POMDP {} states",
+            r.automaton_states,
+            if r.shortcut {
+                " (reachability shortcut)"
+            } else {
+                ""
+            },
+            r.product_states,
+            r.success_states,
+            r.problem_states
+        ),
+        format!(
+            "|Γ| {} α-vectors, {} belief points, MDP upper bound {:.6}",
+            r.alpha_vectors, r.belief_points, r.mdp_upper
+        ),
+        format!(
+            "time: MEC {:.3} s, preparation {:.3} s, solver {:.3} s, total {:.3} s",
+            r.mec_seconds, r.prepare_seconds, r.solve_seconds, r.total_seconds
+        ),
+    ]
 }
 
 /// Runs `pomcheck check`.
-pub fn run(_args: Args) -> CliResult {
-    Err("`pomcheck check` is not implemented yet".into())
+pub fn run(args: Args) -> CliResult {
+    let checked = run_check(&args.model, &args.formula, &args.solve)?;
+    if let Some(path) = &args.policy_out {
+        write_policy(path, &checked)?;
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report_json(&checked.report))?
+        );
+    } else {
+        for line in report_lines(&checked.report) {
+            println!("{line}");
+        }
+    }
+    Ok(())
 }

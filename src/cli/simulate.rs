@@ -1,15 +1,82 @@
-//! `pomcheck simulate`.
+//! `pomcheck simulate`: solves like `check`, then runs the lower-bound policy
+//! and estimates its satisfaction probability by Monte Carlo
+//! ([`crate::policy::monte_carlo`]), with a 95% Wilson interval.
+//!
+//! Episodes still running at `--max-steps` count as not satisfied, so the
+//! estimate is a lower estimate of the policy's value.
 
+use serde_json::json;
+
+use super::check::{run_check, SolveOptions};
+use super::common::ModelArgs;
 use super::CliResult;
+use crate::policy::{monte_carlo, SimulationConfig};
 
 /// Arguments of `pomcheck simulate`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Positional inputs.
-    pub inputs: Vec<String>,
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The LTL formula, in Spot's syntax.
+    pub formula: String,
+    /// Solver options.
+    #[command(flatten)]
+    pub solve: SolveOptions,
+    /// Episodes to run.
+    #[arg(long, default_value_t = 1000)]
+    pub episodes: usize,
+    /// Seed of the simulation.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Steps after which an episode counts as not satisfied.
+    #[arg(long, default_value_t = 1000)]
+    pub max_steps: usize,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `pomcheck simulate`.
-pub fn run(_args: Args) -> CliResult {
-    Err("`pomcheck simulate` is not implemented yet".into())
+pub fn run(args: Args) -> CliResult {
+    let checked = run_check(&args.model, &args.formula, &args.solve)?;
+    let config = SimulationConfig {
+        max_steps: args.max_steps,
+        seed: args.seed,
+        record: false,
+    };
+    let mc = monte_carlo(
+        &checked.prepared.problem,
+        &checked.policy,
+        args.episodes,
+        0,
+        &config,
+    );
+    let r = &checked.report;
+    if args.json {
+        let v = json!({
+            "estimate": mc.estimate,
+            "ci_low": mc.ci_low,
+            "ci_high": mc.ci_high,
+            "episodes": mc.episodes,
+            "successes": mc.successes,
+            "truncated": mc.truncated,
+            "max_steps": args.max_steps,
+            "seed": args.seed,
+            "lower": r.lower,
+            "upper": r.upper,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "estimate {:.4} (95% CI [{:.4}, {:.4}]) from {} of {} episodes, seed {}",
+            mc.estimate, mc.ci_low, mc.ci_high, mc.successes, mc.episodes, args.seed
+        );
+        println!(
+            "{} episodes cut off at {} steps and counted as not satisfied",
+            mc.truncated, args.max_steps
+        );
+        println!("bounds {:.6} ≤ Pr^max(b0 ⊨ φ) ≤ {:.6}", r.lower, r.upper);
+    }
+    Ok(())
 }

@@ -72,8 +72,14 @@ mod tests {
     fn the_best_vector_acts() {
         let p = AlphaPolicy {
             vectors: vec![
-                AlphaVector { action: 1, values: vec![1.0, 0.0] },
-                AlphaVector { action: 2, values: vec![0.0, 1.0] },
+                AlphaVector {
+                    action: 1,
+                    values: vec![1.0, 0.0],
+                },
+                AlphaVector {
+                    action: 2,
+                    values: vec![0.0, 1.0],
+                },
             ],
         };
         assert_eq!(p.action(&[(0, 0.7), (1, 0.3)]), 1);

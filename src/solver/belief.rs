@@ -104,8 +104,12 @@ impl Splitter {
             let total: f64 = bucket.iter().map(|&(_, p)| p).sum();
             if total > 0.0 {
                 let start = self.posteriors.len();
-                self.posteriors
-                    .extend(bucket.iter().filter(|e| e.1 > 0.0).map(|&(s, p)| (s, p / total)));
+                self.posteriors.extend(
+                    bucket
+                        .iter()
+                        .filter(|e| e.1 > 0.0)
+                        .map(|&(s, p)| (s, p / total)),
+                );
                 self.outcomes.push(Outcome {
                     observation: o,
                     probability: total,
@@ -212,8 +216,7 @@ impl BeliefStore {
 
     fn same(&self, x: &[(u32, f64)], y: &[(u32, f64)]) -> bool {
         x.len() == y.len()
-            && x
-                .iter()
+            && x.iter()
                 .zip(y)
                 .all(|(a, b)| a.0 == b.0 && (a.1 - b.1).abs() <= self.tolerance)
     }
@@ -227,7 +230,10 @@ mod tests {
     fn tiger() -> Pomdp {
         let stay = SparseMatrix::identity(2);
         let reset = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]);
-        let hear = SparseMatrix::from_rows(2, vec![vec![(0, 0.85), (1, 0.15)], vec![(0, 0.15), (1, 0.85)]]);
+        let hear = SparseMatrix::from_rows(
+            2,
+            vec![vec![(0, 0.85), (1, 0.15)], vec![(0, 0.15), (1, 0.85)]],
+        );
         let blank = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]);
         Pomdp {
             states: vec!["l".into(), "r".into()],

@@ -65,10 +65,19 @@ struct Pbvi {
 
 impl Fixed {
     /// Computes the bound (and, for PBVI, the first belief set).
-    pub fn new(pomdp: Arc<Pomdp>, bounds: StateBounds, config: SolverConfig, bound: Bound) -> Result<Fixed, SolverError> {
+    pub fn new(
+        pomdp: Arc<Pomdp>,
+        bounds: StateBounds,
+        config: SolverConfig,
+        bound: Bound,
+    ) -> Result<Fixed, SolverError> {
         let fib = bound != Bound::Qmdp;
         let prep = problem::prepare(pomdp, bounds, config, InitConfig { fib })?;
-        let upper_vectors = if fib { prep.fib.clone() } else { prep.qmdp.clone() };
+        let upper_vectors = if fib {
+            prep.fib.clone()
+        } else {
+            prep.qmdp.clone()
+        };
         let lower = prep.lower.clone();
         let pbvi = (bound == Bound::Pbvi).then(|| {
             let mut store = BeliefStore::new(prep.config.belief_tolerance);
@@ -116,7 +125,12 @@ impl Fixed {
             .fold(f64::NEG_INFINITY, f64::max);
         self.best_lower = self.best_lower.max(l);
         self.best_upper = self.best_upper.min(self.upper_at(b0));
-        debug_assert!(self.best_lower <= self.best_upper, "lower {} above upper {}", self.best_lower, self.best_upper);
+        debug_assert!(
+            self.best_lower <= self.best_upper,
+            "lower {} above upper {}",
+            self.best_lower,
+            self.best_upper
+        );
     }
 
     /// One PBVI sweep over the belief set; returns the root's new value.
@@ -132,7 +146,10 @@ impl Fixed {
             let (mut best_a, mut best_q, mut best_choice) = (0u32, f64::NEG_INFINITY, Vec::new());
             for a in 0..pomdp.n_actions() as u32 {
                 p.choice.fill(own);
-                let reward: f64 = b.iter().map(|&(s, x)| x * pomdp.rewards[a as usize][s as usize]).sum();
+                let reward: f64 = b
+                    .iter()
+                    .map(|&(s, x)| x * pomdp.rewards[a as usize][s as usize])
+                    .sum();
                 let mut future = 0.0;
                 let count = p.splitter.split(&pomdp, &b, a).len();
                 for k in 0..count {
@@ -149,9 +166,13 @@ impl Fixed {
             self.backups += 1;
             let current = best(&self.lower, &b).1;
             if best_q > current + 1e-12 * (1.0 + current.abs()) {
-                let (values, err) = self
-                    .lower
-                    .backup(&pomdp, &self.prep.mags, best_a, &best_choice, &mut p.scratch);
+                let (values, err) = self.lower.backup(
+                    &pomdp,
+                    &self.prep.mags,
+                    best_a,
+                    &best_choice,
+                    &mut p.scratch,
+                );
                 self.lower.push(best_a, values, err);
             }
         }
@@ -167,7 +188,9 @@ impl Fixed {
 /// Extends the belief set in breadth-first order to `target` beliefs.
 fn grow(p: &mut Pbvi, pomdp: &Pomdp, target: usize) {
     while p.size < target {
-        let Some(id) = p.frontier.pop_front() else { break };
+        let Some(id) = p.frontier.pop_front() else {
+            break;
+        };
         p.size = p.size.max(id.0 as usize + 1);
         let b = p.store.get(id).to_vec();
         for a in 0..pomdp.n_actions() as u32 {

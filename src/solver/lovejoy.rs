@@ -110,23 +110,24 @@ impl Builder<'_> {
         order.sort_by(|&i, &j| d[j].total_cmp(&d[i]));
         let mut vertices = Vec::with_capacity(k + 1);
         let mut cur = v.clone();
-        let weight_of = |cur: &[i64], w: f64, this: &mut Self| -> Result<Option<(u32, f64)>, SolverError> {
-            if w <= 0.0 {
-                return Ok(None);
-            }
-            let mut key: Key = Vec::with_capacity(k);
-            for j in 0..k {
-                let next = if j + 1 < k { cur[j + 1] } else { 0 };
-                let c = cur[j] - next;
-                if c > 0 {
-                    key.push((b[j].0, c as u32));
-                } else if c < 0 {
+        let weight_of =
+            |cur: &[i64], w: f64, this: &mut Self| -> Result<Option<(u32, f64)>, SolverError> {
+                if w <= 0.0 {
                     return Ok(None);
                 }
-            }
-            let id = this.point(key)?;
-            Ok(Some((id, w)))
-        };
+                let mut key: Key = Vec::with_capacity(k);
+                for j in 0..k {
+                    let next = if j + 1 < k { cur[j + 1] } else { 0 };
+                    let c = cur[j] - next;
+                    if c > 0 {
+                        key.push((b[j].0, c as u32));
+                    } else if c < 0 {
+                        return Ok(None);
+                    }
+                }
+                let id = this.point(key)?;
+                Ok(Some((id, w)))
+            };
         let first = 1.0 - d[order[0]];
         if let Some(e) = weight_of(&cur, first, self)? {
             vertices.push(e);
@@ -170,15 +171,25 @@ impl Builder<'_> {
 
     fn belief(&self, i: u32) -> Vec<(u32, f64)> {
         let m = self.m as f64;
-        self.keys[i as usize].iter().map(|&(s, c)| (s, c as f64 / m)).collect()
+        self.keys[i as usize]
+            .iter()
+            .map(|&(s, c)| (s, c as f64 / m))
+            .collect()
     }
 
     /// The rows (reward, outcomes with interpolations) of belief `b`.
-    fn rows(&mut self, splitter: &mut Splitter, b: &[(u32, f64)]) -> Result<Vec<ActionRow>, SolverError> {
+    fn rows(
+        &mut self,
+        splitter: &mut Splitter,
+        b: &[(u32, f64)],
+    ) -> Result<Vec<ActionRow>, SolverError> {
         let pomdp = self.pomdp;
         let mut rows = Vec::with_capacity(pomdp.n_actions());
         for a in 0..pomdp.n_actions() as u32 {
-            let reward: f64 = b.iter().map(|&(s, p)| p * pomdp.rewards[a as usize][s as usize]).sum();
+            let reward: f64 = b
+                .iter()
+                .map(|&(s, p)| p * pomdp.rewards[a as usize][s as usize])
+                .sum();
             let count = splitter.split(pomdp, b, a).len();
             let mut outcomes = Vec::with_capacity(count);
             for j in 0..count {
@@ -266,7 +277,11 @@ impl Lovejoy {
     }
 
     fn interp_value(&self, i: &Interp) -> f64 {
-        let v: f64 = i.vertices.iter().map(|&(g, w)| w * self.values[g as usize]).sum();
+        let v: f64 = i
+            .vertices
+            .iter()
+            .map(|&(g, w)| w * self.values[g as usize])
+            .sum();
         v + i.margin
     }
 
@@ -274,7 +289,11 @@ impl Lovejoy {
         let gamma = self.prep.pomdp.discount;
         rows.iter()
             .map(|r| {
-                let f: f64 = r.outcomes.iter().map(|(p, i)| p * self.interp_value(i)).sum();
+                let f: f64 = r
+                    .outcomes
+                    .iter()
+                    .map(|(p, i)| p * self.interp_value(i))
+                    .sum();
                 r.reward + gamma * f
             })
             .fold(f64::NEG_INFINITY, f64::max)
@@ -295,7 +314,12 @@ impl Lovejoy {
             .map(|v| self.lower.certified(v.id, b0))
             .fold(f64::NEG_INFINITY, f64::max);
         self.best_lower = self.best_lower.max(l);
-        debug_assert!(self.best_lower <= self.best_upper, "lower {} above upper {}", self.best_lower, self.best_upper);
+        debug_assert!(
+            self.best_lower <= self.best_upper,
+            "lower {} above upper {}",
+            self.best_lower,
+            self.best_upper
+        );
     }
 
     /// One Gauss–Seidel sweep; returns the largest decrease.

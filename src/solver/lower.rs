@@ -109,7 +109,12 @@ impl LowerBound {
 
     /// The best vector at `b` among those with id ≥ `since`, starting from
     /// the cached `(id, value)`; a full scan when the cached vector is gone.
-    pub fn best_since(&self, b: &[(u32, f64)], since: u64, cached: Option<(u64, f64)>) -> (u64, f64) {
+    pub fn best_since(
+        &self,
+        b: &[(u32, f64)],
+        since: u64,
+        cached: Option<(u64, f64)>,
+    ) -> (u64, f64) {
         let (mut best, start) = match cached {
             Some((id, v)) if self.get(id).is_some() => {
                 let start = self.vectors.partition_point(|x| x.id < since);
@@ -175,7 +180,8 @@ impl LowerBound {
             amax = amax.max(self.vectors[c].amax);
             err = err.max(self.vectors[c].err);
         }
-        let err = mags.alpha_backup_error(gamma, amax) + gamma * mags.mass * err * (1.0 + 4.0 * UNIT);
+        let err =
+            mags.alpha_backup_error(gamma, amax) + gamma * mags.mass * err * (1.0 + 4.0 * UNIT);
         (values, err)
     }
 
@@ -232,8 +238,11 @@ pub fn blind(
                 change = change.max((*cell - alpha[s]).abs());
             }
             std::mem::swap(&mut alpha, &mut next);
-            err = mags.alpha_backup_error(gamma, amax) + gamma * mags.mass * err * (1.0 + 4.0 * UNIT);
-            if change <= tolerance || (it % 16 == 15 && deadline.is_some_and(|d| Instant::now() >= d)) {
+            err =
+                mags.alpha_backup_error(gamma, amax) + gamma * mags.mass * err * (1.0 + 4.0 * UNIT);
+            if change <= tolerance
+                || (it % 16 == 15 && deadline.is_some_and(|d| Instant::now() >= d))
+            {
                 break;
             }
         }

@@ -157,7 +157,9 @@ impl FromStr for SolverKind {
 
     fn from_str(s: &str) -> Result<SolverKind, SolverError> {
         let lower = s.trim().to_ascii_lowercase();
-        let unknown = || SolverError::UnknownSolver { given: s.to_string() };
+        let unknown = || SolverError::UnknownSolver {
+            given: s.to_string(),
+        };
         Ok(match lower.as_str() {
             "sarsop" => SolverKind::Sarsop,
             "qmdp" => SolverKind::Qmdp,
@@ -220,7 +222,9 @@ pub enum SolverError {
     #[error("discount 1 needs sound state upper bounds")]
     MissingUpper,
     /// Discount 1 with a negative reward.
-    #[error("discount 1 needs non-negative rewards, but R(state {state}, action {action}) = {reward}")]
+    #[error(
+        "discount 1 needs non-negative rewards, but R(state {state}, action {action}) = {reward}"
+    )]
     NegativeReward {
         /// The state index.
         state: usize,
@@ -319,9 +323,19 @@ pub fn create(
 ) -> Result<Box<dyn Solver>, SolverError> {
     Ok(match kind {
         SolverKind::Sarsop => Box::new(sarsop::Sarsop::new(pomdp, bounds, config)?),
-        SolverKind::Qmdp => Box::new(fixed::Fixed::new(pomdp, bounds, config, fixed::Bound::Qmdp)?),
+        SolverKind::Qmdp => Box::new(fixed::Fixed::new(
+            pomdp,
+            bounds,
+            config,
+            fixed::Bound::Qmdp,
+        )?),
         SolverKind::Fib => Box::new(fixed::Fixed::new(pomdp, bounds, config, fixed::Bound::Fib)?),
-        SolverKind::Pbvi => Box::new(fixed::Fixed::new(pomdp, bounds, config, fixed::Bound::Pbvi)?),
+        SolverKind::Pbvi => Box::new(fixed::Fixed::new(
+            pomdp,
+            bounds,
+            config,
+            fixed::Bound::Pbvi,
+        )?),
         SolverKind::Lovejoy { resolution } => {
             Box::new(lovejoy::Lovejoy::new(pomdp, bounds, config, resolution)?)
         }

@@ -81,8 +81,14 @@ mod tests {
     fn writes_the_original_shape() {
         let p = AlphaPolicy {
             vectors: vec![
-                AlphaVector { action: 0, values: vec![1.5, -0.25] },
-                AlphaVector { action: 2, values: vec![0.0, 1e-20] },
+                AlphaVector {
+                    action: 0,
+                    values: vec![1.5, -0.25],
+                },
+                AlphaVector {
+                    action: 2,
+                    values: vec![0.0, 1e-20],
+                },
             ],
         };
         let x = write_with_model(&p, "a<b");
@@ -95,7 +101,10 @@ mod tests {
         // Values read back exactly.
         let line = x.lines().find(|l| l.contains("action=\"0\"")).unwrap();
         let body = line.split('>').nth(1).unwrap().split('<').next().unwrap();
-        let back: Vec<f64> = body.split_whitespace().map(|t| t.parse().unwrap()).collect();
+        let back: Vec<f64> = body
+            .split_whitespace()
+            .map(|t| t.parse().unwrap())
+            .collect();
         assert_eq!(back, vec![1.5, -0.25]);
     }
 }

@@ -43,7 +43,11 @@ fn malformed(what: String) -> SolverError {
 }
 
 /// Checks array shapes, the discount, rewards and the state bounds.
-pub(crate) fn check(pomdp: &Pomdp, bounds: &StateBounds, config: &SolverConfig) -> Result<(), SolverError> {
+pub(crate) fn check(
+    pomdp: &Pomdp,
+    bounds: &StateBounds,
+    config: &SolverConfig,
+) -> Result<(), SolverError> {
     let (n, n_a, n_o) = (pomdp.n_states(), pomdp.n_actions(), pomdp.n_observations());
     let g = pomdp.discount;
     if !(g > 0.0 && g <= 1.0) {
@@ -67,7 +71,10 @@ pub(crate) fn check(pomdp: &Pomdp, bounds: &StateBounds, config: &SolverConfig) 
             "{n} states, {n_a} actions, {n_o} observations (each must be at least 1)"
         )));
     }
-    if pomdp.transitions.len() != n_a || pomdp.observation_probs.len() != n_a || pomdp.rewards.len() != n_a {
+    if pomdp.transitions.len() != n_a
+        || pomdp.observation_probs.len() != n_a
+        || pomdp.rewards.len() != n_a
+    {
         return Err(malformed(format!(
             "{n_a} actions but {} transition, {} observation and {} reward tables",
             pomdp.transitions.len(),
@@ -92,13 +99,21 @@ pub(crate) fn check(pomdp: &Pomdp, bounds: &StateBounds, config: &SolverConfig) 
             )));
         }
         for (s, row) in t.rows().enumerate() {
-            if row.cols.iter().any(|&c| c as usize >= n) || row.vals.iter().any(|&v| !(v >= 0.0 && v.is_finite())) {
-                return Err(malformed(format!("transition row of state {s}, action {a} has a bad entry")));
+            if row.cols.iter().any(|&c| c as usize >= n)
+                || row.vals.iter().any(|&v| !(v >= 0.0 && v.is_finite()))
+            {
+                return Err(malformed(format!(
+                    "transition row of state {s}, action {a} has a bad entry"
+                )));
             }
         }
         for (s, row) in o.rows().enumerate() {
-            if row.cols.iter().any(|&c| c as usize >= n_o) || row.vals.iter().any(|&v| !(v >= 0.0 && v.is_finite())) {
-                return Err(malformed(format!("observation row of state {s}, action {a} has a bad entry")));
+            if row.cols.iter().any(|&c| c as usize >= n_o)
+                || row.vals.iter().any(|&v| !(v >= 0.0 && v.is_finite()))
+            {
+                return Err(malformed(format!(
+                    "observation row of state {s}, action {a} has a bad entry"
+                )));
             }
         }
         if pomdp.rewards[a].len() != n {
@@ -122,7 +137,10 @@ pub(crate) fn check(pomdp: &Pomdp, bounds: &StateBounds, config: &SolverConfig) 
     }
     let mass: f64 = pomdp.initial.iter().map(|e| e.1).sum();
     if pomdp.initial.is_empty()
-        || pomdp.initial.iter().any(|&(s, p)| s as usize >= n || !(p > 0.0 && p.is_finite()))
+        || pomdp
+            .initial
+            .iter()
+            .any(|&(s, p)| s as usize >= n || !(p > 0.0 && p.is_finite()))
         || pomdp.initial.windows(2).any(|w| w[0].0 >= w[1].0)
         || (mass - 1.0).abs() > 1e-6
     {
@@ -152,7 +170,10 @@ pub(crate) fn check(pomdp: &Pomdp, bounds: &StateBounds, config: &SolverConfig) 
         if let Some(s) = up.iter().position(|&x| x < 0.0) {
             return Err(SolverError::BadBound {
                 state: s,
-                reason: format!("upper bound {} is below 0, the least value at discount 1", up[s]),
+                reason: format!(
+                    "upper bound {} is below 0, the least value at discount 1",
+                    up[s]
+                ),
             });
         }
     }
@@ -183,7 +204,10 @@ pub(crate) fn prepare(
     let init_deadline = Some(
         start
             + Duration::from_secs_f64(
-                config.timeout.map_or(10.0, |t| (0.25 * t).min(10.0)).min(1e9),
+                config
+                    .timeout
+                    .map_or(10.0, |t| (0.25 * t).min(10.0))
+                    .min(1e9),
             ),
     );
     let mut mags = Magnitudes::of(&pomdp);
@@ -194,7 +218,10 @@ pub(crate) fn prepare(
         let vi_tol = (config.precision * 1e-2 * (1.0 - g)).max(1e-13 * scale);
         upper::mdp_values(&pomdp, &mags, vi_tol, 100_000, init_deadline)
     } else {
-        bounds.upper.clone().expect("checked: discount 1 has upper bounds")
+        bounds
+            .upper
+            .clone()
+            .expect("checked: discount 1 has upper bounds")
     };
     if g < 1.0 {
         if let Some(u) = &bounds.upper {
@@ -203,7 +230,9 @@ pub(crate) fn prepare(
             }
         }
     }
-    mags.value = mags.value.max(corners.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    mags.value = mags
+        .value
+        .max(corners.iter().fold(0.0f64, |m, x| m.max(x.abs())));
     let qmdp = upper::qmdp(&pomdp, &mags, &corners);
     let fib = if init.fib {
         upper::fib(&pomdp, &mags, qmdp.clone(), tol, 1000, init_deadline)
@@ -215,10 +244,18 @@ pub(crate) fn prepare(
         *c = c.min(best);
     }
     let lower = lower::blind(&pomdp, &mags, tol, 100_000, init_deadline);
-    let qmax = fib.iter().chain(&qmdp).flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let qmax = fib
+        .iter()
+        .chain(&qmdp)
+        .flatten()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
     let amax = lower.vectors().iter().fold(0.0f64, |m, v| m.max(v.amax));
     let floor = if g < 1.0 {
-        let min_r = pomdp.rewards.iter().flatten().fold(0.0f64, |m, &r| m.min(r));
+        let min_r = pomdp
+            .rewards
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, &r| m.min(r));
         min_r.abs() / (1.0 - g)
     } else {
         0.0

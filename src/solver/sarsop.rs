@@ -132,7 +132,11 @@ const PSEUDO_DISCOUNT: f64 = 0.999_999;
 impl Sarsop {
     /// Checks the problem, computes the initial bounds (FIB after MDP values,
     /// blind policies) and puts `b0` at the root.
-    pub fn new(pomdp: Arc<Pomdp>, bounds: StateBounds, config: SolverConfig) -> Result<Sarsop, SolverError> {
+    pub fn new(
+        pomdp: Arc<Pomdp>,
+        bounds: StateBounds,
+        config: SolverConfig,
+    ) -> Result<Sarsop, SolverError> {
         let prep = problem::prepare(pomdp, bounds, config, InitConfig { fib: true })?;
         let pomdp = prep.pomdp.clone();
         let mut store = BeliefStore::new(prep.config.belief_tolerance);
@@ -188,7 +192,9 @@ impl Sarsop {
             node.alpha_stamp = self.lower.stamp();
         }
         if node.upper_stamp < self.upper.stamp() || !node.upper.is_finite() {
-            node.upper = self.upper.value_since(&self.store, b, node.upper_stamp, node.upper);
+            node.upper = self
+                .upper
+                .value_since(&self.store, b, node.upper_stamp, node.upper);
             node.upper_stamp = self.upper.stamp();
         }
     }
@@ -270,9 +276,13 @@ impl Sarsop {
                 let id = self.nodes[c.node as usize].alpha.expect("refreshed").0;
                 self.choice[c.observation as usize] = self.position(id);
             }
-            let (values, err) =
-                self.lower
-                    .backup(&pomdp, &self.prep.mags, a_star as u32, &self.choice, &mut self.scratch);
+            let (values, err) = self.lower.backup(
+                &pomdp,
+                &self.prep.mags,
+                a_star as u32,
+                &self.choice,
+                &mut self.scratch,
+            );
             let b = self.store.get(BeliefId(n));
             let v: f64 = b.iter().map(|&(s, p)| p * values[s as usize]).sum();
             let id = self.lower.push(a_star as u32, values, err);
@@ -392,7 +402,9 @@ impl Sarsop {
         }
         self.path = path;
         self.refresh(0);
-        let changed = self.nodes.len() > nodes_before || self.nodes[0].lower != l0 || self.nodes[0].upper != u0;
+        let changed = self.nodes.len() > nodes_before
+            || self.nodes[0].lower != l0
+            || self.nodes[0].upper != u0;
         self.idle_trials = if changed { 0 } else { self.idle_trials + 1 };
     }
 

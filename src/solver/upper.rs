@@ -235,7 +235,13 @@ impl UpperBound {
 
     /// The bound at `y`, given a value `cached` that was valid when the log
     /// was at `since` (pass `f64::INFINITY, 0` for none).
-    pub fn value_since(&self, store: &BeliefStore, y: &[(u32, f64)], since: usize, cached: f64) -> f64 {
+    pub fn value_since(
+        &self,
+        store: &BeliefStore,
+        y: &[(u32, f64)],
+        since: usize,
+        cached: f64,
+    ) -> f64 {
         let mut v = cached;
         if !v.is_finite() || since == 0 {
             v = v.min(self.base(y));

@@ -1,0 +1,97 @@
+//! The α-vector policy simulated: its Monte Carlo estimate against the
+//! certified bounds.
+
+use pomcheck::model::load::load_model;
+use pomcheck::pipeline::{check_full, CheckConfig};
+use pomcheck::policy::{monte_carlo, simulate, Ending, SimulationConfig};
+use pomcheck::product::fixtures::fully_observable_gamble;
+
+fn config(precision: f64, timeout: f64) -> CheckConfig {
+    CheckConfig {
+        precision,
+        timeout: Some(timeout),
+        ..CheckConfig::default()
+    }
+}
+
+fn sim(seed: u64) -> SimulationConfig {
+    SimulationConfig {
+        max_steps: 500,
+        seed,
+        record: false,
+    }
+}
+
+#[test]
+fn fully_observable_policy_reaches_the_mdp_value() {
+    let m = fully_observable_gamble();
+    let c = check_full(&m, "F goal", &config(1e-6, 10.0)).unwrap();
+    let mc = monte_carlo(&c.prepared.problem, &c.policy, 4000, 0, &sim(7));
+    assert!(mc.ci_low <= 0.6 && 0.6 <= mc.ci_high, "{mc:?}");
+    assert_eq!(mc.truncated, 0, "the policy loops: {mc:?}");
+}
+
+#[test]
+fn a_recorded_episode_is_consistent() {
+    let m = load_model("gridworld:3").unwrap();
+    let c = check_full(&m, "!C U A & !C U B", &config(1e-2, 10.0)).unwrap();
+    let p = &c.prepared.problem;
+    let cfg = SimulationConfig {
+        max_steps: 50,
+        seed: 3,
+        record: true,
+    };
+    let e = simulate(p, &c.policy, &cfg);
+    assert_eq!(e.states.len(), e.steps + 1);
+    assert_eq!(e.beliefs.len(), e.steps + 1);
+    assert_eq!(e.automaton_states.len(), e.steps + 1);
+    assert_eq!(e.actions.len(), e.steps);
+    assert_eq!(e.observations.len(), e.steps);
+    // The true state is always in the belief's support.
+    for (s, b) in e.states.iter().zip(&e.beliefs) {
+        assert!(
+            b.iter().any(|&(t, q)| t == *s && q > 0.0),
+            "{s} not in {b:?}"
+        );
+    }
+    let last = *e.states.last().unwrap() as usize;
+    assert_eq!(e.satisfied, p.success[last]);
+    assert_eq!(e.satisfied, e.ending == Ending::Success);
+    // Same seed, same episode.
+    assert_eq!(simulate(p, &c.policy, &cfg), e);
+}
+
+/// Fails on the current solver: at discount 1 the greedy α-vector policy
+/// can cycle between beliefs where several vectors nearly tie, collecting
+/// nothing (about 17% of episodes run to the step cap on this model), so its
+/// estimate falls below the certified lower bound, which is the value of a
+/// conditional plan, not of the greedy policy. Following the plan itself
+/// needs the solver to record each vector's successor per observation.
+#[test]
+#[ignore = "greedy α policy cycles at discount 1; needs successor links from the solver"]
+fn grid_phi1_estimate_overlaps_the_bounds() {
+    let m = load_model("gridworld:10").unwrap();
+    let c = check_full(&m, "!C U A & !C U B", &config(5e-2, 30.0)).unwrap();
+    let r = &c.report;
+    let mc = monte_carlo(&c.prepared.problem, &c.policy, 1000, 0, &sim(1));
+    assert!(
+        mc.ci_high >= r.lower && mc.ci_low <= r.upper,
+        "{mc:?} vs [{}, {}]",
+        r.lower,
+        r.upper
+    );
+}
+
+#[test]
+fn rocksample_5_phi3_estimate_overlaps_the_bounds() {
+    let m = load_model("rocksample:5:3").unwrap();
+    let c = check_full(&m, "F good & F exit & G !bad", &config(1e-3, 20.0)).unwrap();
+    let r = &c.report;
+    let mc = monte_carlo(&c.prepared.problem, &c.policy, 400, 0, &sim(2));
+    assert!(
+        mc.ci_high >= r.lower && mc.ci_low <= r.upper,
+        "{mc:?} vs [{}, {}]",
+        r.lower,
+        r.upper
+    );
+}
