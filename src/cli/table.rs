@@ -214,7 +214,7 @@ pub fn run_row(
 
 /// Runs `pomcheck table`.
 pub fn run(args: Args) -> CliResult {
-    if !(args.budget >= 0.0) {
+    if args.budget.is_nan() || args.budget < 0.0 {
         return Err(format!(
             "budget {} is not a non-negative number of seconds",
             args.budget
@@ -254,7 +254,11 @@ pub fn run(args: Args) -> CliResult {
         reset_peak_memory();
         match run_row(&row, args.budget, args.discount) {
             Ok((sizes, r)) => {
-                let mark = if r.converged { "" } else { " budget" };
+                let mark = match (r.converged, r.stop) {
+                    (true, _) => String::new(),
+                    (false, "timeout") => " budget".to_string(),
+                    (false, why) => format!(" {why}"),
+                };
                 let peak = peak_memory_mib().map_or("-".to_string(), |m| format!("{m:.0}"));
                 println!(
                     "{:<17} {:>13} {:>9.4} {:>9.4} {:>9.1e} {:>7} {:>7} {:>8.2} {:>8.2} {:>8} | {:>7} {:>7.1e} {:>8}{mark}",
@@ -276,6 +280,6 @@ pub fn run(args: Args) -> CliResult {
             Err(e) => println!("{:<17} error: {e}", row.domain),
         }
     }
-    println!("`budget`: the gap did not close to the row's precision within the budget; the bounds are still certified.");
+    println!("`budget`: the gap did not close to the row's precision within the budget; `stalled`: the solver stopped before the budget without closing it; the bounds are certified either way.");
     Ok(())
 }

@@ -175,14 +175,14 @@ pub fn prepare(
 
 /// Checks the settings before any work is done.
 fn validate(config: &CheckConfig) -> Result<(), PipelineError> {
-    if !(config.precision >= 0.0) {
+    if config.precision.is_nan() || config.precision < 0.0 {
         return Err(SolverError::BadPrecision {
             precision: config.precision,
         }
         .into());
     }
     if let Some(t) = config.timeout {
-        if !(t >= 0.0) || !t.is_finite() {
+        if t.is_nan() || t < 0.0 || t.is_infinite() {
             return Err(SolverError::BadTimeout { timeout: t }.into());
         }
     }
@@ -190,7 +190,7 @@ fn validate(config: &CheckConfig) -> Result<(), PipelineError> {
         return Err(SolverError::ZeroPrecisionNeedsTimeout.into());
     }
     if let Some(g) = config.discount {
-        if !(g > 0.0 && g <= 1.0) {
+        if g.is_nan() || g <= 0.0 || g > 1.0 {
             return Err(PipelineError::Config(format!(
                 "discount {g} is not in (0, 1]"
             )));
