@@ -53,13 +53,13 @@ pub(crate) fn check(
     if !(g > 0.0 && g <= 1.0) {
         return Err(SolverError::BadDiscount { discount: g });
     }
-    if !(config.precision >= 0.0) || config.precision.is_infinite() {
+    if config.precision.is_nan() || config.precision < 0.0 || config.precision.is_infinite() {
         return Err(SolverError::BadPrecision {
             precision: config.precision,
         });
     }
     if let Some(t) = config.timeout {
-        if !(t >= 0.0) {
+        if t.is_nan() || t < 0.0 {
             return Err(SolverError::BadTimeout { timeout: t });
         }
     }

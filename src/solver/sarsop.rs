@@ -111,10 +111,15 @@ pub struct Sarsop {
     choice: Vec<usize>,
     q_low: Vec<f64>,
     q_up: Vec<f64>,
+    fresh: Vec<bool>,
+    order: Vec<usize>,
     path: Vec<u32>,
     on_path: Vec<bool>,
     active: Vec<bool>,
     n_active: usize,
+    /// Active beliefs that have been expanded (sampled): what the original
+    /// SARSOP reports as its belief count.
+    n_expanded: usize,
     best_lower: f64,
     best_upper: f64,
     backups: u64,
@@ -156,10 +161,13 @@ impl Sarsop {
             choice: vec![0; n_o],
             q_low: vec![0.0; n_a],
             q_up: vec![0.0; n_a],
+            fresh: vec![false; n_a],
+            order: Vec::with_capacity(n_a),
             path: Vec::new(),
             on_path: vec![false],
             active: vec![true],
             n_active: 1,
+            n_expanded: 0,
             best_lower: f64::NEG_INFINITY,
             best_upper: f64::INFINITY,
             backups: 0,
@@ -183,19 +191,31 @@ impl Sarsop {
     /// Brings a node's cached bounds up to date with the α set and the
     /// sawtooth log.
     fn refresh(&mut self, n: u32) {
+        self.refresh_lower(n);
+        self.refresh_upper(n);
+    }
+
+    /// Brings a node's upper value up to date with the sawtooth log.
+    fn refresh_upper(&mut self, n: u32) {
         let node = &mut self.nodes[n as usize];
         let b = self.store.get(BeliefId(n));
-        if node.alpha_stamp < self.lower.stamp() || node.alpha.is_none() {
-            let best = self.lower.best_since(b, node.alpha_stamp, node.alpha);
-            node.alpha = Some(best);
-            node.lower = best.1;
-            node.alpha_stamp = self.lower.stamp();
-        }
         if node.upper_stamp < self.upper.stamp() || !node.upper.is_finite() {
             node.upper = self
                 .upper
                 .value_since(&self.store, b, node.upper_stamp, node.upper);
             node.upper_stamp = self.upper.stamp();
+        }
+    }
+
+    /// Brings a node's best α up to date.
+    fn refresh_lower(&mut self, n: u32) {
+        let node = &mut self.nodes[n as usize];
+        if node.alpha_stamp < self.lower.stamp() || node.alpha.is_none() {
+            let b = self.store.get(BeliefId(n));
+            let best = self.lower.best_since(b, node.alpha_stamp, node.alpha);
+            node.alpha = Some(best);
+            node.lower = best.1;
+            node.alpha_stamp = self.lower.stamp();
         }
     }
 
@@ -219,7 +239,11 @@ impl Sarsop {
                     l1_distance(stored, post)
                 };
                 if new {
-                    self.nodes.push(Node::fresh());
+                    // A valid upper value at once (corners and FIB), so the
+                    // lazy max can rank this child before its sawtooth scan.
+                    let mut node = Node::fresh();
+                    node.upper = self.upper.base(post);
+                    self.nodes.push(node);
                     self.on_path.push(false);
                     self.active.push(true);
                     self.n_active += 1;
@@ -234,23 +258,64 @@ impl Sarsop {
             edges.push(Edge { reward, children });
         }
         self.nodes[n as usize].edges = Some(edges);
+        self.n_expanded += 1;
     }
 
-    /// Refreshes the children of `n` and fills `q_low`, `q_up`.
+    /// Fills `q_low` (children's lower bounds refreshed) and `q_up`, where
+    /// only the children of the leading actions are refreshed: cached upper
+    /// values are never below fresh ones, so once the best action's children
+    /// are fresh its value is the exact maximum (a lazy max). The other
+    /// entries of `q_up` stay valid upper bounds.
     fn q_values(&mut self, n: u32) {
         let edges = self.nodes[n as usize].edges.take().expect("expanded");
         let gamma = self.gamma();
         let value = self.prep.mags.value;
         for (a, e) in edges.iter().enumerate() {
-            let (mut lo, mut hi) = (0.0, 0.0);
+            let hi: f64 = e
+                .children
+                .iter()
+                .map(|c| c.probability * (self.nodes[c.node as usize].upper + value * c.slack))
+                .sum();
+            self.q_up[a] = e.reward + gamma * hi;
+            self.fresh[a] = false;
+        }
+        loop {
+            let a = argmax(&self.q_up);
+            if self.fresh[a] {
+                break;
+            }
+            let e = &edges[a];
+            let mut hi = 0.0;
             for c in &e.children {
-                self.refresh(c.node);
-                let child = &self.nodes[c.node as usize];
-                lo += c.probability * child.lower;
-                hi += c.probability * (child.upper + value * c.slack);
+                self.refresh_upper(c.node);
+                hi += c.probability * (self.nodes[c.node as usize].upper + value * c.slack);
+            }
+            self.q_up[a] = e.reward + gamma * hi;
+            self.fresh[a] = true;
+        }
+        // Lower values, in decreasing order of the upper ones: an action
+        // whose upper value is below the best lower value found cannot be
+        // the lower argmax, so its children are not refreshed (its entry is
+        // −∞, never a stale value that could name a pruned α).
+        self.order.clear();
+        self.order.extend(0..edges.len());
+        let q_up = &self.q_up;
+        self.order.sort_by(|&x, &y| q_up[y].total_cmp(&q_up[x]));
+        let mut best = f64::NEG_INFINITY;
+        for i in 0..self.order.len() {
+            let a = self.order[i];
+            if self.q_up[a] < best {
+                self.q_low[a] = f64::NEG_INFINITY;
+                continue;
+            }
+            let e = &edges[a];
+            let mut lo = 0.0;
+            for c in &e.children {
+                self.refresh_lower(c.node);
+                lo += c.probability * self.nodes[c.node as usize].lower;
             }
             self.q_low[a] = e.reward + gamma * lo;
-            self.q_up[a] = e.reward + gamma * hi;
+            best = best.max(self.q_low[a]);
         }
         self.nodes[n as usize].edges = Some(edges);
     }
@@ -348,7 +413,10 @@ impl Sarsop {
             }
             self.refresh(n);
             let node = &self.nodes[n as usize];
-            if node.upper <= ut.max(node.lower + eps * scale) || self.path.len() > self.depth_cap {
+            if node.upper <= ut.max(node.lower + eps * scale)
+                || self.path.len() > self.depth_cap
+                || (self.path.len() % 16 == 0 && Instant::now() >= until)
+            {
                 break;
             }
             self.q_values(n);
@@ -481,11 +549,14 @@ impl Sarsop {
             }
         }
         self.n_active = self.active.iter().filter(|&&x| x).count();
+        self.n_expanded = (0..self.nodes.len())
+            .filter(|&n| self.active[n] && self.nodes[n].edges.is_some())
+            .count();
         if grow_alpha {
             let mut witnesses = Vec::new();
             for n in 0..self.nodes.len() as u32 {
                 if self.active[n as usize] {
-                    self.refresh(n);
+                    self.refresh_lower(n);
                     witnesses.push(self.nodes[n as usize].alpha.expect("refreshed").0);
                 }
             }
@@ -550,7 +621,7 @@ impl Solver for Sarsop {
             lower: self.best_lower,
             upper: self.best_upper,
             alpha_vectors: self.lower.len(),
-            belief_points: self.n_active,
+            belief_points: self.n_expanded,
             elapsed: self.prep.elapsed(),
             backups: self.backups,
             stop: self.stop,
