@@ -289,9 +289,9 @@ fn build(store: &Store, comb: &Comb, leaves: &[NodeId], limit: usize) -> Result<
     }
     let on_cycle = |q: usize| comp_size[&comp[q]] > 1 || succ[q].contains(&(q as u32));
     let mut pair = RabinPair::default();
-    for q in 0..n {
+    for (q, &good) in accepting.iter().enumerate() {
         if on_cycle(q) {
-            if accepting[q] {
+            if good {
                 pair.inf.push(q as u32);
             } else {
                 pair.fin.push(q as u32);

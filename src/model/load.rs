@@ -329,12 +329,24 @@ pub fn load_model_with(spec_or_path: &str, config: &LoadConfig) -> Result<Loaded
             })?,
             renormalised_rows: 0,
         }),
-        // PRISM (`.prism`, `.pm`) and Storm's DRN (`.drn`) loaders are added
-        // here by the `prism`/`drn` modules.
-        "prism" | "pm" | "drn" => Err(LoadError::Format {
-            path: path.into(),
-            reason: format!("format `.{ext}` is not supported yet"),
-        }),
+        // PRISM (`.prism`, `.pm`) and Storm's DRN (`.drn`): the errors keep
+        // their line and column in the message.
+        "prism" | "pm" | "drn" => {
+            let text = read()?;
+            let parsed = if ext == "drn" {
+                super::drn::parse(&text).map_err(|e| e.to_string())
+            } else {
+                super::prism::parse(&text).map_err(|e| e.to_string())
+            };
+            let model = parsed.map_err(|reason| LoadError::Format {
+                path: path.into(),
+                reason,
+            })?;
+            Ok(Loaded {
+                pomdp: model.pomdp,
+                renormalised_rows: 0,
+            })
+        }
         _ => Err(LoadError::Format {
             path: path.into(),
             reason: "unknown model file extension (expected .pomdp or .json, or a spec such as rocksample:5:3)".into(),
