@@ -16,7 +16,7 @@ fn config(precision: f64, timeout: f64) -> CheckConfig {
 
 fn sim(seed: u64) -> SimulationConfig {
     SimulationConfig {
-        max_steps: 500,
+        max_steps: 100_000,
         seed,
         record: false,
     }
@@ -61,14 +61,11 @@ fn a_recorded_episode_is_consistent() {
     assert_eq!(simulate(p, &c.policy, &cfg), e);
 }
 
-/// Fails on the current solver: at discount 1 the greedy α-vector policy
-/// can cycle between beliefs where several vectors nearly tie, collecting
-/// nothing (about 17% of episodes run to the step cap on this model), so its
-/// estimate falls below the certified lower bound, which is the value of a
-/// conditional plan, not of the greedy policy. Following the plan itself
-/// needs the solver to record each vector's successor per observation.
+/// At discount 1 the greedy α-vector policy can cycle between beliefs where
+/// several vectors nearly tie (about 17% of episodes ran to the step cap on
+/// this model before plans were recorded); the simulation follows the plan of
+/// the best vector at b0, whose value is the certified lower bound.
 #[test]
-#[ignore = "greedy α policy cycles at discount 1; needs successor links from the solver"]
 fn grid_phi1_estimate_overlaps_the_bounds() {
     let m = load_model("gridworld:10").unwrap();
     let c = check_full(&m, "!C U A & !C U B", &config(5e-2, 30.0)).unwrap();

@@ -367,7 +367,7 @@ function stopPlaying() {
 ui.rolloutNew.addEventListener('click', async () => {
   stopPlaying();
   try {
-    state.episode = await request('simulate', { seed: Number(ui.seed.value) || 0, max_steps: 200 });
+    state.episode = await request('simulate', { seed: Number(ui.seed.value) || 0, max_steps: 2000 });
     state.t = 0;
     showStep();
     setRunning(false);
@@ -395,7 +395,7 @@ ui.mcRun.addEventListener('click', async () => {
   ui.mcRun.disabled = true;
   try {
     const episodes = Math.max(1, Math.min(100000, Number(ui.mcEpisodes.value) || 1000));
-    const mc = await request('monte_carlo', { episodes, seed: Number(ui.seed.value) || 0, max_steps: 500 });
+    const mc = await request('monte_carlo', { episodes, seed: Number(ui.seed.value) || 0, max_steps: 10000 });
     const p = state.result.progress;
     mcPlot.show(mc, p.lower, p.upper);
     ui.mcSummary.textContent = `estimate ${mc.estimate.toFixed(4)}, 95% CI [${mc.low.toFixed(4)}, ${mc.high.toFixed(4)}] over ${mc.episodes} episodes`;

@@ -7,7 +7,9 @@ use super::cover::{edges_of, to_spot};
 use super::rabin::Dra;
 use std::fmt::Write;
 
-const COLOURS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
+const COLOURS: [&str; 6] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
+];
 
 fn escape(s: &str) -> String {
     s.replace('\\', "\\\\").replace('"', "\\\"")
@@ -16,7 +18,9 @@ fn escape(s: &str) -> String {
 /// The automaton in Graphviz's DOT language.
 pub fn to_dot(dra: &Dra) -> String {
     let mut s = String::new();
-    s.push_str("digraph \"automaton\" {\n  rankdir=LR;\n  node [shape=circle, fontname=\"Helvetica\"];\n");
+    s.push_str(
+        "digraph \"automaton\" {\n  rankdir=LR;\n  node [shape=circle, fontname=\"Helvetica\"];\n",
+    );
     s.push_str("  edge [fontname=\"Helvetica\"];\n  init [shape=point, width=0.05];\n");
     let _ = writeln!(s, "  init -> {};", dra.initial);
     for q in 0..dra.n_states as u32 {
@@ -40,7 +44,11 @@ pub fn to_dot(dra: &Dra) -> String {
     }
     for q in 0..dra.n_states {
         for (t, cubes) in edges_of(&dra.delta, dra.aps.len(), q) {
-            let _ = writeln!(s, "  {q} -> {t} [label=\"{}\"];", escape(&to_spot(&cubes, &dra.aps)));
+            let _ = writeln!(
+                s,
+                "  {q} -> {t} [label=\"{}\"];",
+                escape(&to_spot(&cubes, &dra.aps))
+            );
         }
     }
     s.push_str("}\n");

@@ -87,7 +87,12 @@ pub fn refine<L: Copy + Eq + std::hash::Hash>(
 
 /// The quotient of a deterministic automaton by a class map from
 /// [`refine`]: `(n_classes, initial, succ, representative of each class)`.
-pub fn quotient(l: usize, initial: u32, succ: &[u32], class: &[u32]) -> (usize, u32, Vec<u32>, Vec<usize>) {
+pub fn quotient(
+    l: usize,
+    initial: u32,
+    succ: &[u32],
+    class: &[u32],
+) -> (usize, u32, Vec<u32>, Vec<usize>) {
     let k = class.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     let mut rep = vec![usize::MAX; k];
     for (q, &c) in class.iter().enumerate() {
@@ -108,9 +113,17 @@ impl Dpa {
     /// Merges states that cannot be told apart by priorities and successors.
     pub fn minimise(&self) -> Dpa {
         let l = self.n_letters;
-        let class = refine(self.n_states, l, &self.succ, |i| self.prio[i], vec![0; self.n_states]);
+        let class = refine(
+            self.n_states,
+            l,
+            &self.succ,
+            |i| self.prio[i],
+            vec![0; self.n_states],
+        );
         let (k, initial, succ, rep) = quotient(l, self.initial, &self.succ, &class);
-        let prio = (0..k * l).map(|i| self.prio[rep[i / l] * l + i % l]).collect();
+        let prio = (0..k * l)
+            .map(|i| self.prio[rep[i / l] * l + i % l])
+            .collect();
         Dpa {
             n_states: k,
             initial,
@@ -133,13 +146,21 @@ impl Dpa {
             work.push((comp, None));
         }
         while let Some((edges, lo)) = work.pop() {
-            let m = edges.iter().map(|&e| self.prio[e]).min().expect("non-empty");
+            let m = edges
+                .iter()
+                .map(|&e| self.prio[e])
+                .min()
+                .expect("non-empty");
             let v = match lo {
                 None => m % 2,
                 Some(lo) if lo % 2 == m % 2 => lo,
                 Some(lo) => lo + 1,
             };
-            let rest: Vec<usize> = edges.iter().copied().filter(|&e| self.prio[e] != m).collect();
+            let rest: Vec<usize> = edges
+                .iter()
+                .copied()
+                .filter(|&e| self.prio[e] != m)
+                .collect();
             for &e in &edges {
                 colour[e] = if self.prio[e] == m {
                     Colour::Fixed(v)
@@ -175,7 +196,10 @@ impl Dpa {
         let comp = scc::components(&adj);
         let mut groups: HashMap<u32, Vec<usize>> = HashMap::new();
         for &e in edges {
-            let (a, b) = (comp[local[&((e / l) as u32)] as usize], comp[local[&self.succ[e]] as usize]);
+            let (a, b) = (
+                comp[local[&((e / l) as u32)] as usize],
+                comp[local[&self.succ[e]] as usize],
+            );
             if a == b {
                 groups.entry(a).or_default().push(e);
             }
@@ -220,7 +244,13 @@ impl Dpa {
         }
         // Refine again with the optimised colours.
         let l = dpa.n_letters;
-        let class = refine(dpa.n_states, l, &dpa.succ, |i| colour[i], vec![0; dpa.n_states]);
+        let class = refine(
+            dpa.n_states,
+            l,
+            &dpa.succ,
+            |i| colour[i],
+            vec![0; dpa.n_states],
+        );
         let (k, initial, succ, rep) = quotient(l, dpa.initial, &dpa.succ, &class);
         let colour: Vec<Colour> = (0..k * l).map(|i| colour[rep[i / l] * l + i % l]).collect();
         // Entry priorities of every state.
@@ -253,7 +283,11 @@ impl Dpa {
             }
             i += 1;
         }
-        let evens: BTreeSet<u32> = states.iter().filter_map(|s| s.1).filter(|p| p % 2 == 0).collect();
+        let evens: BTreeSet<u32> = states
+            .iter()
+            .filter_map(|s| s.1)
+            .filter(|p| p % 2 == 0)
+            .collect();
         let pairs = evens
             .iter()
             .map(|&e| RabinPair {

@@ -47,7 +47,13 @@ enum Comb {
     Or(Vec<Comb>),
 }
 
-fn decompose(store: &Store, id: NodeId, cosafe: &[bool], safe: &[bool], leaves: &mut Vec<NodeId>) -> Option<Comb> {
+fn decompose(
+    store: &Store,
+    id: NodeId,
+    cosafe: &[bool],
+    safe: &[bool],
+    leaves: &mut Vec<NodeId>,
+) -> Option<Comb> {
     if cosafe[id as usize] || safe[id as usize] {
         leaves.push(id);
         return Some(Comb::Leaf(leaves.len() - 1, cosafe[id as usize]));
@@ -102,7 +108,10 @@ fn normalise(store: &Store, mut d: Dnf) -> Dnf {
     d.dedup();
     let mut kept: Dnf = Vec::new();
     for c in d {
-        if !kept.iter().any(|k| k.iter().all(|x| c.binary_search(x).is_ok())) {
+        if !kept
+            .iter()
+            .any(|k| k.iter().all(|x| c.binary_search(x).is_ok()))
+        {
             kept.push(c);
         }
     }
@@ -134,9 +143,9 @@ impl Progression<'_> {
         match self.store.node(id) {
             Node::True => vec![vec![]],
             Node::False => vec![],
-            Node::And(xs) => xs
-                .iter()
-                .fold(vec![vec![]], |acc, &x| product(self.store, &acc, &self.dnf(x))),
+            Node::And(xs) => xs.iter().fold(vec![vec![]], |acc, &x| {
+                product(self.store, &acc, &self.dnf(x))
+            }),
             Node::Or(xs) => xs
                 .iter()
                 .fold(vec![], |acc, &x| union(self.store, &acc, &self.dnf(x))),

@@ -74,7 +74,10 @@ fn subset(a: &[NodeId], b: &[NodeId]) -> bool {
 /// Whether alternative `a` makes `b` useless: weaker letter condition, fewer
 /// obligations, fewer postponed eventualities.
 fn dominates(a: &Alt, b: &Alt) -> bool {
-    a.pos & !b.pos == 0 && a.neg & !b.neg == 0 && subset(&a.next, &b.next) && subset(&a.pend, &b.pend)
+    a.pos & !b.pos == 0
+        && a.neg & !b.neg == 0
+        && subset(&a.next, &b.next)
+        && subset(&a.pend, &b.pend)
 }
 
 fn prune(mut alts: Vec<Alt>) -> Vec<Alt> {
@@ -370,9 +373,11 @@ pub fn prune_empty(tba: &Tba) -> Tba {
         if useful_comp[c] {
             continue;
         }
-        useful_comp[c] = by_comp[c]
-            .iter()
-            .any(|&q| succ[q].iter().any(|&t| comp[t as usize] as usize != c && useful_comp[comp[t as usize] as usize]));
+        useful_comp[c] = by_comp[c].iter().any(|&q| {
+            succ[q]
+                .iter()
+                .any(|&t| comp[t as usize] as usize != c && useful_comp[comp[t as usize] as usize])
+        });
     }
     let useful = |q: usize| useful_comp[comp[q] as usize];
     // Renumber the useful states reachable from the initial one.

@@ -210,7 +210,12 @@ pub fn minimise(dra: &Dra) -> Dra {
         .map(|q| {
             let sig: Vec<(bool, bool)> = pairs
                 .iter()
-                .map(|p| (p.fin.binary_search(&q).is_ok(), p.inf.binary_search(&q).is_ok()))
+                .map(|p| {
+                    (
+                        p.fin.binary_search(&q).is_ok(),
+                        p.inf.binary_search(&q).is_ok(),
+                    )
+                })
                 .collect();
             let k = sig_of.len() as u32;
             *sig_of.entry(sig).or_insert(k)
@@ -292,4 +297,3 @@ fn clean_pairs(pairs: &[RabinPair]) -> Vec<RabinPair> {
     }
     out
 }
-

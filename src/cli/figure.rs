@@ -112,7 +112,7 @@ fn mc(args: &Args) -> CliResult {
     let c = pipeline::check_full(&m, PHI1, &config)?;
     let r = &c.report;
     let sim = SimulationConfig {
-        max_steps: 1000,
+        max_steps: 100_000,
         seed: args.seed,
         record: false,
     };

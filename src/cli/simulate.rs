@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Steps after which an episode counts as not satisfied.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 100_000)]
     pub max_steps: usize,
     /// Print JSON.
     #[arg(long)]

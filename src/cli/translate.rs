@@ -62,7 +62,10 @@ pub fn run(args: Args) -> CliResult {
     match args.format {
         Format::Hoa => print!("{}", hoa::to_hoa(&dra)),
         Format::Dot => print!("{}", dot::to_dot(&dra)),
-        Format::Json => println!("{}", serde_json::to_string_pretty(&AutomatonView::of(&dra))?),
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&AutomatonView::of(&dra))?
+        ),
     }
     Ok(())
 }

@@ -40,7 +40,12 @@ pub fn holds_in(store: &Store, root: NodeId, prefix: &[Letterset], cycle: &[Lett
 }
 
 /// The truth value of `root` at every position of the lasso.
-pub fn evaluate(store: &Store, root: NodeId, prefix: &[Letterset], cycle: &[Letterset]) -> Vec<bool> {
+pub fn evaluate(
+    store: &Store,
+    root: NodeId,
+    prefix: &[Letterset],
+    cycle: &[Letterset],
+) -> Vec<bool> {
     let p = prefix.len();
     let n = p + cycle.len();
     let letter = |i: usize| if i < p { prefix[i] } else { cycle[i - p] };

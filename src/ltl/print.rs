@@ -64,8 +64,15 @@ fn write_at(f: &Formula, min_level: u8, out: &mut String) {
             });
             write_at(a, 6, out);
         }
-        And(a, b) | Or(a, b) | Xor(a, b) | Implies(a, b) | Equiv(a, b) | Until(a, b)
-        | Release(a, b) | WeakUntil(a, b) | StrongRelease(a, b) => {
+        And(a, b)
+        | Or(a, b)
+        | Xor(a, b)
+        | Implies(a, b)
+        | Equiv(a, b)
+        | Until(a, b)
+        | Release(a, b)
+        | WeakUntil(a, b)
+        | StrongRelease(a, b) => {
             let op = match f {
                 And(..) => " & ",
                 Or(..) => " | ",

@@ -204,6 +204,14 @@ impl<'a> BeliefPolicy<'a> {
     pub fn episode(&mut self, rng: &mut impl Rng, config: &SimulationConfig) -> Episode {
         let b0 = self.problem.pomdp.initial.clone();
         let mut s = sample(b0.iter().copied(), rng.random()).unwrap_or(0);
+        // Follow the plan of the best vector at b0 when the solver recorded
+        // plans: its value is exactly the certified lower bound. Greedy acting
+        // (the fallback) may fall short of it at γ = 1 (see solver::alpha).
+        let mut plan = if self.alpha.has_plans() {
+            self.alpha.best(&b0)
+        } else {
+            None
+        };
         let mut b = b0;
         let mut ep = Episode {
             satisfied: false,
@@ -230,7 +238,10 @@ impl<'a> BeliefPolicy<'a> {
                 ep.ending = Ending::Truncated;
                 break;
             }
-            let a = self.action(&b);
+            let a = match plan {
+                Some(i) => self.alpha.vectors[i].action,
+                None => self.action(&b),
+            };
             let pomdp = &self.problem.pomdp;
             let next = sample(
                 pomdp.transitions[a as usize].row(s as usize).iter(),
@@ -250,6 +261,7 @@ impl<'a> BeliefPolicy<'a> {
                 ep.ending = Ending::BeliefLost;
                 break;
             };
+            plan = plan.map(|i| self.alpha.next(i, o));
             ep.steps += 1;
             if config.record {
                 ep.actions.push(a);

@@ -3,9 +3,17 @@
 //! An [`AlphaVector`] is the value vector of a conditional plan whose first
 //! action is `action`: `values[s]` is the plan's expected total (discounted)
 //! reward from state `s`, so `α · b` is the plan's value at belief `b` and
-//! `max_α α · b` is a lower bound on the optimal value. The policy acts by
-//! the best α at the current belief (the original SARSOP's policy file and
-//! `pomdpsim --lookahead no` do the same).
+//! `max_α α · b` is a lower bound on the optimal value.
+//!
+//! Two ways to act on them. *Greedy*: the best α at the current belief (the
+//! original SARSOP's policy file and `pomdpsim --lookahead no` do this). At
+//! γ < 1 greedy acting achieves at least the lower bound; at γ = 1 it need
+//! not: near-ties can make it repeat zero-reward moves forever. *Plan*: each
+//! vector made by a backup records, per observation, the vector its plan
+//! continues with ([`AlphaPolicy::successors`]); following those links from
+//! the best vector at `b0` executes exactly the plan whose value the vector
+//! is, so the achieved value is `α · b0` at every discount. A vector without
+//! links (a blind vector) continues with itself: "repeat the action".
 //!
 //! Vectors are dense (`|S|` entries): every backup touches all of them, and a
 //! sparse layout would only pay off for vectors that are mostly zero, which
@@ -34,6 +42,11 @@ impl AlphaVector {
 pub struct AlphaPolicy {
     /// The vectors; never empty for a policy a solver returns.
     pub vectors: Vec<AlphaVector>,
+    /// `successors[i][o]`: the index of the vector whose plan vector `i`'s
+    /// plan follows after its action and observation `o`; `None` for a vector
+    /// that continues with itself (blind). Empty when the solver records no
+    /// plans (then only greedy acting is available).
+    pub successors: Vec<Option<Vec<u32>>>,
 }
 
 impl AlphaPolicy {
@@ -53,6 +66,20 @@ impl AlphaPolicy {
     /// The action of the best vector at `b` (action 0 for an empty policy).
     pub fn action(&self, b: &[(u32, f64)]) -> u32 {
         self.best(b).map_or(0, |i| self.vectors[i].action)
+    }
+
+    /// Whether the vectors carry plan links (see the module doc).
+    pub fn has_plans(&self) -> bool {
+        !self.vectors.is_empty() && self.successors.len() == self.vectors.len()
+    }
+
+    /// The vector the plan of vector `i` continues with after observation
+    /// `o`; `i` itself for a blind vector or when no plan is recorded.
+    pub fn next(&self, i: usize, o: u32) -> usize {
+        match self.successors.get(i) {
+            Some(Some(next)) => next[o as usize] as usize,
+            _ => i,
+        }
     }
 
     /// `max_α α · b` (negative infinity for an empty policy).
@@ -81,6 +108,7 @@ mod tests {
                     values: vec![0.0, 1.0],
                 },
             ],
+            successors: Vec::new(),
         };
         assert_eq!(p.action(&[(0, 0.7), (1, 0.3)]), 1);
         assert_eq!(p.action(&[(0, 0.2), (1, 0.8)]), 2);

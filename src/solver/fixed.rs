@@ -173,7 +173,7 @@ impl Fixed {
                     &best_choice,
                     &mut p.scratch,
                 );
-                self.lower.push(best_a, values, err);
+                self.lower.push_backup(best_a, values, err, &best_choice);
             }
         }
         let root = best(&self.lower, &pomdp.initial).1;

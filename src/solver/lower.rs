@@ -45,6 +45,9 @@ pub struct Alpha {
     pub err: f64,
     /// `max |values|`.
     pub amax: f64,
+    /// Per observation, the id of the vector this plan continues with;
+    /// `None` for a blind vector (it repeats its action).
+    pub successors: Option<Vec<u64>>,
 }
 
 /// The α-vector set.
@@ -59,13 +62,37 @@ impl LowerBound {
     pub fn new(vectors: Vec<(u32, Vec<f64>, f64)>) -> LowerBound {
         let mut set = LowerBound::default();
         for (a, v, e) in vectors {
-            set.push(a, v, e);
+            set.push_blind(a, v, e);
         }
         set
     }
 
-    /// Adds a vector and returns its id.
-    pub fn push(&mut self, action: u32, values: Vec<f64>, err: f64) -> u64 {
+    /// Adds the vector of the blind plan "repeat `action`" and returns its id.
+    pub fn push_blind(&mut self, action: u32, values: Vec<f64>, err: f64) -> u64 {
+        self.push(action, values, err, None)
+    }
+
+    /// Adds the vector a [`LowerBound::backup`] with `choice` computed (its
+    /// plan continues with `choice[o]` after observation `o`) and returns its
+    /// id.
+    pub fn push_backup(
+        &mut self,
+        action: u32,
+        values: Vec<f64>,
+        err: f64,
+        choice: &[usize],
+    ) -> u64 {
+        let successors = choice.iter().map(|&c| self.vectors[c].id).collect();
+        self.push(action, values, err, Some(successors))
+    }
+
+    fn push(
+        &mut self,
+        action: u32,
+        values: Vec<f64>,
+        err: f64,
+        successors: Option<Vec<u64>>,
+    ) -> u64 {
         let amax = values.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let id = self.next_id;
         self.next_id += 1;
@@ -75,6 +102,7 @@ impl LowerBound {
             values,
             err,
             amax,
+            successors,
         });
         id
     }
@@ -143,9 +171,27 @@ impl LowerBound {
         }
     }
 
-    /// Keeps only the vectors whose ids `keep` says to keep.
+    /// Keeps the vectors whose ids `keep` says to keep, and every vector
+    /// their plans continue with (so each kept vector stays an executable
+    /// plan).
     pub fn retain(&mut self, mut keep: impl FnMut(u64) -> bool) {
-        self.vectors.retain(|v| keep(v.id));
+        let mut kept: Vec<bool> = self.vectors.iter().map(|v| keep(v.id)).collect();
+        // Successors are older than the vectors that use them: one pass from
+        // the newest vector down closes the set.
+        for i in (0..self.vectors.len()).rev() {
+            if !kept[i] {
+                continue;
+            }
+            if let Some(next) = &self.vectors[i].successors {
+                for id in next {
+                    if let Ok(j) = self.vectors.binary_search_by_key(id, |v| v.id) {
+                        kept[j] = true;
+                    }
+                }
+            }
+        }
+        let mut flags = kept.into_iter();
+        self.vectors.retain(|_| flags.next().unwrap_or(true));
     }
 
     /// The point-based backup of the vectors chosen per observation:
@@ -185,8 +231,14 @@ impl LowerBound {
         (values, err)
     }
 
-    /// The lower-bound policy: the vectors without their bookkeeping.
+    /// The lower-bound policy: the vectors and their plan links, without
+    /// the bookkeeping.
     pub fn policy(&self) -> AlphaPolicy {
+        let index = |id: &u64| {
+            self.vectors
+                .binary_search_by_key(id, |v| v.id)
+                .expect("retain keeps every successor") as u32
+        };
         AlphaPolicy {
             vectors: self
                 .vectors
@@ -194,6 +246,15 @@ impl LowerBound {
                 .map(|v| AlphaVector {
                     action: v.action,
                     values: v.values.clone(),
+                })
+                .collect(),
+            successors: self
+                .vectors
+                .iter()
+                .map(|v| {
+                    v.successors
+                        .as_ref()
+                        .map(|next| next.iter().map(index).collect())
                 })
                 .collect(),
         }
@@ -246,7 +307,33 @@ pub fn blind(
                 break;
             }
         }
-        set.push(a as u32, alpha, err);
+        set.push_blind(a as u32, alpha, err);
     }
     set
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pruning_keeps_the_vectors_plans_continue_with() {
+        let mut set = LowerBound::new(vec![(0, vec![0.0, 0.0], 0.0), (1, vec![0.5, 0.0], 0.0)]);
+        // A plan that continues with vector 1 after observation 0 and vector 0 after 1.
+        let id = set.push_backup(1, vec![0.6, 0.2], 0.0, &[1, 0]);
+        let newest = set.push_backup(0, vec![0.7, 0.3], 0.0, &[2, 2]);
+        set.retain(|v| v == newest);
+        assert_eq!(set.len(), 4, "the whole plan of the newest vector stays");
+        set.retain(|v| v == id);
+        assert_eq!(
+            set.len(),
+            3,
+            "the newest vector goes, the plan of `id` stays"
+        );
+        let p = set.policy();
+        assert!(p.has_plans());
+        assert_eq!(p.successors[2], Some(vec![1, 0]));
+        assert_eq!(p.next(2, 0), 1);
+        assert_eq!(p.next(1, 0), 1, "a blind vector repeats itself");
+    }
 }

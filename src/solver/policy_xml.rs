@@ -90,6 +90,7 @@ mod tests {
                     values: vec![0.0, 1e-20],
                 },
             ],
+            successors: Vec::new(),
         };
         let x = write_with_model(&p, "a<b");
         assert!(x.starts_with("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>"));

@@ -350,7 +350,9 @@ impl Sarsop {
             );
             let b = self.store.get(BeliefId(n));
             let v: f64 = b.iter().map(|&(s, p)| p * values[s as usize]).sum();
-            let id = self.lower.push(a_star as u32, values, err);
+            let id = self
+                .lower
+                .push_backup(a_star as u32, values, err, &self.choice);
             let node = &mut self.nodes[n as usize];
             if v > node.lower {
                 node.lower = v;

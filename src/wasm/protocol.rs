@@ -97,7 +97,7 @@ fn default_timeout_ms() -> u64 {
     60_000
 }
 fn default_max_steps() -> usize {
-    200
+    10_000
 }
 
 /// Where a model comes from.
