@@ -153,3 +153,54 @@ fn grid_prism_drn_and_converted_pomdp_agree() {
     // Walking along the walls avoids the trap surely when the cell is known.
     assert!((ma.1 - 1.0).abs() < 1e-6, "{ma:?}");
 }
+
+/// SARSOP's certified bounds on `problem`, to `precision` within `timeout` seconds.
+fn sarsop(p: &ReachabilityProblem, precision: f64) -> (f64, f64) {
+    use pomcheck::solver::{self, SolverConfig, SolverKind, StateBounds};
+    let bounds = StateBounds {
+        upper: Some(p.state_upper.clone()),
+        lower: Some(p.state_lower.clone()),
+    };
+    let config = SolverConfig {
+        precision,
+        timeout: Some(20.0),
+        ..SolverConfig::default()
+    };
+    let s = solver::solve(
+        SolverKind::Sarsop,
+        std::sync::Arc::new(p.pomdp.clone()),
+        bounds,
+        config,
+    )
+    .unwrap();
+    (s.progress.lower, s.progress.upper)
+}
+
+#[test]
+fn sarsop_gives_the_same_bounds_on_prism_drn_and_converted_pomdp() {
+    let a = prism::parse(&read("tiger.prism")).unwrap();
+    let b = drn::parse(&read("tiger.drn")).unwrap();
+    let property = "Pmax=? [ F \"won\" ]";
+    let (pa, pb) = (problem(&a, property), problem(&b, property));
+    let mut c = cassandra::parse(&cassandra::write(&a.pomdp)).unwrap();
+    labels::apply(
+        &mut c,
+        &labels::parse_sidecar(&labels_sidecar(&a.pomdp)).unwrap(),
+    )
+    .unwrap();
+    let pc = problem_of(&c, &props::parse_property(property, &a).unwrap().ltl);
+    let (va, vb, vc) = (sarsop(&pa, 1e-6), sarsop(&pb, 1e-6), sarsop(&pc, 1e-6));
+    for v in [va, vb, vc] {
+        assert!(
+            v.0 <= 0.85 + 1e-9 && 0.85 <= v.1 + 1e-9,
+            "{v:?} must contain 0.85"
+        );
+        assert!(v.1 - v.0 <= 1e-6, "{v:?} did not converge");
+    }
+    for v in [vb, vc] {
+        assert!(
+            (v.0 - va.0).abs() < 1e-9 && (v.1 - va.1).abs() < 1e-9,
+            "{v:?} vs {va:?}"
+        );
+    }
+}

@@ -20,6 +20,7 @@ use super::CliResult;
 use crate::model::load::load_model;
 use crate::model::prism::PrismModel;
 use crate::model::{drn, labels, prism, validate, Pomdp};
+use crate::pipeline::{self, CheckConfig};
 use crate::props::{self, ModelView};
 
 /// Arguments of `pomcheck bench`.
@@ -106,23 +107,28 @@ pub struct CheckLimits {
     pub precision: f64,
 }
 
-/// Checks `ltl` on `pomdp`: the hook into the pipeline. The formula is
-/// parsed and the product built here ([`crate::product::reduce`]); the
-/// POMDP solver is not wired in yet, so the row reports the product size and
-/// the fully observable MDP upper bound in its error instead of claiming
-/// bounds.
-fn check(pomdp: &Pomdp, ltl: &str, _limits: CheckLimits) -> Result<Outcome, CheckFailure> {
-    let formula = crate::ltl::parse(ltl)
-        .map_err(|e| CheckFailure::from(format!("formula `{ltl}`: {e:?}")))?;
-    let problem =
-        crate::product::reduce(pomdp, &formula, &crate::product::ProductConfig::default())
-            .map_err(|e| CheckFailure::from(e.to_string()))?;
-    Err(CheckFailure {
-        product_states: Some(problem.stats.product_states),
-        message: format!(
-            "no POMDP solver wired in yet (fully observable MDP upper bound {:.6})",
-            problem.mdp_value().1
-        ),
+/// Checks `ltl` on `pomdp` through [`crate::pipeline`] (the same code as
+/// `pomcheck check`): SARSOP to the row's precision or timeout.
+fn check(pomdp: &Pomdp, ltl: &str, limits: CheckLimits) -> Result<Outcome, CheckFailure> {
+    let config = CheckConfig {
+        precision: limits.precision,
+        timeout: Some(limits.timeout),
+        ..CheckConfig::default()
+    };
+    let prepared = pipeline::prepare(pomdp, ltl, &config.product)
+        .map_err(|e| CheckFailure::from(e.to_string()))?;
+    let product_states = prepared.problem.stats.product_states;
+    let report = pipeline::solve_prepared(prepared, &config)
+        .map_err(|e| CheckFailure {
+            product_states: Some(product_states),
+            message: e.to_string(),
+        })?
+        .report;
+    Ok(Outcome {
+        product_states,
+        lower: report.lower,
+        upper: report.upper,
+        converged: report.converged,
     })
 }
 

@@ -12,7 +12,7 @@
 
 use serde_json::{json, Value};
 
-use super::common::ModelArgs;
+use super::common::{ModelArgs, PropsArgs, Query};
 use super::{CliError, CliResult};
 use crate::pipeline::{self, CheckConfig, CheckReport, Checked};
 use crate::solver::{policy_xml, SolverKind};
@@ -55,8 +55,12 @@ pub struct Args {
     /// The model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The LTL formula, in Spot's syntax (e.g. `!C U A & !C U B`).
-    pub formula: String,
+    /// The LTL formula, in Spot's syntax (e.g. `!C U A & !C U B`); or
+    /// give `--props FILE`.
+    pub formula: Option<String>,
+    /// PRISM/Storm properties instead of a formula.
+    #[command(flatten)]
+    pub props: PropsArgs,
     /// Solver options.
     #[command(flatten)]
     pub solve: SolveOptions,
@@ -68,15 +72,43 @@ pub struct Args {
     pub policy_out: Option<String>,
 }
 
-/// Loads the model and runs the pipeline.
+/// Loads the model and runs the pipeline on every query (the formula, or
+/// the properties of `--props`).
+///
+/// Queries go through [`PropsArgs::queries`] even for a plain formula: for a
+/// PRISM or DRN model with the sink that stands for disabled actions it
+/// conjoins `G !"__disabled"`, without which `G !bad` would count the sink as
+/// safe.
+pub fn run_checks(
+    model: &ModelArgs,
+    formula: Option<&str>,
+    props: &PropsArgs,
+    solve: &SolveOptions,
+) -> Result<Vec<(Query, Checked)>, CliError> {
+    let config = solve.config()?;
+    let mut m = model.load()?;
+    let queries = props.queries(formula, &model.model, &mut m)?;
+    queries
+        .into_iter()
+        .map(|q| {
+            let checked = pipeline::check_full(&m, &q.ltl, &config)?;
+            Ok((q, checked))
+        })
+        .collect()
+}
+
+/// [`run_checks`] for commands that take exactly one query.
 pub fn run_check(
     model: &ModelArgs,
-    formula: &str,
+    formula: Option<&str>,
+    props: &PropsArgs,
     solve: &SolveOptions,
 ) -> Result<Checked, CliError> {
-    let config = solve.config()?;
-    let m = model.load()?;
-    Ok(pipeline::check_full(&m, formula, &config)?)
+    let mut all = run_checks(model, formula, props, solve)?;
+    match all.len() {
+        1 => Ok(all.pop().expect("one").1),
+        n => Err(format!("{n} properties: choose one with --property NAME").into()),
+    }
 }
 
 /// The report as a JSON object.
@@ -178,18 +210,45 @@ pub fn report_lines(r: &CheckReport) -> Vec<String> {
 
 /// Runs `pomcheck check`.
 pub fn run(args: Args) -> CliResult {
-    let checked = run_check(&args.model, &args.formula, &args.solve)?;
-    if let Some(path) = &args.policy_out {
-        write_policy(path, &checked)?;
+    let all = run_checks(
+        &args.model,
+        args.formula.as_deref(),
+        &args.props,
+        &args.solve,
+    )?;
+    if args.policy_out.is_some() && all.len() > 1 {
+        return Err("--policy-out needs one property: choose it with --property NAME".into());
+    }
+    if let (Some(path), Some((_, checked))) = (&args.policy_out, all.first()) {
+        write_policy(path, checked)?;
     }
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report_json(&checked.report))?
-        );
+        let mut objects: Vec<Value> = all
+            .iter()
+            .map(|(q, c)| {
+                let mut o = report_json(&c.report);
+                o["property"] = json!(q.name);
+                o["formula"] = json!(q.ltl);
+                o
+            })
+            .collect();
+        let out = if objects.len() == 1 {
+            objects.pop().expect("one")
+        } else {
+            Value::Array(objects)
+        };
+        println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        for line in report_lines(&checked.report) {
-            println!("{line}");
+        for (i, (q, c)) in all.iter().enumerate() {
+            if all.len() > 1 || q.name != "formula" {
+                if i > 0 {
+                    println!();
+                }
+                println!("{}: {}", q.name, q.ltl);
+            }
+            for line in report_lines(&c.report) {
+                println!("{line}");
+            }
         }
     }
     Ok(())

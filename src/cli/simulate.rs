@@ -9,6 +9,7 @@ use serde_json::json;
 
 use super::check::{run_check, SolveOptions};
 use super::common::ModelArgs;
+use super::common::PropsArgs;
 use super::CliResult;
 use crate::policy::{monte_carlo, SimulationConfig};
 
@@ -18,8 +19,11 @@ pub struct Args {
     /// The model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The LTL formula, in Spot's syntax.
-    pub formula: String,
+    /// The LTL formula, in Spot's syntax; or give `--props FILE`.
+    pub formula: Option<String>,
+    /// PRISM/Storm properties instead of a formula (one: `--property NAME`).
+    #[command(flatten)]
+    pub props: PropsArgs,
     /// Solver options.
     #[command(flatten)]
     pub solve: SolveOptions,
@@ -39,7 +43,12 @@ pub struct Args {
 
 /// Runs `pomcheck simulate`.
 pub fn run(args: Args) -> CliResult {
-    let checked = run_check(&args.model, &args.formula, &args.solve)?;
+    let checked = run_check(
+        &args.model,
+        args.formula.as_deref(),
+        &args.props,
+        &args.solve,
+    )?;
     let config = SimulationConfig {
         max_steps: args.max_steps,
         seed: args.seed,
