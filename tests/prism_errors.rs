@@ -355,3 +355,17 @@ fn drn_errors() {
     let e = drn_err(&drn(&GOOD_BODY.replace("state 1 {1}", "state 1 {1} !2")));
     assert!(matches!(e.kind, DrnErrorKind::NotSupported(_)), "{e}");
 }
+
+/// Found by the fuzzer: deep nesting was a stack overflow.
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    for deep in [
+        format!("{}s=0{}", "(".repeat(10_000), ")".repeat(10_000)),
+        format!("{}1 = 1", "-".repeat(10_000)),
+        format!("{}true", "!".repeat(10_000)),
+    ] {
+        let text = model(&format!("label \"deep\" = {deep};\n"), "");
+        let e = prism::parse(&text).unwrap_err();
+        assert!(e.to_string().contains("nested"), "{e}");
+    }
+}

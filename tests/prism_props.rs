@@ -244,3 +244,16 @@ fn props_args_resolve_formulas_and_files() {
     assert_eq!(q[0].ltl, "(F \"won\") & G !\"__disabled\"");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let m = model("tiger.prism");
+    for deep in [
+        format!("{}\"won\"{}", "(".repeat(10_000), ")".repeat(10_000)),
+        format!("{}\"won\"", "!".repeat(10_000)),
+        format!("{}\"won\"", "F ".repeat(10_000)),
+    ] {
+        let e = props::parse_property(&format!("Pmax=? [ {deep} ]"), &m).unwrap_err();
+        assert!(e.to_string().contains("nested"), "{e}");
+    }
+}

@@ -252,6 +252,7 @@ fn parse_syntax(text: &str, line0: usize) -> Result<(Option<String>, Path), Prop
         toks,
         pos: 0,
         line0,
+        depth: 0,
     };
     let name = p.name()?;
     p.operator()?;
@@ -268,7 +269,13 @@ struct Parser<'a> {
     toks: Vec<Token<'a>>,
     pos: usize,
     line0: usize,
+    /// Nested `path`/`prefix` calls in progress, bounded by [`MAX_NESTING`].
+    depth: usize,
 }
+
+/// The deepest nesting accepted (in precedence levels and prefix operators),
+/// so that adversarial input is an error, not a stack overflow.
+const MAX_NESTING: usize = 1000;
 
 #[derive(Clone, Copy)]
 enum Level {
@@ -381,6 +388,16 @@ impl<'a> Parser<'a> {
     }
 
     fn path(&mut self, level: Level) -> Result<Path, PropsError> {
+        if self.depth >= MAX_NESTING {
+            return Err(self.not_supported("formulas nested this deeply"));
+        }
+        self.depth += 1;
+        let p = self.path_level(level);
+        self.depth -= 1;
+        p
+    }
+
+    fn path_level(&mut self, level: Level) -> Result<Path, PropsError> {
         match level {
             Level::Iff => self.left(Level::Implies, "<=>", "<->"),
             Level::Implies => {
@@ -437,6 +454,16 @@ impl<'a> Parser<'a> {
     }
 
     fn prefix(&mut self) -> Result<Path, PropsError> {
+        if self.depth >= MAX_NESTING {
+            return Err(self.not_supported("formulas nested this deeply"));
+        }
+        self.depth += 1;
+        let p = self.prefix_op();
+        self.depth -= 1;
+        p
+    }
+
+    fn prefix_op(&mut self) -> Result<Path, PropsError> {
         let t = self.peek().clone();
         if self.is_sym("!") {
             self.bump();

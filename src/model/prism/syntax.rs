@@ -99,6 +99,7 @@ pub(crate) fn parse(toks: Vec<Token<'_>>) -> Result<Syntax, PrismError> {
         consts: HashMap::new(),
         vars: HashMap::new(),
         syntax: Syntax::default(),
+        depth: 0,
     };
     p.model()?;
     Ok(p.syntax)
@@ -110,7 +111,14 @@ struct Parser<'a> {
     consts: HashMap<String, Value>,
     vars: HashMap<String, usize>,
     syntax: Syntax,
+    /// Nested `expr` calls in progress, bounded by [`MAX_NESTING`].
+    depth: usize,
 }
+
+/// The deepest expression nesting accepted (counted in precedence levels:
+/// each parenthesis costs about a dozen), so that adversarial input is an
+/// error, not a stack overflow.
+const MAX_NESTING: usize = 1000;
 
 impl<'a> Parser<'a> {
     fn peek(&self) -> &Token<'a> {
@@ -611,6 +619,18 @@ impl<'a> Parser<'a> {
     /// Precedence climbing, lowest first: `=>` (right), `<=>`, `|`, `&`,
     /// `!`, `= !=`, `< <= > >=`, `+ -`, `* /`, unary `-`.
     fn expr(&mut self, level: Level) -> Result<Expr, PrismError> {
+        if self.depth >= MAX_NESTING {
+            return Err(self.err_here(PrismErrorKind::NotSupported(
+                "expressions nested this deeply".into(),
+            )));
+        }
+        self.depth += 1;
+        let e = self.expr_level(level);
+        self.depth -= 1;
+        e
+    }
+
+    fn expr_level(&mut self, level: Level) -> Result<Expr, PrismError> {
         match level {
             Level::Implies => {
                 let a = self.expr(Level::Iff)?;
