@@ -16,5 +16,6 @@ step clippy cargo clippy --all-targets -- -D warnings
 step native cargo test
 step wasm-bindgen-test cargo test --target wasm32-unknown-unknown --test wasm_browser --test wasm_worker
 step build-wasm bash scripts/build-wasm.sh
+step build-cli cargo build --release --bin pomcheck
 step e2e node --test --test-concurrency=1 tests/e2e/
 printf '\n[test] all passed in %ds\n' "$SECONDS"

@@ -61,18 +61,13 @@ async function checkVia(page, spec, formula, precision) {
   return bounds(page);
 }
 
-/** The CLI's bounds, or null when `pomcheck check` is not implemented (the test then says so). */
+/** The native CLI's bounds for the same check (`make test` builds target/release/pomcheck first). */
 function cliBounds(spec, formula, precision) {
   const bin = 'target/release/pomcheck';
-  if (!existsSync(bin)) return null;
-  try {
-    const out = execFileSync(bin, ['check', spec, formula, '--precision', String(precision), '--json'], { encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'], timeout: 120000 });
-    const j = JSON.parse(out);
-    return { lower: j.lower ?? j.bounds?.lower, upper: j.upper ?? j.bounds?.upper };
-  } catch (e) {
-    if (/not implemented/.test(String(e.stderr ?? ''))) return null;
-    throw e;
-  }
+  assert.ok(existsSync(bin), `${bin} is missing: run cargo build --release (scripts/test.sh does)`);
+  const out = execFileSync(bin, ['check', spec, formula, '--precision', String(precision), '--json'], { encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'], timeout: 120000 });
+  const j = JSON.parse(out);
+  return { lower: j.lower, upper: j.upper };
 }
 
 // Reference intervals from /work/shared/reference/domains.md: the true discount-1 value lies in
@@ -94,11 +89,7 @@ for (const d of DOMAINS) {
     await page.getByTestId('automaton-svg').waitFor({ timeout: 20000 });
     await screenshot(page, `app-${d.spec.replace(/:/g, '-')}`);
     const cli = cliBounds(d.spec, d.formula, d.precision);
-    if (cli) {
-      assert.ok(b.lower <= cli.upper + 1e-6 && cli.lower <= b.upper + 1e-6, `page ${JSON.stringify(b)} and CLI ${JSON.stringify(cli)} do not overlap`);
-    } else {
-      t.diagnostic('pomcheck check is not implemented yet: compared with the reference values only');
-    }
+    assert.ok(b.lower <= cli.upper + 1e-6 && cli.lower <= b.upper + 1e-6, `page ${JSON.stringify(b)} and CLI ${JSON.stringify(cli)} do not overlap`);
     assert.deepEqual(page.errors, []);
     await page.close();
   });
