@@ -1,16 +1,13 @@
 //! The `.pomdp` parser and writer: every format feature, errors with
 //! positions, and write → parse round trips on the classic benchmarks.
 
+mod common;
+
 use pomcheck::model::cassandra::{self, ParseErrorKind};
 use pomcheck::model::{validate, Pomdp};
 
 fn benchmarks_dir() -> std::path::PathBuf {
-    let local = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/benchmarks");
-    if local.is_dir() {
-        local
-    } else {
-        std::path::PathBuf::from("/work/shared/benchmarks")
-    }
+    common::shared("benchmarks")
 }
 
 fn benchmark_files() -> Vec<std::path::PathBuf> {

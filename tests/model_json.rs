@@ -1,5 +1,7 @@
 //! The JSON model format and label sidecars.
 
+mod common;
+
 use pomcheck::model::json::{self, JsonError};
 use pomcheck::model::labels::{self, LabelError};
 use pomcheck::model::load::load_model;
@@ -32,13 +34,7 @@ fn generated_domains_round_trip_through_json_and_pomdp() {
 #[test]
 fn benchmarks_round_trip_through_json() {
     for name in ["Tiger.pomdp", "Hallway.pomdp", "TagAvoid.pomdp"] {
-        let local = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/benchmarks");
-        let dir = if local.is_dir() {
-            local
-        } else {
-            "/work/shared/benchmarks".into()
-        };
-        let m = cassandra::parse(&std::fs::read_to_string(dir.join(name)).unwrap()).unwrap();
+        let m = cassandra::parse(&common::read_shared(&format!("benchmarks/{name}"))).unwrap();
         assert!(json::parse(&json::write(&m)).unwrap() == m, "{name}");
     }
 }
@@ -154,12 +150,5 @@ fn the_documented_example_is_tiger_with_two_labels() {
     assert_eq!(validate(&m), Ok(vec![]));
     assert_eq!(m.labels.state_action["eaten"], [(0, 1), (1, 2)]);
     m.labels = Default::default();
-    let local =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/benchmarks/Tiger.pomdp");
-    let path = if local.is_file() {
-        local
-    } else {
-        "/work/shared/benchmarks/Tiger.pomdp".into()
-    };
-    assert!(m == cassandra::parse(&std::fs::read_to_string(path).unwrap()).unwrap());
+    assert!(m == cassandra::parse(&common::read_shared("benchmarks/Tiger.pomdp")).unwrap());
 }
