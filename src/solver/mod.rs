@@ -43,6 +43,7 @@ use crate::model::Pomdp;
 pub mod alpha;
 pub mod belief;
 pub mod fixed;
+mod guide;
 pub mod lovejoy;
 pub mod lower;
 pub mod policy_xml;

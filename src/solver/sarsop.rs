@@ -47,9 +47,12 @@
 use std::sync::Arc;
 use std::time::Duration;
 
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
 use web_time::Instant;
 
 use super::belief::{BeliefId, BeliefStore, Splitter};
+use super::guide::{Guide, GuideConfig};
 use super::lower::LowerBound;
 use super::problem::{self, InitConfig, Prepared};
 use super::rounding::{dot_with_error, l1_up};
@@ -129,10 +132,39 @@ pub struct Sarsop {
     alpha_after_prune: usize,
     backups_at_node_prune: u64,
     idle_trials: u32,
+    /// Tie-breaking guidance at discount 1 (never a bound).
+    guide: Option<Guide>,
+    /// Candidate actions of the current trial step, best first.
+    ranked: Vec<(usize, bool, f64)>,
+    /// Seeded randomness for exploring trials (discount 1 only).
+    rng: SmallRng,
+    /// Whether the current trial explores: the previous one changed nothing.
+    explore: bool,
     stop: Option<StopReason>,
 }
 
 const PSEUDO_DISCOUNT: f64 = 0.999_999;
+
+/// The heuristic discount of the discount-1 guidance: distance counts (a
+/// step costs 1%), yet values 100 steps away remain visible.
+const GUIDE: GuideConfig = GuideConfig {
+    gamma: 0.99,
+    tolerance: 1e-9,
+    max_sweeps: 20_000,
+};
+
+/// Upper Q-values within this (relative) of the best count as tied at
+/// discount 1, and are ranked by the guidance.
+const TIE: f64 = 1e-9;
+
+/// At discount 1, after a trial that changed nothing, each step of the next
+/// one takes a random tied action with the first probability, a random
+/// action with the second, and a random observation (by probability).
+const EXPLORE: (f64, f64) = (0.25, 0.05);
+
+/// Trials in a row that change nothing before the solver reports
+/// [`StopReason::Stalled`] (γ < 1, γ = 1).
+const IDLE_LIMIT: (u32, u32) = (1000, 100_000);
 
 impl Sarsop {
     /// Checks the problem, computes the initial bounds (FIB after MDP values,
@@ -150,6 +182,12 @@ impl Sarsop {
         let lower = prep.lower.clone();
         let n_o = pomdp.n_observations();
         let n_a = pomdp.n_actions();
+        let guide = (pomdp.discount >= 1.0).then(|| {
+            // A tenth of the timeout at most, and five seconds.
+            let budget = prep.config.timeout.map_or(5.0, |t| (0.1 * t).min(5.0));
+            let deadline = Instant::now() + Duration::from_secs_f64(budget.min(1e9));
+            Guide::new(&pomdp, GUIDE, Some(deadline))
+        });
         let mut s = Sarsop {
             store,
             nodes: vec![Node::fresh()],
@@ -172,10 +210,14 @@ impl Sarsop {
             best_upper: f64::INFINITY,
             backups: 0,
             trials: 0,
-            depth_cap: if pomdp.discount < 1.0 { 100_000 } else { 64 },
+            depth_cap: if pomdp.discount < 1.0 { 100_000 } else { 1024 },
             stall_check: (0, f64::INFINITY),
             backups_at_node_prune: 0,
             idle_trials: 0,
+            guide,
+            ranked: Vec::with_capacity(n_a),
+            rng: SmallRng::seed_from_u64(prep.config.seed),
+            explore: false,
             stop: None,
             prep,
         };
@@ -420,7 +462,7 @@ impl Sarsop {
                 break;
             }
             self.q_values(n);
-            let a = argmax(&self.q_up);
+            let Some(a) = self.trial_action(n) else { break };
             let l_best = self.q_low.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let lp = lt.max(l_best);
             let up = ut.max(l_best + eps * scale);
@@ -442,7 +484,10 @@ impl Sarsop {
                     pick = Some((k, score));
                 }
             }
-            let Some((k, _)) = pick else { break };
+            let Some((mut k, _)) = pick else { break };
+            if self.explore {
+                k = random_child(&self.nodes, &self.on_path, &mut self.rng, edge);
+            }
             let c = edge.children[k];
             let (mut rest_l, mut rest_u) = (0.0, 0.0);
             for (j, o) in edge.children.iter().enumerate() {
@@ -474,6 +519,73 @@ impl Sarsop {
             || self.nodes[0].lower != l0
             || self.nodes[0].upper != u0;
         self.idle_trials = if changed { 0 } else { self.idle_trials + 1 };
+        self.explore = self.guide.is_some() && !changed;
+    }
+
+    /// The action a trial takes at `n` (after [`Sarsop::q_values`]): the
+    /// upper-bound argmax; at discount 1, among the actions whose fresh upper
+    /// value ties with the best, the one the guidance ranks highest that has
+    /// a child the trial may enter (off the path, with a gap). `None` when no
+    /// action has such a child.
+    fn trial_action(&mut self, n: u32) -> Option<usize> {
+        if self.guide.is_none() {
+            return Some(argmax(&self.q_up));
+        }
+        let edges = self.nodes[n as usize].edges.take().expect("expanded");
+        let gamma = self.gamma();
+        let value = self.prep.mags.value;
+        // Make every action that may tie fresh (stale values only fall).
+        loop {
+            let best = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let tol = TIE * (1.0 + best.abs());
+            let stale = (0..edges.len()).find(|&a| !self.fresh[a] && self.q_up[a] >= best - tol);
+            let Some(a) = stale else { break };
+            let mut hi = 0.0;
+            for c in &edges[a].children {
+                self.refresh_upper(c.node);
+                hi += c.probability * (self.nodes[c.node as usize].upper + value * c.slack);
+            }
+            self.q_up[a] = edges[a].reward + gamma * hi;
+            self.fresh[a] = true;
+        }
+        let best = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let tol = TIE * (1.0 + best.abs());
+        let b = self.store.get(BeliefId(n));
+        let guide = self.guide.as_ref().expect("discount 1");
+        self.ranked.clear();
+        for (a, e) in edges.iter().enumerate() {
+            let enterable = e.children.iter().any(|c| {
+                let child = &self.nodes[c.node as usize];
+                !self.on_path[c.node as usize] && child.upper - child.lower > 0.0
+            });
+            if !enterable {
+                continue;
+            }
+            // Tied actions first, by guidance; then the rest by upper value.
+            let tied = self.q_up[a] >= best - tol;
+            let key = if tied { guide.score(b, a) } else { self.q_up[a] };
+            self.ranked.push((a, tied, key));
+        }
+        self.nodes[n as usize].edges = Some(edges);
+        if self.explore && !self.ranked.is_empty() {
+            let x: f64 = self.rng.random();
+            let tied = self.ranked.iter().filter(|r| r.1).count();
+            if x < EXPLORE.0 && tied > 0 {
+                let i = self.rng.random_range(0..tied);
+                return self.ranked.iter().filter(|r| r.1).nth(i).map(|r| r.0);
+            }
+            if x < EXPLORE.0 + EXPLORE.1 {
+                let i = self.rng.random_range(0..self.ranked.len());
+                return Some(self.ranked[i].0);
+            }
+        }
+        self.ranked
+            .iter()
+            .copied()
+            .max_by(|x, y| x.1.cmp(&y.1)
+                    .then(x.2.total_cmp(&y.2))
+                    .then(y.0.cmp(&x.0)))
+            .map(|(a, _, _)| a)
     }
 
     /// At discount 1: deepen trials when the root gap stalls, and sweep
@@ -568,6 +680,28 @@ impl Sarsop {
     }
 }
 
+/// A child of `edge` a trial may enter (off the path, with a gap), drawn by
+/// probability; the caller has checked that one exists.
+fn random_child(nodes: &[Node], on_path: &[bool], rng: &mut SmallRng, edge: &Edge) -> usize {
+    let ok = |c: &Child| {
+        let child = &nodes[c.node as usize];
+        !on_path[c.node as usize] && child.upper - child.lower > 0.0
+    };
+    let total: f64 = edge.children.iter().filter(|c| ok(c)).map(|c| c.probability).sum();
+    let mut x = rng.random::<f64>() * total;
+    let mut last = 0;
+    for (k, c) in edge.children.iter().enumerate() {
+        if ok(c) {
+            last = k;
+            x -= c.probability;
+            if x <= 0.0 {
+                return k;
+            }
+        }
+    }
+    last
+}
+
 fn argmax(x: &[f64]) -> usize {
     let mut best = 0;
     for (i, &v) in x.iter().enumerate() {
@@ -600,7 +734,12 @@ impl Solver for Sarsop {
                 self.stop = Some(StopReason::Timeout);
                 break;
             }
-            if self.idle_trials >= 1000 {
+            let idle_limit = if self.gamma() < 1.0 {
+                IDLE_LIMIT.0
+            } else {
+                IDLE_LIMIT.1
+            };
+            if self.idle_trials >= idle_limit {
                 self.stop = Some(StopReason::Stalled);
                 break;
             }
