@@ -210,7 +210,7 @@ impl Sarsop {
             best_upper: f64::INFINITY,
             backups: 0,
             trials: 0,
-            depth_cap: if pomdp.discount < 1.0 { 100_000 } else { 1024 },
+            depth_cap: if pomdp.discount < 1.0 { 100_000 } else { 64 },
             stall_check: (0, f64::INFINITY),
             backups_at_node_prune: 0,
             idle_trials: 0,
