@@ -58,7 +58,9 @@ fn corridor(len: u32) -> Pomdp {
     rewards[2][2 * last as usize + 1] = 1.0;
     Pomdp {
         states: (0..n).map(|s| format!("s{s}")).collect(),
-        actions: ["west", "open-0", "open-1", "east"].map(String::from).to_vec(),
+        actions: ["west", "open-0", "open-1", "east"]
+            .map(String::from)
+            .to_vec(),
         observations: ["none", "bit-0", "bit-1"].map(String::from).to_vec(),
         discount: 1.0,
         transitions,
@@ -101,6 +103,9 @@ fn flat_upper_bound_and_a_no_op_first_action_still_converge() {
     // The optimum is 1 (walk east, read the bit at position 1, open its
     // door), so a converged run has lower ≥ 1 − 1e-3.
     assert_eq!(p.stop, Some(StopReason::Converged), "{p:?}");
-    assert!(p.lower >= 1.0 - 1e-3 - 1e-12 && p.upper >= 1.0 - 1e-12, "{p:?}");
+    assert!(
+        p.lower >= 1.0 - 1e-3 - 1e-12 && p.upper >= 1.0 - 1e-12,
+        "{p:?}"
+    );
     assert!(p.elapsed < 5.0, "{p:?}");
 }

@@ -55,7 +55,9 @@ impl Guide {
             let mut change = 0.0f64;
             for s in 0..n {
                 let best = (0..n_a)
-                    .map(|a| pomdp.rewards[a][s] + config.gamma * pomdp.transitions[a].row(s).dot(&v))
+                    .map(|a| {
+                        pomdp.rewards[a][s] + config.gamma * pomdp.transitions[a].row(s).dot(&v)
+                    })
                     .fold(f64::NEG_INFINITY, f64::max);
                 change = change.max((best - v[s]).abs());
                 v[s] = best;
@@ -69,7 +71,9 @@ impl Guide {
         let q = (0..n_a)
             .map(|a| {
                 (0..n)
-                    .map(|s| pomdp.rewards[a][s] + config.gamma * pomdp.transitions[a].row(s).dot(&v))
+                    .map(|s| {
+                        pomdp.rewards[a][s] + config.gamma * pomdp.transitions[a].row(s).dot(&v)
+                    })
                     .collect()
             })
             .collect();

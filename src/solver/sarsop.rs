@@ -252,7 +252,12 @@ impl Sarsop {
     /// Brings a node's best α up to date.
     fn refresh_lower(&mut self, n: u32) {
         let node = &mut self.nodes[n as usize];
-        if node.alpha_stamp < self.lower.stamp() || node.alpha.is_none() {
+        // A cached vector may have been pruned since (a node that was
+        // inactive then witnessed nothing): rescan then.
+        let gone = node
+            .alpha
+            .is_none_or(|(id, _)| self.lower.get(id).is_none());
+        if node.alpha_stamp < self.lower.stamp() || gone {
             let b = self.store.get(BeliefId(n));
             let best = self.lower.best_since(b, node.alpha_stamp, node.alpha);
             node.alpha = Some(best);
@@ -563,7 +568,11 @@ impl Sarsop {
             }
             // Tied actions first, by guidance; then the rest by upper value.
             let tied = self.q_up[a] >= best - tol;
-            let key = if tied { guide.score(b, a) } else { self.q_up[a] };
+            let key = if tied {
+                guide.score(b, a)
+            } else {
+                self.q_up[a]
+            };
             self.ranked.push((a, tied, key));
         }
         self.nodes[n as usize].edges = Some(edges);
@@ -582,9 +591,7 @@ impl Sarsop {
         self.ranked
             .iter()
             .copied()
-            .max_by(|x, y| x.1.cmp(&y.1)
-                    .then(x.2.total_cmp(&y.2))
-                    .then(y.0.cmp(&x.0)))
+            .max_by(|x, y| x.1.cmp(&y.1).then(x.2.total_cmp(&y.2)).then(y.0.cmp(&x.0)))
             .map(|(a, _, _)| a)
     }
 
@@ -687,7 +694,12 @@ fn random_child(nodes: &[Node], on_path: &[bool], rng: &mut SmallRng, edge: &Edg
         let child = &nodes[c.node as usize];
         !on_path[c.node as usize] && child.upper - child.lower > 0.0
     };
-    let total: f64 = edge.children.iter().filter(|c| ok(c)).map(|c| c.probability).sum();
+    let total: f64 = edge
+        .children
+        .iter()
+        .filter(|c| ok(c))
+        .map(|c| c.probability)
+        .sum();
     let mut x = rng.random::<f64>() * total;
     let mut last = 0;
     for (k, c) in edge.children.iter().enumerate() {
