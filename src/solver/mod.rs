@@ -194,7 +194,8 @@ pub struct SolverConfig {
     /// The largest grid [`lovejoy::Lovejoy`] builds before it refuses
     /// (default 100,000 points; each costs |A| · |O| interpolations).
     pub max_grid_points: usize,
-    /// Seed for the solvers' random choices (default 0; SARSOP makes none).
+    /// Seed for the solvers' random choices (default 0; SARSOP uses it only at
+    /// discount 1, for its exploring trials).
     pub seed: u64,
 }
 

@@ -30,7 +30,21 @@
 //! never in values), trial depth is capped (64 at first, doubled whenever
 //! the root gap stalls over 16 trials), a belief already on the current path
 //! is not entered again, and children whose gap is zero (an upper bound of
-//! 0, say) are never chosen. Every 10 trials the upper bound is also swept
+//! 0, say) are never chosen. The initial upper bound (the product's MDP
+//! values) is often flat there: every action ties at the ceiling and the
+//! plain argmax names the first action, which at a border leaves the belief
+//! unchanged, so trials ended at once and the lower bound stayed at 0
+//! (RockSample at γ = 1). So at γ = 1 the trial's action is, among the
+//! actions whose fresh upper value is within a relative `1e-9` of the best,
+//! the one with the highest `Σ_s b(s) Q_h(s, a)`, the fully observable
+//! MDP's action values at a heuristic discount 0.99 (the private `guide` module,
+//! computed once, never a bound); actions with no child the trial may enter
+//! are skipped. After a trial that changed nothing, the next one explores
+//! (HSVI-RP's remedy for deterministic trials repeating): each step takes a
+//! random tied action with probability 1/4, a random action with 1/20, and
+//! draws the observation by probability, from the seeded
+//! [`SolverConfig::seed`]. "Stalled" needs 100,000 idle trials in a row at
+//! γ = 1 (1,000 at γ < 1). Every 10 trials the upper bound is also swept
 //! over all expanded active beliefs (backups only, so still sound), which
 //! lets values flow around loops of the belief graph.
 //!
