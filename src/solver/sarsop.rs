@@ -30,7 +30,21 @@
 //! never in values), trial depth is capped (64 at first, doubled whenever
 //! the root gap stalls over 16 trials), a belief already on the current path
 //! is not entered again, and children whose gap is zero (an upper bound of
-//! 0, say) are never chosen. Every 10 trials the upper bound is also swept
+//! 0, say) are never chosen. The initial upper bound (the product's MDP
+//! values) is often flat there: every action ties at the ceiling and the
+//! plain argmax names the first action, which at a border leaves the belief
+//! unchanged, so trials ended at once and the lower bound stayed at 0
+//! (RockSample at γ = 1). So at γ = 1 the trial's action is, among the
+//! actions whose fresh upper value is within a relative `1e-9` of the best,
+//! the one with the highest `Σ_s b(s) Q_h(s, a)`, the fully observable
+//! MDP's action values at a heuristic discount 0.99 (the private `guide` module,
+//! computed once, never a bound); actions with no child the trial may enter
+//! are skipped. After a trial that changed nothing, the next one explores
+//! (HSVI-RP's remedy for deterministic trials repeating): each step takes a
+//! random tied action with probability 1/4, a random action with 1/20, and
+//! draws the observation by probability, from the seeded
+//! [`SolverConfig::seed`]. "Stalled" needs 100,000 idle trials in a row at
+//! γ = 1 (1,000 at γ < 1). Every 10 trials the upper bound is also swept
 //! over all expanded active beliefs (backups only, so still sound), which
 //! lets values flow around loops of the belief graph.
 //!
@@ -47,9 +61,12 @@
 use std::sync::Arc;
 use std::time::Duration;
 
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
 use web_time::Instant;
 
 use super::belief::{BeliefId, BeliefStore, Splitter};
+use super::guide::{Guide, GuideConfig};
 use super::lower::LowerBound;
 use super::problem::{self, InitConfig, Prepared};
 use super::rounding::{dot_with_error, l1_up};
@@ -129,10 +146,39 @@ pub struct Sarsop {
     alpha_after_prune: usize,
     backups_at_node_prune: u64,
     idle_trials: u32,
+    /// Tie-breaking guidance at discount 1 (never a bound).
+    guide: Option<Guide>,
+    /// Candidate actions of the current trial step, best first.
+    ranked: Vec<(usize, bool, f64)>,
+    /// Seeded randomness for exploring trials (discount 1 only).
+    rng: SmallRng,
+    /// Whether the current trial explores: the previous one changed nothing.
+    explore: bool,
     stop: Option<StopReason>,
 }
 
 const PSEUDO_DISCOUNT: f64 = 0.999_999;
+
+/// The heuristic discount of the discount-1 guidance: distance counts (a
+/// step costs 1%), yet values 100 steps away remain visible.
+const GUIDE: GuideConfig = GuideConfig {
+    gamma: 0.99,
+    tolerance: 1e-9,
+    max_sweeps: 20_000,
+};
+
+/// Upper Q-values within this (relative) of the best count as tied at
+/// discount 1, and are ranked by the guidance.
+const TIE: f64 = 1e-9;
+
+/// At discount 1, after a trial that changed nothing, each step of the next
+/// one takes a random tied action with the first probability, a random
+/// action with the second, and a random observation (by probability).
+const EXPLORE: (f64, f64) = (0.25, 0.05);
+
+/// Trials in a row that change nothing before the solver reports
+/// [`StopReason::Stalled`] (γ < 1, γ = 1).
+const IDLE_LIMIT: (u32, u32) = (1000, 100_000);
 
 impl Sarsop {
     /// Checks the problem, computes the initial bounds (FIB after MDP values,
@@ -150,6 +196,12 @@ impl Sarsop {
         let lower = prep.lower.clone();
         let n_o = pomdp.n_observations();
         let n_a = pomdp.n_actions();
+        let guide = (pomdp.discount >= 1.0).then(|| {
+            // A tenth of the timeout at most, and five seconds.
+            let budget = prep.config.timeout.map_or(5.0, |t| (0.1 * t).min(5.0));
+            let deadline = Instant::now() + Duration::from_secs_f64(budget.min(1e9));
+            Guide::new(&pomdp, GUIDE, Some(deadline))
+        });
         let mut s = Sarsop {
             store,
             nodes: vec![Node::fresh()],
@@ -176,6 +228,10 @@ impl Sarsop {
             stall_check: (0, f64::INFINITY),
             backups_at_node_prune: 0,
             idle_trials: 0,
+            guide,
+            ranked: Vec::with_capacity(n_a),
+            rng: SmallRng::seed_from_u64(prep.config.seed),
+            explore: false,
             stop: None,
             prep,
         };
@@ -210,7 +266,12 @@ impl Sarsop {
     /// Brings a node's best α up to date.
     fn refresh_lower(&mut self, n: u32) {
         let node = &mut self.nodes[n as usize];
-        if node.alpha_stamp < self.lower.stamp() || node.alpha.is_none() {
+        // A cached vector may have been pruned since (a node that was
+        // inactive then witnessed nothing): rescan then.
+        let gone = node
+            .alpha
+            .is_none_or(|(id, _)| self.lower.get(id).is_none());
+        if node.alpha_stamp < self.lower.stamp() || gone {
             let b = self.store.get(BeliefId(n));
             let best = self.lower.best_since(b, node.alpha_stamp, node.alpha);
             node.alpha = Some(best);
@@ -422,7 +483,7 @@ impl Sarsop {
                 break;
             }
             self.q_values(n);
-            let a = argmax(&self.q_up);
+            let Some(a) = self.trial_action(n) else { break };
             let l_best = self.q_low.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let lp = lt.max(l_best);
             let up = ut.max(l_best + eps * scale);
@@ -444,7 +505,10 @@ impl Sarsop {
                     pick = Some((k, score));
                 }
             }
-            let Some((k, _)) = pick else { break };
+            let Some((mut k, _)) = pick else { break };
+            if self.explore {
+                k = random_child(&self.nodes, &self.on_path, &mut self.rng, edge);
+            }
             let c = edge.children[k];
             let (mut rest_l, mut rest_u) = (0.0, 0.0);
             for (j, o) in edge.children.iter().enumerate() {
@@ -476,6 +540,75 @@ impl Sarsop {
             || self.nodes[0].lower != l0
             || self.nodes[0].upper != u0;
         self.idle_trials = if changed { 0 } else { self.idle_trials + 1 };
+        self.explore = self.guide.is_some() && !changed;
+    }
+
+    /// The action a trial takes at `n` (after [`Sarsop::q_values`]): the
+    /// upper-bound argmax; at discount 1, among the actions whose fresh upper
+    /// value ties with the best, the one the guidance ranks highest that has
+    /// a child the trial may enter (off the path, with a gap). `None` when no
+    /// action has such a child.
+    fn trial_action(&mut self, n: u32) -> Option<usize> {
+        if self.guide.is_none() {
+            return Some(argmax(&self.q_up));
+        }
+        let edges = self.nodes[n as usize].edges.take().expect("expanded");
+        let gamma = self.gamma();
+        let value = self.prep.mags.value;
+        // Make every action that may tie fresh (stale values only fall).
+        loop {
+            let best = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let tol = TIE * (1.0 + best.abs());
+            let stale = (0..edges.len()).find(|&a| !self.fresh[a] && self.q_up[a] >= best - tol);
+            let Some(a) = stale else { break };
+            let mut hi = 0.0;
+            for c in &edges[a].children {
+                self.refresh_upper(c.node);
+                hi += c.probability * (self.nodes[c.node as usize].upper + value * c.slack);
+            }
+            self.q_up[a] = edges[a].reward + gamma * hi;
+            self.fresh[a] = true;
+        }
+        let best = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let tol = TIE * (1.0 + best.abs());
+        let b = self.store.get(BeliefId(n));
+        let guide = self.guide.as_ref().expect("discount 1");
+        self.ranked.clear();
+        for (a, e) in edges.iter().enumerate() {
+            let enterable = e.children.iter().any(|c| {
+                let child = &self.nodes[c.node as usize];
+                !self.on_path[c.node as usize] && child.upper - child.lower > 0.0
+            });
+            if !enterable {
+                continue;
+            }
+            // Tied actions first, by guidance; then the rest by upper value.
+            let tied = self.q_up[a] >= best - tol;
+            let key = if tied {
+                guide.score(b, a)
+            } else {
+                self.q_up[a]
+            };
+            self.ranked.push((a, tied, key));
+        }
+        self.nodes[n as usize].edges = Some(edges);
+        if self.explore && !self.ranked.is_empty() {
+            let x: f64 = self.rng.random();
+            let tied = self.ranked.iter().filter(|r| r.1).count();
+            if x < EXPLORE.0 && tied > 0 {
+                let i = self.rng.random_range(0..tied);
+                return self.ranked.iter().filter(|r| r.1).nth(i).map(|r| r.0);
+            }
+            if x < EXPLORE.0 + EXPLORE.1 {
+                let i = self.rng.random_range(0..self.ranked.len());
+                return Some(self.ranked[i].0);
+            }
+        }
+        self.ranked
+            .iter()
+            .copied()
+            .max_by(|x, y| x.1.cmp(&y.1).then(x.2.total_cmp(&y.2)).then(y.0.cmp(&x.0)))
+            .map(|(a, _, _)| a)
     }
 
     /// At discount 1: deepen trials when the root gap stalls, and sweep
@@ -570,6 +703,33 @@ impl Sarsop {
     }
 }
 
+/// A child of `edge` a trial may enter (off the path, with a gap), drawn by
+/// probability; the caller has checked that one exists.
+fn random_child(nodes: &[Node], on_path: &[bool], rng: &mut SmallRng, edge: &Edge) -> usize {
+    let ok = |c: &Child| {
+        let child = &nodes[c.node as usize];
+        !on_path[c.node as usize] && child.upper - child.lower > 0.0
+    };
+    let total: f64 = edge
+        .children
+        .iter()
+        .filter(|c| ok(c))
+        .map(|c| c.probability)
+        .sum();
+    let mut x = rng.random::<f64>() * total;
+    let mut last = 0;
+    for (k, c) in edge.children.iter().enumerate() {
+        if ok(c) {
+            last = k;
+            x -= c.probability;
+            if x <= 0.0 {
+                return k;
+            }
+        }
+    }
+    last
+}
+
 fn argmax(x: &[f64]) -> usize {
     let mut best = 0;
     for (i, &v) in x.iter().enumerate() {
@@ -602,7 +762,12 @@ impl Solver for Sarsop {
                 self.stop = Some(StopReason::Timeout);
                 break;
             }
-            if self.idle_trials >= 1000 {
+            let idle_limit = if self.gamma() < 1.0 {
+                IDLE_LIMIT.0
+            } else {
+                IDLE_LIMIT.1
+            };
+            if self.idle_trials >= idle_limit {
                 self.stop = Some(StopReason::Stalled);
                 break;
             }
