@@ -118,11 +118,12 @@ fn mc(args: &Args) -> CliResult {
     };
     let mcr = monte_carlo(&c.prepared.problem, &c.policy, args.episodes, 100, &sim);
     println!(
-        "Figure 2 data: gridworld:10, {PHI1}, bounds [{:.6}, {:.6}] ({}), seed {}, max 1000 steps",
+        "Figure 2 data: gridworld:10, {PHI1}, bounds [{:.6}, {:.6}] ({}), seed {}, max {} steps",
         r.lower,
         r.upper,
         if r.converged { "converged" } else { "budget" },
-        args.seed
+        args.seed,
+        sim.max_steps
     );
     println!("{:>9} {:>9}", "episodes", "estimate");
     for (n, e) in &mcr.curve {
