@@ -232,10 +232,14 @@ pub fn solve_prepared(
     let solve_seconds = start.elapsed().as_secs_f64();
     let stats = &problem.stats;
     let stop = progress.stop.map_or("running", |r| r.name());
+    // The value is a probability (a discounted one when γ < 1), so [0, 1] bounds it: clipping
+    // the certified bounds to it only tightens them (it removes rounding margins below 0 and
+    // above 1, e.g. a printed "-0.000000").
+    let (lower, upper) = (progress.lower.max(0.0), progress.upper.min(1.0));
     let report = CheckReport {
-        lower: progress.lower,
-        upper: progress.upper,
-        gap: progress.gap(),
+        lower,
+        upper,
+        gap: upper - lower,
         alpha_vectors: progress.alpha_vectors,
         belief_points: progress.belief_points,
         automaton_states: stats.automaton_states,
