@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the release wasm, generates the JS glue (wasm-bindgen --target web), optimises it with
 # binaryen's wasm-opt from npm (not Debian's: it breaks wasm-bindgen output), copies the front-end
-# libraries into www/vendor, and prints the module's size. Output: www/pkg/, www/vendor/.
+# libraries into www/vendor and the classic benchmarks from ../shared into www/models, and prints
+# the module's size. Output: www/pkg/, www/vendor/, www/models/*.pomdp (all ignored by git).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -22,3 +23,14 @@ mkdir -p www/vendor
 cp node_modules/@viz-js/viz/dist/viz.js www/vendor/viz.js
 cp node_modules/uplot/dist/uPlot.esm.js www/vendor/uPlot.esm.js
 cp node_modules/uplot/dist/uPlot.min.css www/vendor/uPlot.min.css
+
+# The page's classic benchmarks come from the workplace's shared folder, not from copies in the
+# repository (their labels, www/models/*.labels.json, are ours).
+for m in Tiger Hallway; do
+  src=../shared/benchmarks/$m.pomdp
+  if [ -f "$src" ]; then
+    cp "$src" "www/models/$(echo "$m" | tr '[:upper:]' '[:lower:]').pomdp"
+  else
+    echo "[build] note: $src not found; the page's $m entry will be missing"
+  fi
+done
