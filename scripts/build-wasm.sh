@@ -28,6 +28,7 @@ cp node_modules/uplot/dist/uPlot.min.css www/vendor/uPlot.min.css
 # repository (their labels, www/models/*.labels.json, are ours).
 for m in Tiger Hallway; do
   src=../shared/benchmarks/$m.pomdp
+  [ -f "$src" ] || src=/work/shared/benchmarks/$m.pomdp
   if [ -f "$src" ]; then
     cp "$src" "www/models/$(echo "$m" | tr '[:upper:]' '[:lower:]').pomdp"
   else
