@@ -225,12 +225,8 @@ impl Solver for Fixed {
             if self.stop.is_some() {
                 break;
             }
-            if self.best_upper - self.best_lower <= self.prep.config.precision {
-                self.stop = Some(StopReason::Converged);
-                break;
-            }
-            if self.prep.timed_out() {
-                self.stop = Some(StopReason::Timeout);
+            if let Some(reason) = self.prep.finished(self.best_lower, self.best_upper) {
+                self.stop = Some(reason);
                 break;
             }
             let Some(p) = &self.pbvi else {

@@ -11,7 +11,7 @@ use web_time::{Duration, Instant};
 use super::lower::{self, LowerBound};
 use super::rounding::Magnitudes;
 use super::upper;
-use super::{SolverConfig, SolverError, StateBounds};
+use super::{SolverConfig, SolverError, StateBounds, StopReason};
 use crate::model::Pomdp;
 
 /// A checked problem with its initial bounds.
@@ -283,5 +283,18 @@ impl Prepared {
     /// Whether the timeout has passed.
     pub fn timed_out(&self) -> bool {
         self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// Why a run with root bounds `[lower, upper]` must stop now: the gap
+    /// is within the precision, or the timeout has passed (the test every
+    /// solver's `step` loop makes first).
+    pub fn finished(&self, lower: f64, upper: f64) -> Option<StopReason> {
+        if upper - lower <= self.config.precision {
+            Some(StopReason::Converged)
+        } else if self.timed_out() {
+            Some(StopReason::Timeout)
+        } else {
+            None
+        }
     }
 }

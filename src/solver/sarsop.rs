@@ -754,12 +754,8 @@ impl Solver for Sarsop {
             if self.stop.is_some() {
                 break;
             }
-            if self.best_upper - self.best_lower <= self.prep.config.precision {
-                self.stop = Some(StopReason::Converged);
-                break;
-            }
-            if self.prep.timed_out() {
-                self.stop = Some(StopReason::Timeout);
+            if let Some(reason) = self.prep.finished(self.best_lower, self.best_upper) {
+                self.stop = Some(reason);
                 break;
             }
             let idle_limit = if self.gamma() < 1.0 {
