@@ -74,6 +74,8 @@ fn specification_patterns_agree_with_the_semantics() {
         let f = ltl::parse(p).unwrap_or_else(|e| panic!("{p}: {e}"));
         let dra = translate(&f).unwrap_or_else(|e| panic!("{p}: {e}"));
         check(&f, &dra, &mut rng, 300).unwrap();
+        // The size target of the translator (the benchmark reports them all).
+        assert!(dra.n_states <= 30, "{p}: {} states", dra.n_states);
     }
 }
 

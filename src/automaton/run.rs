@@ -18,10 +18,16 @@ impl Dra {
     /// The states visited infinitely often on `prefix · cycle^ω`, sorted
     /// (empty when `cycle` is empty).
     pub fn infinity_set(&self, prefix: &[Letter], cycle: &[Letter]) -> Vec<u32> {
+        self.infinity_set_from(self.initial, prefix, cycle)
+    }
+
+    /// The states visited infinitely often on `prefix · cycle^ω` read from
+    /// `start`, sorted (empty when `cycle` is empty).
+    pub fn infinity_set_from(&self, start: u32, prefix: &[Letter], cycle: &[Letter]) -> Vec<u32> {
         if cycle.is_empty() {
             return vec![];
         }
-        let mut q = self.run(prefix);
+        let mut q = prefix.iter().fold(start, |q, &a| self.step(q, a));
         let mut seen: HashMap<(u32, usize), usize> = HashMap::new();
         let mut visited: Vec<u32> = Vec::new();
         let mut i = 0usize;

@@ -21,7 +21,11 @@
 //! 4. the state-based automaton is minimised by partition refinement with
 //!    the acceptance signature of the states as initial partition, and its
 //!    Rabin pairs are cleaned (a state of `Inf` that is also in `Fin` is
-//!    useless there; pairs with empty `Inf` and duplicates are dropped).
+//!    useless there; pairs with empty `Inf` and duplicates are dropped);
+//!    states on no cycle lose their marks (they are visited at most once);
+//! 5. language-equivalent states are merged where an exact equivalence
+//!    check proves the merge harmless ([`super::merge`], [`super::equiv`]):
+//!    this took the largest specification pattern from 39 states to 13.
 //!
 //! Limits are errors, not panics: more than [`MAX_APS`] propositions,
 //! formulas deeper than [`MAX_DEPTH`], automata beyond
@@ -160,7 +164,7 @@ pub fn translate_with_stats(f: &Formula, config: &Config) -> Result<(Dra, Stats)
     };
     debug_assert_eq!(dra.aps, aps);
     stats.unminimised_states = dra.n_states;
-    Ok((minimise(&dra), stats))
+    Ok((super::merge::reduce(&minimise(&dra)), stats))
 }
 
 /// The general route: tableau, simulation reduction, determinisation (or
@@ -203,7 +207,28 @@ fn general(
 pub fn minimise(dra: &Dra) -> Dra {
     let n = dra.n_states;
     let l = dra.n_letters();
-    let pairs = clean_pairs(&dra.pairs);
+    // A state on no cycle is visited at most once: its marks never matter,
+    // and clearing them lets it merge with unmarked states.
+    let on_cycle = on_cycle(dra);
+    let pairs: Vec<RabinPair> = dra
+        .pairs
+        .iter()
+        .map(|p| RabinPair {
+            fin: p
+                .fin
+                .iter()
+                .copied()
+                .filter(|&q| on_cycle[q as usize])
+                .collect(),
+            inf: p
+                .inf
+                .iter()
+                .copied()
+                .filter(|&q| on_cycle[q as usize])
+                .collect(),
+        })
+        .collect();
+    let pairs = clean_pairs(&pairs);
     // Initial partition: which sets each state belongs to.
     let mut sig_of: std::collections::HashMap<Vec<(bool, bool)>, u32> = Default::default();
     let init: Vec<u32> = (0..n as u32)
@@ -271,6 +296,23 @@ pub fn minimise(dra: &Dra) -> Dra {
         delta,
         pairs,
     }
+}
+
+/// Whether each state lies on a cycle (a non-trivial strongly connected
+/// component, or a self-loop).
+fn on_cycle(dra: &Dra) -> Vec<bool> {
+    let l = dra.n_letters();
+    let adj: Vec<Vec<u32>> = (0..dra.n_states)
+        .map(|q| dra.delta[q * l..(q + 1) * l].to_vec())
+        .collect();
+    let comp = super::scc::components(&adj);
+    let mut size = vec![0usize; dra.n_states];
+    for &c in &comp {
+        size[c as usize] += 1;
+    }
+    (0..dra.n_states)
+        .map(|q| size[comp[q] as usize] > 1 || adj[q].contains(&(q as u32)))
+        .collect()
 }
 
 fn clean_pairs(pairs: &[RabinPair]) -> Vec<RabinPair> {
