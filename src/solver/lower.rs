@@ -55,6 +55,10 @@ pub struct Alpha {
 pub struct LowerBound {
     vectors: Vec<Alpha>,
     next_id: u64,
+    /// Set once [`LowerBound::retain_values`] dropped a vector some plan
+    /// continued with: the plan links are then incomplete and the policy
+    /// is greedy.
+    plans_broken: bool,
 }
 
 impl LowerBound {
@@ -194,6 +198,22 @@ impl LowerBound {
         self.vectors.retain(|_| flags.next().unwrap_or(true));
     }
 
+    /// Keeps the vectors whose ids `keep` says to keep, and nothing else:
+    /// every kept vector is still the value of a plan (so the bound stays
+    /// valid), but plans may now continue with vectors that are gone, so
+    /// the exported policy acts greedily ([`AlphaPolicy::successors`] empty).
+    /// The original SARSOP's pruning; for γ < 1, where greedy acting on the
+    /// vectors is the usual policy, it keeps the set small.
+    pub fn retain_values(&mut self, mut keep: impl FnMut(u64) -> bool) {
+        let before = self.vectors.len();
+        let kept: Vec<bool> = self.vectors.iter().map(|v| keep(v.id)).collect();
+        let mut flags = kept.into_iter();
+        self.vectors.retain(|_| flags.next().unwrap_or(true));
+        if self.vectors.len() < before {
+            self.plans_broken = true;
+        }
+    }
+
     /// The point-based backup of the vectors chosen per observation:
     /// `α(s) = R(s,a) + γ Σ_{s'} T(s'|s,a) Σ_o O(o|s',a) α_{choice[o]}(s')`.
     ///
@@ -234,6 +254,19 @@ impl LowerBound {
     /// The lower-bound policy: the vectors and their plan links, without
     /// the bookkeeping.
     pub fn policy(&self) -> AlphaPolicy {
+        if self.plans_broken {
+            return AlphaPolicy {
+                vectors: self
+                    .vectors
+                    .iter()
+                    .map(|v| AlphaVector {
+                        action: v.action,
+                        values: v.values.clone(),
+                    })
+                    .collect(),
+                successors: Vec::new(),
+            };
+        }
         let index = |id: &u64| {
             self.vectors
                 .binary_search_by_key(id, |v| v.id)

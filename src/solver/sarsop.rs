@@ -697,7 +697,13 @@ impl Sarsop {
             }
             witnesses.sort_unstable();
             witnesses.dedup();
-            self.lower.retain(|id| witnesses.binary_search(&id).is_ok());
+            let witnessed = |id: u64| witnesses.binary_search(&id).is_ok();
+            if self.gamma() < 1.0 {
+                // Greedy acting is the policy at γ < 1: no plan closure.
+                self.lower.retain_values(witnessed);
+            } else {
+                self.lower.retain(witnessed);
+            }
             self.alpha_after_prune = self.lower.len();
         }
     }
