@@ -36,10 +36,15 @@
 //! unchanged, so trials ended at once and the lower bound stayed at 0
 //! (RockSample at γ = 1). So at γ = 1 the trial's action is, among the
 //! actions whose fresh upper value is within a relative `1e-9` of the best,
-//! the one with the highest `Σ_s b(s) Q_h(s, a)`, the fully observable
-//! MDP's action values at a heuristic discount 0.99 (the private `guide` module,
-//! computed once, never a bound); actions with no child the trial may enter
-//! are skipped. After a trial that changed nothing, the next one explores
+//! the one with the highest lower value `Q(b, a)` (what the plans found so
+//! far achieve after `a`: this is what makes trials sense before sampling
+//! in RockSample, where the fully observable heuristic never would), then
+//! the highest `Σ_s b(s) Q_h(s, a)`, the fully observable MDP's action
+//! values at a heuristic discount 0.99 (the private `guide` module, computed
+//! once, never a bound); actions with no child the trial may enter are
+//! skipped. (RockSample [7,7] φ3 at γ = 1: the guidance alone left the gap
+//! at 3e-2 after 60 s; with the lower value first it closes to 1e-3 in
+//! 1.5 s.) After a trial that changed nothing, the next one explores
 //! (HSVI-RP's remedy for deterministic trials repeating): each step takes a
 //! random tied action with probability 1/4, a random action with 1/20, and
 //! draws the observation by probability, from the seeded
@@ -149,7 +154,9 @@ pub struct Sarsop {
     /// Tie-breaking guidance at discount 1 (never a bound).
     guide: Option<Guide>,
     /// Candidate actions of the current trial step, best first.
-    ranked: Vec<(usize, bool, f64)>,
+    /// Trial action candidates: (action, tied with the best upper value,
+    /// (primary, secondary) ranking keys).
+    ranked: Vec<(usize, bool, (f64, f64))>,
     /// Seeded randomness for exploring trials (discount 1 only).
     rng: SmallRng,
     /// Whether the current trial explores: the previous one changed nothing.
@@ -168,7 +175,7 @@ const GUIDE: GuideConfig = GuideConfig {
 };
 
 /// Upper Q-values within this (relative) of the best count as tied at
-/// discount 1, and are ranked by the guidance.
+/// discount 1, and are ranked by their lower value, then the guidance.
 const TIE: f64 = 1e-9;
 
 /// At discount 1, after a trial that changed nothing, each step of the next
@@ -585,9 +592,9 @@ impl Sarsop {
             // Tied actions first, by guidance; then the rest by upper value.
             let tied = self.q_up[a] >= best - tol;
             let key = if tied {
-                guide.score(b, a)
+                (self.q_low[a], guide.score(b, a))
             } else {
-                self.q_up[a]
+                (self.q_up[a], 0.0)
             };
             self.ranked.push((a, tied, key));
         }
@@ -607,7 +614,12 @@ impl Sarsop {
         self.ranked
             .iter()
             .copied()
-            .max_by(|x, y| x.1.cmp(&y.1).then(x.2.total_cmp(&y.2)).then(y.0.cmp(&x.0)))
+            .max_by(|x, y| {
+                x.1.cmp(&y.1)
+                    .then(x.2 .0.total_cmp(&y.2 .0))
+                    .then(x.2 .1.total_cmp(&y.2 .1))
+                    .then(y.0.cmp(&x.0))
+            })
             .map(|(a, _, _)| a)
     }
 
