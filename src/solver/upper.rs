@@ -202,6 +202,10 @@ struct Point {
     bloom: u64,
     /// `|supp(b_i)|`.
     len: usize,
+    /// The state of `b_i`'s largest entry, and that entry: `φ ≤ y(s)/b_i(s)`
+    /// for this `s`, which bounds the point's term from below before the
+    /// full ratio scan.
+    top: (u32, f64),
 }
 
 /// The Bloom signature of a support.
@@ -288,17 +292,32 @@ impl UpperBound {
         let cy: f64 = y.iter().map(|&(s, p)| p * self.corners[s as usize]).sum();
         let margin = self.mags.upper_margin(l1_up(y));
         let y_bloom = bloom(y);
-        let mut best = f64::INFINITY;
         let mut dense = self.dense.borrow_mut();
         for &(s, p) in y {
             dense[s as usize] = p;
         }
+        // Only terms below `best` and below `v − margin` can lower the
+        // result: `cut` is the threshold, `best` the least term computed.
+        let mut best = f64::INFINITY;
+        let mut cut = if v.is_finite() {
+            v - margin
+        } else {
+            f64::INFINITY
+        };
         let mut term = |p: &Point| {
             if p.bloom & !y_bloom != 0 || p.len > y.len() {
                 return;
             }
+            // The term is at least `cy + gain · y(top)/b_i(top)` (gain < 0):
+            // skip the ratio scan when that cannot beat `best`.
+            let gain = p.value - p.corner_low;
+            let phi_max = dense[p.top.0 as usize] / p.top.1;
+            if gain >= 0.0 || phi_max <= 0.0 || cy + gain * phi_max >= cut {
+                return;
+            }
             if let Some(x) = term(store, &dense, cy, p) {
                 best = best.min(x);
+                cut = cut.min(x);
             }
         };
         if fresh < self.points.len() && v.is_finite() {
@@ -351,6 +370,10 @@ impl UpperBound {
                     corner_low,
                     bloom: bloom(b),
                     len: b.len(),
+                    top: b
+                        .iter()
+                        .copied()
+                        .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m }),
                 });
                 self.point_of.insert(belief, i);
                 self.log.push(i);
