@@ -41,7 +41,10 @@ fn lovejoy(pomdp: &Pomdp, bounds: &StateBounds, m: u32) -> (Lovejoy, Progress) {
     let mut last = s.progress();
     loop {
         let p = s.step(Duration::from_millis(50));
-        assert!(p.upper <= last.upper && p.lower >= last.lower, "{last:?} then {p:?}");
+        assert!(
+            p.upper <= last.upper && p.lower >= last.lower,
+            "{last:?} then {p:?}"
+        );
         last = p;
         if last.stop.is_some() {
             break;
@@ -111,7 +114,9 @@ fn enumerated_value(pomdp: &Pomdp, cap: usize) -> f64 {
         for i in 0..beliefs.len() {
             let x = edges[i]
                 .iter()
-                .map(|(r, out)| r + pomdp.discount * out.iter().map(|&(p, j)| p * v[j]).sum::<f64>())
+                .map(|(r, out)| {
+                    r + pomdp.discount * out.iter().map(|&(p, j)| p * v[j]).sum::<f64>()
+                })
                 .fold(f64::NEG_INFINITY, f64::max);
             change = change.max((x - v[i]).abs());
             v[i] = x;
@@ -182,8 +187,12 @@ fn peek2(alarm: f64, q: f64, discount: f64) -> Pomdp {
     let blank = SparseMatrix::from_rows(4, (0..n).map(|_| vec![(2, 1.0)]));
     let reward: Vec<f64> = (0..n).map(|s| if s == 2 { 1.0 } else { 0.0 }).collect();
     Pomdp {
-        states: ["left", "right", "success", "done", "fail"].map(String::from).to_vec(),
-        actions: ["listen", "open-left", "open-right"].map(String::from).to_vec(),
+        states: ["left", "right", "success", "done", "fail"]
+            .map(String::from)
+            .to_vec(),
+        actions: ["listen", "open-left", "open-right"]
+            .map(String::from)
+            .to_vec(),
         observations: ["left", "right", "nothing", "alarm"]
             .map(String::from)
             .to_vec(),
@@ -304,7 +313,9 @@ fn observable_grid(discount: f64) -> Pomdp {
             )
         })
         .collect();
-    let reward: Vec<f64> = (0..n).map(|s| if s as u32 == success { 1.0 } else { 0.0 }).collect();
+    let reward: Vec<f64> = (0..n)
+        .map(|s| if s as u32 == success { 1.0 } else { 0.0 })
+        .collect();
     Pomdp {
         states: (0..n).map(|s| format!("s{s}")).collect(),
         actions: ["n", "s", "e", "w"].map(String::from).to_vec(),
@@ -455,7 +466,10 @@ fn tiger_grid_bounds_stay_above_sarsop_and_approach_it() {
         last = p.upper;
     }
     // A fine grid on a one-dimensional belief space is nearly exact.
-    assert!(last <= sarsop.upper + 0.01, "m 256: {last} vs sarsop {sarsop:?}");
+    assert!(
+        last <= sarsop.upper + 0.01,
+        "m 256: {last} vs sarsop {sarsop:?}"
+    );
 }
 
 /// A random POMDP with `n` states: at γ = 1 a reachability model (state
@@ -465,7 +479,9 @@ fn random_pomdp(rng: &mut StdRng, n: usize, n_a: usize, n_o: usize, discount: f6
     let reach = discount == 1.0;
     let (success, done) = (n as u32 - 2, n as u32 - 1);
     let row = |rng: &mut StdRng, width: usize| -> Vec<(u32, f64)> {
-        let mut w: Vec<f64> = (0..width).map(|_| rng.random_range(0.0..1.0f64).powi(3)).collect();
+        let mut w: Vec<f64> = (0..width)
+            .map(|_| rng.random_range(0.0..1.0f64).powi(3))
+            .collect();
         let t: f64 = w.iter().sum::<f64>().max(1e-9);
         w.iter_mut().for_each(|x| *x /= t);
         w.iter()
@@ -501,7 +517,11 @@ fn random_pomdp(rng: &mut StdRng, n: usize, n_a: usize, n_o: usize, discount: f6
             (0..n)
                 .map(|s| {
                     if reach {
-                        if s as u32 == success { 1.0 } else { 0.0 }
+                        if s as u32 == success {
+                            1.0
+                        } else {
+                            0.0
+                        }
                     } else {
                         rng.random_range(0.0..1.0)
                     }
@@ -575,7 +595,10 @@ fn construction_honours_the_timeout_and_the_cap() {
     let p = s.step(Duration::from_millis(100));
     let took = start.elapsed().as_secs_f64();
     assert!(took < timeout + 1.5, "construction took {took} s");
-    assert!(!s.complete(), "the full grid at m = 8 cannot be built in {timeout} s");
+    assert!(
+        !s.complete(),
+        "the full grid at m = 8 cannot be built in {timeout} s"
+    );
     assert_eq!(p.stop, Some(StopReason::Timeout), "{p:?}");
     let fib = fib_at_b0(&problem.pomdp, &bounds);
     assert!(p.upper <= fib && p.lower <= p.upper, "{p:?} vs fib {fib}");
@@ -585,6 +608,9 @@ fn construction_honours_the_timeout_and_the_cap() {
     };
     assert!(matches!(
         Lovejoy::new(pomdp, bounds, cap, 3),
-        Err(SolverError::GridTooLarge { resolution: 3, limit: 1000 })
+        Err(SolverError::GridTooLarge {
+            resolution: 3,
+            limit: 1000
+        })
     ));
 }

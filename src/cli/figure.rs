@@ -5,17 +5,27 @@
 //!   B (1,3), C (2,2): the paper does not record its own) with
 //!   `!C U A & !C U B`: the gap `upper − lower` at `b0` against time and
 //!   against belief points for SARSOP at several target precisions, Lovejoy's
-//!   grid at m = 1…8, QMDP and FIB. The formula's product is built once.
+//!   grid at m = 1…8, QMDP and FIB, each within a budget (a row that hit
+//!   it says so). As in the paper, "precision" is `UB −` the best SARSOP
+//!   lower bound. A second table gives, per resolution, the grid's own
+//!   candidates at `b0` (interpolation, backup) beside FIB's, since the
+//!   certified Lovejoy bound is their minimum. The product is built once.
 //! - `mc`: the running Monte Carlo estimate of the SARSOP policy on the
 //!   10×10 grid world with the same formula, every 100 episodes up to
 //!   10,000, beside the certified bounds.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use web_time::Instant;
 
 use super::CliResult;
 use crate::model::load::load_model;
 use crate::pipeline::{self, CheckConfig};
 use crate::policy::{monte_carlo, SimulationConfig};
 use crate::product::ProductConfig;
-use crate::solver::SolverKind;
+use crate::solver::lovejoy::{Lovejoy, RootParts};
+use crate::solver::{Solver, SolverConfig, SolverError, SolverKind, StateBounds};
 
 /// Which figure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -32,7 +42,8 @@ pub struct Args {
     /// The figure.
     #[arg(value_enum)]
     pub which: Which,
-    /// Solver seconds per run.
+    /// Solver seconds per run (initialisation and, for Lovejoy, the grid
+    /// construction included).
     #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
     pub budget: f64,
     /// Episodes for `mc`.
@@ -41,62 +52,204 @@ pub struct Args {
     /// Seed for `mc`.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The largest Lovejoy resolution for `precision` (runs m = 1…this).
+    #[arg(long, value_name = "M", default_value_t = 8)]
+    pub max_resolution: u32,
+    /// The largest Lovejoy grid for `precision`, in points (about 4 KB each
+    /// on this model): a larger grid is refused and its row says so.
+    #[arg(long, value_name = "POINTS", default_value_t = 1_000_000)]
+    pub max_grid_points: usize,
 }
 
 const PHI1: &str = "!C U A & !C U B";
+
+/// One row of the precision table.
+struct Row {
+    name: String,
+    target: String,
+    lower: f64,
+    upper: f64,
+    beliefs: usize,
+    alphas: usize,
+    seconds: f64,
+    stop: String,
+}
+
+fn print_row(r: &Row, reference: f64) {
+    println!(
+        "{:<12} {:>7} {:>10.6} {:>10.6} {:>10.3e} {:>10.3e} {:>8} {:>5} {:>9.3}  {}",
+        r.name,
+        r.target,
+        r.lower,
+        r.upper,
+        r.upper - r.lower,
+        r.upper - reference,
+        r.beliefs,
+        r.alphas,
+        r.seconds,
+        r.stop
+    );
+}
+
+/// What one Lovejoy run found: its row and the grid's own candidates.
+struct GridRun {
+    row: Row,
+    parts: RootParts,
+    complete: bool,
+}
+
+/// Runs Lovejoy at resolution `m` directly (not through the pipeline) so
+/// that the grid's own bound at `b0` can be reported beside the certified
+/// one, which is its minimum with FIB.
+fn lovejoy_run(prepared: &pipeline::Prepared, m: u32, args: &Args) -> Result<GridRun, SolverError> {
+    let problem = &prepared.problem;
+    let bounds = StateBounds {
+        upper: Some(problem.state_upper.clone()),
+        lower: Some(problem.state_lower.clone()),
+    };
+    let config = SolverConfig {
+        precision: 1e-9,
+        timeout: Some(args.budget),
+        max_grid_points: args.max_grid_points,
+        ..SolverConfig::default()
+    };
+    let start = Instant::now();
+    let mut s = Lovejoy::new(Arc::new(problem.pomdp.clone()), bounds, config, m)?;
+    let p = loop {
+        let p = s.step(Duration::from_millis(250));
+        if p.stop.is_some() {
+            break p;
+        }
+    };
+    let complete = s.complete();
+    let mut stop = p.stop.map_or("running", |r| r.name()).to_string();
+    if !complete {
+        stop.push_str(" (grid construction cut)");
+    }
+    Ok(GridRun {
+        row: Row {
+            name: format!("lovejoy:{m}"),
+            target: "-".into(),
+            lower: p.lower.max(0.0),
+            upper: p.upper.min(1.0),
+            beliefs: p.belief_points,
+            alphas: p.alpha_vectors,
+            seconds: start.elapsed().as_secs_f64(),
+            stop,
+        },
+        parts: s.parts(),
+        complete,
+    })
+}
+
+fn pipeline_row(
+    prepared: &pipeline::Prepared,
+    name: &str,
+    kind: SolverKind,
+    target: f64,
+    budget: f64,
+) -> Result<Row, String> {
+    let config = CheckConfig {
+        solver: kind,
+        precision: target,
+        timeout: Some(budget),
+        ..CheckConfig::default()
+    };
+    let c = pipeline::solve_prepared(prepared.clone(), &config).map_err(|e| e.to_string())?;
+    let r = c.report;
+    Ok(Row {
+        name: name.into(),
+        target: if kind == SolverKind::Sarsop {
+            format!("{target:.0e}")
+        } else {
+            "-".into()
+        },
+        lower: r.lower,
+        upper: r.upper,
+        beliefs: r.belief_points,
+        alphas: r.alpha_vectors,
+        seconds: r.solve_seconds,
+        stop: r.stop.into(),
+    })
+}
 
 fn precision(args: &Args) -> CliResult {
     let m = load_model("gridworld:3")?;
     let prepared = pipeline::prepare(&m, PHI1, &ProductConfig::default())?;
     println!(
-        "Figure 1 data: gridworld:3, {PHI1}, budget {} s per run",
+        "Figure 1 data: gridworld:3, {PHI1}, {} problem states, budget {} s per run",
+        prepared.problem.pomdp.n_states(),
         args.budget
     );
-    println!(
-        "{:<12} {:>9} {:>10} {:>10} {:>10} {:>8} {:>8} {:>9}",
-        "method", "target", "LB", "UB", "gap", "beliefs", "|Γ|", "time s"
-    );
-    let mut runs: Vec<(String, SolverKind, f64)> = Vec::new();
+    // SARSOP first: its best certified lower bound is the reference that
+    // the paper's "precision" is measured from (upper − reference).
+    let mut rows: Vec<Result<Row, String>> = Vec::new();
     for target in [1e-1, 5e-2, 2e-2, 1e-2, 5e-3, 1e-3, 1e-4] {
-        runs.push(("sarsop".into(), SolverKind::Sarsop, target));
-    }
-    for m in 1..=8 {
-        runs.push((
-            format!("lovejoy:{m}"),
-            SolverKind::Lovejoy { resolution: m },
-            1e-9,
+        rows.push(pipeline_row(
+            &prepared,
+            "sarsop",
+            SolverKind::Sarsop,
+            target,
+            args.budget,
         ));
     }
-    runs.push(("qmdp".into(), SolverKind::Qmdp, 1e-9));
-    runs.push(("fib".into(), SolverKind::Fib, 1e-9));
-    for (name, kind, target) in runs {
-        let config = CheckConfig {
-            solver: kind,
-            precision: target,
-            timeout: Some(args.budget),
-            ..CheckConfig::default()
-        };
-        match pipeline::solve_prepared(prepared.clone(), &config) {
-            Ok(c) => {
-                let r = c.report;
-                let t = if kind == SolverKind::Sarsop {
-                    format!("{target:.0e}")
-                } else {
-                    "-".into()
-                };
-                println!(
-                    "{:<12} {:>9} {:>10.6} {:>10.6} {:>10.3e} {:>8} {:>8} {:>9.3}",
-                    name,
-                    t,
-                    r.lower,
-                    r.upper,
-                    r.gap,
-                    r.belief_points,
-                    r.alpha_vectors,
-                    r.solve_seconds
-                );
+    let mut grids = Vec::new();
+    for r in 1..=args.max_resolution {
+        match lovejoy_run(&prepared, r, args) {
+            Ok(g) => {
+                grids.push((r, Ok((g.parts.clone(), g.complete))));
+                rows.push(Ok(g.row));
             }
-            Err(e) => println!("{name:<12} error: {e}"),
+            Err(e) => {
+                grids.push((r, Err(e.to_string())));
+                rows.push(Err(format!("lovejoy:{r} {e}")));
+            }
+        }
+    }
+    rows.push(pipeline_row(
+        &prepared,
+        "qmdp",
+        SolverKind::Qmdp,
+        1e-9,
+        args.budget,
+    ));
+    rows.push(pipeline_row(
+        &prepared,
+        "fib",
+        SolverKind::Fib,
+        1e-9,
+        args.budget,
+    ));
+    let reference = rows
+        .iter()
+        .flatten()
+        .filter(|r| r.name == "sarsop")
+        .map(|r| r.lower)
+        .fold(f64::NEG_INFINITY, f64::max);
+    println!("precision = UB − {reference:.6} (the best SARSOP lower bound below)");
+    println!(
+        "{:<12} {:>7} {:>10} {:>10} {:>10} {:>10} {:>8} {:>5} {:>9}  stop",
+        "method", "target", "LB", "UB", "gap", "precision", "beliefs", "|Γ|", "time s"
+    );
+    for r in &rows {
+        match r {
+            Ok(r) => print_row(r, reference),
+            Err(e) => println!("{e}"),
+        }
+    }
+    println!();
+    println!("Lovejoy's grid at b0 (UB above = min(interpolation, backup, fib)):");
+    println!(
+        "{:>3} {:>13} {:>13} {:>10} {:>9} {:>7} {:>9}",
+        "m", "interpolation", "backup", "fib", "improved", "sweeps", "complete"
+    );
+    for (r, g) in &grids {
+        match g {
+            Ok((p, complete)) => println!(
+                "{:>3} {:>13.6} {:>13.6} {:>10.6} {:>9} {:>7} {:>9}",
+                r, p.interpolation, p.backup, p.fib, p.improved, p.sweeps, complete
+            ),
+            Err(e) => println!("{r:>3} {e}"),
         }
     }
     Ok(())

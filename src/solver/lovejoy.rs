@@ -175,7 +175,8 @@ impl Hasher for PassThrough {
 fn hash_key(key: &[(u32, u32)]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &(s, c) in key {
-        h = (h.rotate_left(5) ^ (((s as u64) << 32) | c as u64)).wrapping_mul(0x517c_c1b7_2722_0a95);
+        h = (h.rotate_left(5) ^ (((s as u64) << 32) | c as u64))
+            .wrapping_mul(0x517c_c1b7_2722_0a95);
     }
     h ^ (h >> 29)
 }
@@ -258,12 +259,20 @@ struct Rows {
 
 impl Rows {
     fn outcomes(&self, r: usize) -> std::ops::Range<usize> {
-        let lo = if r == 0 { 0 } else { self.row_end[r - 1] as usize };
+        let lo = if r == 0 {
+            0
+        } else {
+            self.row_end[r - 1] as usize
+        };
         lo..self.row_end[r] as usize
     }
 
     fn vertices(&self, o: usize) -> std::ops::Range<usize> {
-        let lo = if o == 0 { 0 } else { self.out_end[o - 1] as usize };
+        let lo = if o == 0 {
+            0
+        } else {
+            self.out_end[o - 1] as usize
+        };
         lo..self.out_end[o] as usize
     }
 }
@@ -404,10 +413,12 @@ impl Builder<'_> {
                     rows.vertex.push(id);
                     rows.weight.push(w);
                 }
-                rows.out_end.push(index_u32(rows.vertex.len(), self.m, self.limit)?);
+                rows.out_end
+                    .push(index_u32(rows.vertex.len(), self.m, self.limit)?);
             }
             rows.reward.push(reward);
-            rows.row_end.push(index_u32(rows.prob.len(), self.m, self.limit)?);
+            rows.row_end
+                .push(index_u32(rows.prob.len(), self.m, self.limit)?);
         }
         Ok(())
     }
@@ -732,7 +743,10 @@ mod tests {
                 }
             }
             let err: f64 = b.iter().map(|&(s, p)| (recon[s as usize] - p).abs()).sum();
-            assert!(err < 1e-12 && r < 1e-12, "{b:?} m {m}: error {err}, residual {r}");
+            assert!(
+                err < 1e-12 && r < 1e-12,
+                "{b:?} m {m}: error {err}, residual {r}"
+            );
             // Consecutive vertices of a Freudenthal simplex differ by one
             // unit moved between two states.
             for pair in verts.windows(2) {
