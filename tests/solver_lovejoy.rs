@@ -614,3 +614,38 @@ fn construction_honours_the_timeout_and_the_cap() {
         })
     ));
 }
+
+#[test]
+fn sweeps_longer_than_a_step_still_complete() {
+    let m = load_model("gridworld:3").unwrap();
+    let prepared = pipeline::prepare(&m, "!C U A & !C U B", &ProductConfig::default()).unwrap();
+    let problem = &prepared.problem;
+    let bounds = StateBounds {
+        upper: Some(problem.state_upper.clone()),
+        lower: Some(problem.state_lower.clone()),
+    };
+    let (whole, p_whole) = lovejoy(&problem.pomdp, &bounds, 3);
+    assert_eq!(p_whole.stop, Some(StopReason::Stalled));
+    // Steps of 200 µs cut every sweep of the 6394 points many times over:
+    // each must resume where the last one stopped.
+    let mut s = Lovejoy::new(
+        Arc::new(problem.pomdp.clone()),
+        bounds,
+        config(1e-12, 30.0),
+        3,
+    )
+    .unwrap();
+    let p = loop {
+        let p = s.step(Duration::from_micros(200));
+        if p.stop.is_some() {
+            break p;
+        }
+    };
+    assert_eq!(p.stop, Some(StopReason::Stalled), "{p:?}");
+    let (a, b) = (s.parts(), whole.parts());
+    assert!(a.sweeps >= 5, "{a:?}");
+    assert!(
+        (a.backup - b.backup).abs() < 1e-9 && (a.interpolation - b.interpolation).abs() < 1e-9,
+        "sliced {a:?} vs whole {b:?}"
+    );
+}

@@ -195,14 +195,16 @@ fn precision(args: &Args) -> CliResult {
     }
     let mut grids = Vec::new();
     for r in 1..=args.max_resolution {
+        let start = Instant::now();
         match lovejoy_run(&prepared, r, args) {
             Ok(g) => {
                 grids.push((r, Ok((g.parts.clone(), g.complete))));
                 rows.push(Ok(g.row));
             }
             Err(e) => {
-                grids.push((r, Err(e.to_string())));
-                rows.push(Err(format!("lovejoy:{r} {e}")));
+                let e = format!("{e}, after {:.1} s", start.elapsed().as_secs_f64());
+                rows.push(Err(format!("lovejoy:{r:<4} {e}")));
+                grids.push((r, Err(e)));
             }
         }
     }
@@ -240,14 +242,21 @@ fn precision(args: &Args) -> CliResult {
     println!();
     println!("Lovejoy's grid at b0 (UB above = min(interpolation, backup, fib)):");
     println!(
-        "{:>3} {:>13} {:>13} {:>10} {:>9} {:>7} {:>9}",
-        "m", "interpolation", "backup", "fib", "improved", "sweeps", "complete"
+        "{:>3} {:>13} {:>13} {:>10} {:>9} {:>7} {:>9} {:>8}",
+        "m", "interpolation", "backup", "fib", "improved", "sweeps", "complete", "build s"
     );
     for (r, g) in &grids {
         match g {
             Ok((p, complete)) => println!(
-                "{:>3} {:>13.6} {:>13.6} {:>10.6} {:>9} {:>7} {:>9}",
-                r, p.interpolation, p.backup, p.fib, p.improved, p.sweeps, complete
+                "{:>3} {:>13.6} {:>13.6} {:>10.6} {:>9} {:>7} {:>9} {:>8.2}",
+                r,
+                p.interpolation,
+                p.backup,
+                p.fib,
+                p.improved,
+                p.sweeps,
+                complete,
+                p.build_seconds
             ),
             Err(e) => println!("{r:>3} {e}"),
         }

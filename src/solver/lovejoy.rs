@@ -297,8 +297,10 @@ pub struct RootParts {
     pub fib: f64,
     /// Grid points whose value is below its initial (corner and FIB) value.
     pub improved: usize,
-    /// Sweeps done.
+    /// Complete sweeps done.
     pub sweeps: u64,
+    /// Seconds spent building the grid.
+    pub build_seconds: f64,
 }
 
 /// The Lovejoy grid solver; see the module doc.
@@ -323,6 +325,12 @@ pub struct Lovejoy {
     best_lower: f64,
     best_upper: f64,
     sweeps: u64,
+    /// The next point of the current sweep, and the sweep's largest decrease
+    /// so far.
+    cursor: usize,
+    sweep_change: f64,
+    /// Seconds spent building the grid.
+    build_seconds: f64,
     stop: Option<StopReason>,
 }
 
@@ -457,6 +465,7 @@ impl Lovejoy {
         };
         let mut points = Points::new();
         let mut values = Vec::new();
+        let build_start = Instant::now();
         let mut root_interp = Interp::default();
         root_interp.margin = builder.interpolate(
             &pomdp.initial,
@@ -486,6 +495,7 @@ impl Lovejoy {
         }
         debug_assert_eq!(rows.reward.len(), point_margin.len() * n_a);
         let expanded = point_margin.len();
+        let build_seconds = build_start.elapsed().as_secs_f64();
         let root_margin = prep.mags.upper_margin(l1_up(&pomdp.initial));
         let lower = prep.lower.clone();
         let mut s = Lovejoy {
@@ -503,6 +513,9 @@ impl Lovejoy {
             best_lower: f64::NEG_INFINITY,
             best_upper: f64::INFINITY,
             sweeps: 0,
+            cursor: 0,
+            sweep_change: 0.0,
+            build_seconds,
             stop: None,
             prep,
         };
@@ -538,6 +551,7 @@ impl Lovejoy {
                 .filter(|&i| self.values[i] < self.initial[i])
                 .count(),
             sweeps: self.sweeps,
+            build_seconds: self.build_seconds,
         }
     }
 
@@ -610,23 +624,29 @@ impl Lovejoy {
         );
     }
 
-    /// One Gauss–Seidel sweep over the expanded points; returns the largest
-    /// decrease (infinity when cut short by `until`).
-    fn sweep(&mut self, until: Instant) -> f64 {
+    /// Continues the Gauss–Seidel sweep over the expanded points until it
+    /// ends (returns its largest decrease) or `until` passes (returns `None`;
+    /// the next call resumes where this one stopped, so a sweep longer than
+    /// a step's budget still completes).
+    fn sweep(&mut self, until: Instant) -> Option<f64> {
         let n_a = self.prep.pomdp.n_actions();
-        let mut change = 0.0f64;
-        for i in 0..self.expanded {
+        while self.cursor < self.expanded {
+            let i = self.cursor;
             if i % 256 == 255 && Instant::now() >= until {
-                return f64::INFINITY;
+                return None;
             }
             let v = self.backup_value(&self.rows, i * n_a, self.point_margin[i]);
             if v < self.values[i] {
-                change = change.max(self.values[i] - v);
+                self.sweep_change = self.sweep_change.max(self.values[i] - v);
                 self.values[i] = v;
             }
+            self.cursor += 1;
         }
+        let change = self.sweep_change;
+        self.cursor = 0;
+        self.sweep_change = 0.0;
         self.sweeps += 1;
-        change
+        Some(change)
     }
 }
 
@@ -645,7 +665,9 @@ impl Solver for Lovejoy {
             if Instant::now() >= until {
                 break;
             }
-            let change = self.sweep(until);
+            let Some(change) = self.sweep(until) else {
+                continue;
+            };
             if change <= 1e-12 * (1.0 + self.prep.mags.value) {
                 self.update_root();
                 self.stop = Some(StopReason::Stalled);
