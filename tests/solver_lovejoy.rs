@@ -69,7 +69,8 @@ fn enumerated_value(pomdp: &Pomdp, cap: usize) -> f64 {
     let mut beliefs = vec![b0.clone()];
     let mut index: HashMap<Vec<i64>, usize> = HashMap::from([(key(&b0), 0)]);
     // Per belief and action: reward and (probability, successor) pairs.
-    let mut edges: Vec<Vec<(f64, Vec<(f64, usize)>)>> = Vec::new();
+    type Action = (f64, Vec<(f64, usize)>);
+    let mut edges: Vec<Vec<Action>> = Vec::new();
     let mut next = 0;
     while next < beliefs.len() {
         let b = beliefs[next].clone();
@@ -77,10 +78,10 @@ fn enumerated_value(pomdp: &Pomdp, cap: usize) -> f64 {
         for a in 0..pomdp.n_actions() {
             let reward: f64 = (0..n).map(|s| b[s] * pomdp.rewards[a][s]).sum();
             let mut joint = vec![vec![0.0; n]; pomdp.n_observations()];
-            for s in 0..n {
+            for (s, &bs) in b.iter().enumerate() {
                 for (s2, p) in pomdp.transitions[a].row(s).iter() {
                     for (o, q) in pomdp.observation_probs[a].row(s2 as usize).iter() {
-                        joint[o as usize][s2 as usize] += b[s] * p * q;
+                        joint[o as usize][s2 as usize] += bs * p * q;
                     }
                 }
             }

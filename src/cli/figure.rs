@@ -55,6 +55,13 @@ pub struct Args {
     /// The largest Lovejoy resolution for `precision` (runs m = 1…this).
     #[arg(long, value_name = "M", default_value_t = 8)]
     pub max_resolution: u32,
+    /// The smallest Lovejoy resolution for `precision`.
+    #[arg(long, value_name = "M", default_value_t = 1)]
+    pub min_resolution: u32,
+    /// Run only the Lovejoy rows of `precision` (no SARSOP reference: the
+    /// precision column is then empty).
+    #[arg(long)]
+    pub lovejoy_only: bool,
     /// The largest Lovejoy grid for `precision`, in points (about 4 KB each
     /// on this model): a larger grid is refused and its row says so.
     #[arg(long, value_name = "POINTS", default_value_t = 1_000_000)]
@@ -75,15 +82,16 @@ struct Row {
     stop: String,
 }
 
-fn print_row(r: &Row, reference: f64) {
+fn print_row(r: &Row, reference: Option<f64>) {
+    let precision = reference.map_or("-".into(), |x| format!("{:.3e}", r.upper - x));
     println!(
-        "{:<12} {:>7} {:>10.6} {:>10.6} {:>10.3e} {:>10.3e} {:>8} {:>5} {:>9.3}  {}",
+        "{:<12} {:>7} {:>10.6} {:>10.6} {:>10.3e} {:>10} {:>8} {:>5} {:>9.3}  {}",
         r.name,
         r.target,
         r.lower,
         r.upper,
         r.upper - r.lower,
-        r.upper - reference,
+        precision,
         r.beliefs,
         r.alphas,
         r.seconds,
@@ -184,7 +192,12 @@ fn precision(args: &Args) -> CliResult {
     // SARSOP first: its best certified lower bound is the reference that
     // the paper's "precision" is measured from (upper − reference).
     let mut rows: Vec<Result<Row, String>> = Vec::new();
-    for target in [1e-1, 5e-2, 2e-2, 1e-2, 5e-3, 1e-3, 1e-4] {
+    let targets: &[f64] = if args.lovejoy_only {
+        &[]
+    } else {
+        &[1e-1, 5e-2, 2e-2, 1e-2, 5e-3, 1e-3, 1e-4]
+    };
+    for &target in targets {
         rows.push(pipeline_row(
             &prepared,
             "sarsop",
@@ -194,7 +207,7 @@ fn precision(args: &Args) -> CliResult {
         ));
     }
     let mut grids = Vec::new();
-    for r in 1..=args.max_resolution {
+    for r in args.min_resolution.max(1)..=args.max_resolution {
         let start = Instant::now();
         match lovejoy_run(&prepared, r, args) {
             Ok(g) => {
@@ -208,27 +221,21 @@ fn precision(args: &Args) -> CliResult {
             }
         }
     }
-    rows.push(pipeline_row(
-        &prepared,
-        "qmdp",
-        SolverKind::Qmdp,
-        1e-9,
-        args.budget,
-    ));
-    rows.push(pipeline_row(
-        &prepared,
-        "fib",
-        SolverKind::Fib,
-        1e-9,
-        args.budget,
-    ));
+    if !args.lovejoy_only {
+        for (name, kind) in [("qmdp", SolverKind::Qmdp), ("fib", SolverKind::Fib)] {
+            rows.push(pipeline_row(&prepared, name, kind, 1e-9, args.budget));
+        }
+    }
     let reference = rows
         .iter()
         .flatten()
         .filter(|r| r.name == "sarsop")
         .map(|r| r.lower)
-        .fold(f64::NEG_INFINITY, f64::max);
-    println!("precision = UB − {reference:.6} (the best SARSOP lower bound below)");
+        .reduce(f64::max);
+    match reference {
+        Some(x) => println!("precision = UB − {x:.6} (the best SARSOP lower bound below)"),
+        None => println!("precision: no SARSOP run, no reference"),
+    }
     println!(
         "{:<12} {:>7} {:>10} {:>10} {:>10} {:>10} {:>8} {:>5} {:>9}  stop",
         "method", "target", "LB", "UB", "gap", "precision", "beliefs", "|Γ|", "time s"

@@ -754,7 +754,7 @@ mod tests {
             assert!(verts.len() <= k, "{b:?} m {m}: {} vertices", verts.len());
             let wsum: f64 = verts.iter().map(|v| v.1).sum();
             assert!((wsum - 1.0).abs() < 1e-12, "weights sum to {wsum}");
-            let mut recon = vec![0.0; 12];
+            let mut recon = [0.0; 12];
             for (key, w) in &verts {
                 assert!(*w > 0.0);
                 assert_eq!(key.iter().map(|e| e.1).sum::<u32>(), m, "{key:?}");
