@@ -249,17 +249,28 @@ fn precision(args: &Args) -> CliResult {
     println!();
     println!("Lovejoy's grid at b0 (UB above = min(interpolation, backup, fib)):");
     println!(
-        "{:>3} {:>13} {:>13} {:>10} {:>9} {:>7} {:>9} {:>8}",
-        "m", "interpolation", "backup", "fib", "improved", "sweeps", "complete", "build s"
+        "{:>3} {:>13} {:>13} {:>10} {:>10} {:>10} {:>9} {:>7} {:>9} {:>8}",
+        "m",
+        "interpolation",
+        "backup",
+        "fib",
+        "interp−fib",
+        "backup−fib",
+        "improved",
+        "sweeps",
+        "complete",
+        "build s"
     );
     for (r, g) in &grids {
         match g {
             Ok((p, complete)) => println!(
-                "{:>3} {:>13.6} {:>13.6} {:>10.6} {:>9} {:>7} {:>9} {:>8.2}",
+                "{:>3} {:>13.6} {:>13.6} {:>10.6} {:>10.2e} {:>10.2e} {:>9} {:>7} {:>9} {:>8.2}",
                 r,
                 p.interpolation,
                 p.backup,
                 p.fib,
+                p.interpolation - p.fib,
+                p.backup - p.fib,
                 p.improved,
                 p.sweeps,
                 complete,
