@@ -388,6 +388,12 @@ fn peek_doors_on_the_grid_give_the_exact_value() {
             "m {m}: {p:?} vs {truth} (fib {fib})"
         );
         assert!(s.complete() && s.parts().improved > 0);
+        // b0 is a grid point: the interpolated bound there is its value.
+        let at = s.upper_at(&pomdp.initial);
+        assert!(
+            at >= truth && at <= truth + 1e-9,
+            "m {m}: upper_at {at} vs {truth}"
+        );
         // Refinement: the grid at 2m contains the grid at m, and here both
         // are exact; the coarse m = 1 grid is above.
         assert!(p.upper <= p1.upper);

@@ -42,11 +42,12 @@
 //! **Cost.** Construction is `|A|` splits and `|A| · |O|` interpolations
 //! (`O(k log k)` each, `k` the posterior's support) per grid point, and
 //! honours the timeout; the grid is stored flat (row, outcome and vertex
-//! arrays), about `|A| · |O_eff| · (k + 1) · 12` bytes per point, and the
+//! arrays, about 2.8 KB a point on the Figure 1 grid world) and the
 //! construction refuses with [`SolverError::GridTooLarge`] past
-//! [`SolverConfig::max_grid_points`]. A sweep is one pass over that storage.
-//! The rejected alternative, PRISM's enumeration of the whole grid, is
-//! hopeless at `|S| = 34`.
+//! [`SolverConfig::max_grid_points`]. A sweep is one pass over that storage;
+//! a sweep cut by a step's budget resumes where it stopped. The rejected
+//! alternative, PRISM's enumeration of the whole grid, is hopeless at
+//! `|S| = 34` (3.3 million points at m = 6).
 //!
 //! **Lower bound.** The blind policies' α-vectors (Lovejoy's own lower bound
 //! needs a policy evaluation we do not do); use SARSOP for tight lower bounds.
