@@ -22,7 +22,7 @@
 //! |---|---|---|---|
 //! | [`sarsop::Sarsop`] | sawtooth over sampled beliefs | α-vector backups | one trial + backups |
 //! | [`fixed::Fixed`] (QMDP, FIB) | QMDP / FIB vectors | blind policies | nothing after init |
-//! | [`lovejoy::Lovejoy`] | Freudenthal grid VI | blind policies, α backups at grid points | one sweep |
+//! | [`lovejoy::Lovejoy`] | Freudenthal grid VI | blind policies | one sweep |
 //!
 //! **Discount 1.** The reachability problems have γ = 1, rewards ≥ 0 and
 //! values in `[0, 1]`. There the solvers need `bounds.upper` (the product's
