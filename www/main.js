@@ -430,8 +430,16 @@ async function start() {
     if (hash.formula !== undefined) ui.formula.value = hash.formula;
     await selectModel(spec, hash.formula !== undefined);
     setRunning(false);
+    // Warm both workers up now the page is usable: Graphviz compiles, and the core runs a few
+    // short checks so that its hot code is optimised before the first real one (a check cancels
+    // it). `?nowarm` in the URL skips the core's warm-up (the benchmark measures both).
+    const coreWarmUp = new URLSearchParams(location.search).has('nowarm')
+      ? Promise.resolve({ skipped: true })
+      : request('warm_up').catch((e) => ({ error: e }));
     await warmUp();
     if (hash.formula !== undefined && hash.model) check();
+    state.warmUp = await coreWarmUp;
+    ui.status.dataset.ready = 'true';
   } catch (e) {
     if (!ui.status.textContent.startsWith('pomcheck')) ui.status.textContent = 'error';
     showError(e);

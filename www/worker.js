@@ -1,30 +1,53 @@
 // The module Web Worker that runs the Rust core (wasm-bindgen --target web output in ./pkg).
 //
 // Protocol (the request and response types are defined in Rust, src/wasm/protocol.rs):
-//   in:  {id, kind, ...fields}   — any `Request` of the core, plus {kind: 'stop'} for the running check
+//   in:  {id, kind, ...fields}   — any `Request` of the core, plus {kind: 'stop'} for the running
+//        check and {id, kind: 'warm_up'} (below), which the worker answers itself
 //   out: {id, kind: 'result', value} | {id, kind: 'progress', value} | {id, kind: 'error', stage, message, …}
 //        and one {kind: 'ready', version} once the wasm is loaded.
 // `onmessage` is attached before any await, so a request sent while the module loads is queued.
 //
-// A check is a job: `check` builds automaton, product and solver in one call, then the worker calls
-// `step` in slices of SLICE_MS, posts the progress after each, and yields to its own event loop
-// between slices (a MessageChannel task, not setTimeout, which is clamped), so a `stop` message is
-// seen within one slice. A Rust panic leaves the wasm instance unusable: the worker reports it as a
-// fatal error and the page starts a fresh worker.
+// A check is a job: `check` builds automaton, product and solver in one call, the worker runs the
+// first solver slice (SLICE_MS) at once, then posts the progress after each slice and yields to its
+// own event loop between slices (a MessageChannel task: setTimeout would be clamped to 4 ms), so a
+// `stop` message is seen within one slice. A Rust panic leaves the wasm instance unusable: the
+// worker reports it as a fatal error and the page starts a fresh worker.
+//
+// Timings: the answers of `load_model` and `check` carry `worker_timing` — when the request
+// arrived and the answer left (epoch milliseconds, performance.timeOrigin + now(), comparable with
+// the page's clock), the core calls' durations and the slices — so the page and the benchmark
+// (tests/e2e/bench.mjs) can say where a check's time went.
+//
+// Warm-up: WebAssembly starts in V8's baseline compiler (Liftoff) and a function is recompiled by
+// the optimising one (TurboFan) only once it is hot, in the background; a check on a fresh page
+// ran 3–5 times slower than the same check a second time. `warm_up` runs a few short checks of
+// the paper's domains on a private session, in slices of WARM_SLICE_MS between which any request
+// is served first; a `check` cancels it. The page sends it once its own start-up is over.
 import init, * as core from './pkg/pomcheck.js';
 
 const SLICE_MS = 40;
+const WARM_SLICE_MS = 8;
+// Short checks on two of the paper's domains (not the benchmark's RockSample), each stopped by
+// its timeout: together they run the translator, the product, the guide and SARSOP's backups.
+const WARM_UP = [
+  { spec: 'gridworld:10', formula: '!C U A & !C U B', timeout_ms: 60 },
+  { spec: 'drone:5', formula: '!det U b', timeout_ms: 60 },
+];
 const queue = [];
 let session = null;
 let job = null;
+let warm = null;
 const tick = new MessageChannel();
 const waiting = [];
 tick.port1.onmessage = () => waiting.shift()?.();
 const yieldNow = () => new Promise((ok) => { waiting.push(ok); tick.port2.postMessage(null); });
+const clock = () => performance.timeOrigin + performance.now();
 
 self.onmessage = (event) => {
-  if (session) dispatch(event.data);
-  else queue.push(event.data);
+  const msg = event.data;
+  if (msg && typeof msg === 'object') msg.received = clock();
+  if (session) dispatch(msg);
+  else queue.push(msg);
 };
 
 function dispatch(msg) {
@@ -33,20 +56,30 @@ function dispatch(msg) {
     if (job) job.stopRequested = true;
     return;
   }
+  if (kind === 'warm_up') {
+    warmUp(id);
+    return;
+  }
   if (kind === 'check') {
+    if (warm) warm.cancelled = true;
     if (job) job.stopRequested = true;
     runCheck(msg);
     return;
   }
+  const t0 = performance.now();
   const out = call(msg);
-  if (out.ok) self.postMessage({ id, kind: 'result', value: out.value });
+  if (!out.ok) return;
+  if (kind === 'load_model' && out.value) {
+    out.value.worker_timing = { received: msg.received, handle_ms: performance.now() - t0, posted: clock() };
+  }
+  self.postMessage({ id, kind: 'result', value: out.value });
 }
 
 /** Calls the core; on an error posts it (and dies on a panic), returning {ok, value}. */
-function call(msg) {
+function call(msg, target = session) {
   const { id, kind } = msg ?? {};
   try {
-    return { ok: true, value: session.handle(msg) };
+    return { ok: true, value: target.handle(msg) };
   } catch (e) {
     const panic = self.__pomcheck_panic;
     if (panic !== undefined || e instanceof WebAssembly.RuntimeError) {
@@ -67,30 +100,68 @@ function call(msg) {
 }
 
 async function runCheck(msg) {
-  const { id } = msg;
+  const { id, received } = msg;
   const me = { id, stopRequested: false };
-  await yieldNow(); // let an older job see its stop flag and finish first
+  // An older job, if any, is parked between two slices: it sees its stop flag when it wakes and
+  // answers with its own last progress, never touching the core's (now replaced) check again.
   job = me;
+  const t0 = performance.now();
   const started = call(msg);
+  const timing = { received, check_ms: performance.now() - t0, slices: 0, step_ms: 0, yield_ms: 0, posted: 0 };
   if (!started.ok) { if (job === me) job = null; return; }
   self.postMessage({ id, kind: 'progress', value: { phase: 'started', ...started.value } });
+  const finish = (progress, stopped) => {
+    timing.posted = clock();
+    self.postMessage({ id, kind: 'result', value: { ...started.value, progress, stopped, worker_timing: timing } });
+  };
   let last = null;
   for (;;) {
-    await yieldNow();
-    if (me.stopRequested) {
-      self.postMessage({ id, kind: 'result', value: { ...started.value, progress: last, stopped: true } });
-      break;
+    if (timing.slices > 0) {
+      const y = performance.now();
+      await yieldNow();
+      timing.yield_ms += performance.now() - y;
     }
+    if (me.stopRequested) { finish(last, true); break; }
+    const s = performance.now();
     const step = call({ id, kind: 'step', budget_ms: msg.slice_ms ?? SLICE_MS });
+    timing.step_ms += performance.now() - s;
+    timing.slices += 1;
     if (!step.ok) break;
     last = step.value;
+    if (last.done) { finish(last, false); break; }
     self.postMessage({ id, kind: 'progress', value: { phase: 'solving', ...last } });
-    if (last.done) {
-      self.postMessage({ id, kind: 'result', value: { ...started.value, progress: last, stopped: false } });
-      break;
-    }
   }
   if (job === me) job = null;
+}
+
+/** Runs WARM_UP on a private session, slice by slice; answers {ms, backups, cancelled}. */
+async function warmUp(id) {
+  if (warm) { self.postMessage({ id, kind: 'result', value: { ms: 0, backups: 0, cancelled: false, repeated: true } }); return; }
+  const me = { cancelled: job !== null };
+  warm = me;
+  const t0 = performance.now();
+  let backups = 0;
+  const own = new core.Session();
+  try {
+    for (const w of WARM_UP) {
+      await yieldNow();
+      if (me.cancelled) break;
+      if (!call({ id, kind: 'load_model', source: { kind: 'builtin', spec: w.spec } }, own).ok) return;
+      await yieldNow();
+      if (me.cancelled) break;
+      if (!call({ id, kind: 'check', formula: w.formula, solver: 'sarsop', precision: 1e-9, timeout_ms: w.timeout_ms }, own).ok) return;
+      for (;;) {
+        await yieldNow();
+        if (me.cancelled) break;
+        const step = call({ id, kind: 'step', budget_ms: WARM_SLICE_MS }, own);
+        if (!step.ok) return;
+        if (step.value.done) { backups += step.value.backups; break; }
+      }
+    }
+    self.postMessage({ id, kind: 'result', value: { ms: performance.now() - t0, backups, cancelled: me.cancelled } });
+  } finally {
+    own.free();
+  }
 }
 
 init().then(

@@ -61,7 +61,7 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use rand::rngs::SmallRng;
+use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use web_time::Instant;
 
@@ -150,8 +150,10 @@ pub struct Sarsop {
     guide: Option<Guide>,
     /// Candidate actions of the current trial step, best first.
     ranked: Vec<(usize, bool, f64)>,
-    /// Seeded randomness for exploring trials (discount 1 only).
-    rng: SmallRng,
+    /// Seeded randomness for exploring trials (discount 1 only). `StdRng`
+    /// (ChaCha12), not `SmallRng`: the latter is Xoshiro128++ on wasm32 and
+    /// Xoshiro256++ on x86-64, so the page and the CLI explored differently.
+    rng: StdRng,
     /// Whether the current trial explores: the previous one changed nothing.
     explore: bool,
     stop: Option<StopReason>,
@@ -230,7 +232,7 @@ impl Sarsop {
             idle_trials: 0,
             guide,
             ranked: Vec::with_capacity(n_a),
-            rng: SmallRng::seed_from_u64(prep.config.seed),
+            rng: StdRng::seed_from_u64(prep.config.seed),
             explore: false,
             stop: None,
             prep,
@@ -705,7 +707,7 @@ impl Sarsop {
 
 /// A child of `edge` a trial may enter (off the path, with a gap), drawn by
 /// probability; the caller has checked that one exists.
-fn random_child(nodes: &[Node], on_path: &[bool], rng: &mut SmallRng, edge: &Edge) -> usize {
+fn random_child(nodes: &[Node], on_path: &[bool], rng: &mut StdRng, edge: &Edge) -> usize {
     let ok = |c: &Child| {
         let child = &nodes[c.node as usize];
         !on_path[c.node as usize] && child.upper - child.lower > 0.0

@@ -56,16 +56,44 @@ pub struct ProductReply {
     pub mdp_value: (f64, f64),
 }
 
-impl Check {
-    /// Builds the automaton of `formula`, the product with `model` and the solver.
-    pub fn new(
-        model: &Pomdp,
-        formula: &str,
-        dra: Dra,
-        solver_name: &str,
-        precision: f64,
-        timeout_ms: u64,
-    ) -> Result<Check, ErrorReply> {
+/// The automaton and product of one formula on the loaded model. A new check of the same formula
+/// on the same model (another precision, solver or timeout) reuses them: they do not depend on
+/// the solver's settings, and on the large RockSample products they take seconds.
+pub struct Product {
+    /// The formula as given.
+    pub formula: String,
+    /// The automaton.
+    pub dra: Dra,
+    /// The product reachability problem.
+    pub problem: Arc<ReachabilityProblem>,
+    /// The product POMDP (shared with the solvers).
+    pub pomdp: Arc<Pomdp>,
+}
+
+impl Product {
+    /// The product of `model` with `dra`, the automaton of `formula`.
+    pub fn build(model: &Pomdp, formula: &str, dra: Dra) -> Result<Product, ErrorReply> {
+        let problem = product::build(model, &dra, &ProductConfig::default())
+            .map_err(|e| ErrorReply::new("product", e))?;
+        Ok(Product {
+            formula: formula.to_string(),
+            pomdp: Arc::new(problem.pomdp.clone()),
+            problem: Arc::new(problem),
+            dra,
+        })
+    }
+}
+
+/// The solver's settings as the page sends them, checked before any work is done.
+pub struct Settings {
+    kind: SolverKind,
+    precision: f64,
+    timeout_ms: u64,
+}
+
+impl Settings {
+    /// Checks the solver name and the precision.
+    pub fn new(solver_name: &str, precision: f64, timeout_ms: u64) -> Result<Settings, ErrorReply> {
         let kind: SolverKind = solver_name
             .parse()
             .map_err(|e| ErrorReply::new("solver", e))?;
@@ -75,27 +103,36 @@ impl Check {
                 format!("precision {precision} is not a non-negative number"),
             ));
         }
-        let problem = product::build(model, &dra, &ProductConfig::default())
-            .map_err(|e| ErrorReply::new("product", e))?;
-        let pomdp = Arc::new(problem.pomdp.clone());
+        Ok(Settings {
+            kind,
+            precision,
+            timeout_ms,
+        })
+    }
+}
+
+impl Check {
+    /// Creates the solver on `product`.
+    pub fn new(product: &Product, settings: &Settings) -> Result<Check, ErrorReply> {
+        let problem = &product.problem;
         let bounds = StateBounds {
             upper: Some(problem.state_upper.clone()),
             lower: Some(problem.state_lower.clone()),
         };
         let config = SolverConfig {
-            precision,
-            timeout: Some(timeout_ms as f64 / 1000.0),
+            precision: settings.precision,
+            timeout: Some(settings.timeout_ms as f64 / 1000.0),
             ..SolverConfig::default()
         };
-        let solver = solver::create(kind, pomdp.clone(), bounds, config)
+        let solver = solver::create(settings.kind, product.pomdp.clone(), bounds, config)
             .map_err(|e| ErrorReply::new("solver", e))?;
         Ok(Check {
-            formula: formula.to_string(),
-            solver_name: kind.to_string(),
-            precision,
-            dra,
-            problem: Arc::new(problem),
-            pomdp,
+            formula: product.formula.clone(),
+            solver_name: settings.kind.to_string(),
+            precision: settings.precision,
+            dra: product.dra.clone(),
+            problem: problem.clone(),
+            pomdp: product.pomdp.clone(),
             solver,
             last: None,
         })

@@ -196,6 +196,38 @@ pub struct ModelInfo {
     pub names: Names,
     /// The grid drawing of a grid domain.
     pub layout: Option<GridView>,
+    /// Where the core's time went.
+    pub timings: LoadTimings,
+}
+
+/// Where `load_model` spent its time in the core, in milliseconds. Serialising the answer is not
+/// included (the worker measures the whole call).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LoadTimings {
+    /// Generating the built-in model or parsing the text.
+    pub build_ms: f64,
+    /// Validating it.
+    pub validate_ms: f64,
+    /// Whether the session already held this built-in model and kept it (no time spent).
+    pub reused: bool,
+}
+
+/// Where `check` spent its time in the core before the first solver slice, in milliseconds.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct CheckTimings {
+    /// Parsing the formula.
+    pub parse_ms: f64,
+    /// Translating it to a Rabin automaton.
+    pub translate_ms: f64,
+    /// The automaton's view and DOT text for the page.
+    pub automaton_view_ms: f64,
+    /// The product, its end components, success states and MDP bounds.
+    pub product_ms: f64,
+    /// The solver's initialisation (for SARSOP: FIB and blind-policy bounds, the guide).
+    pub solver_init_ms: f64,
+    /// Whether the automaton and product of the previous check of the same formula on the same
+    /// model were reused (parse, translation, view and product then took no time).
+    pub reused_product: bool,
 }
 
 /// Names of a model's states, actions and observations.

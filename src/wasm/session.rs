@@ -3,11 +3,17 @@
 //! One `Session` per worker. `load_model` replaces the model (and drops any check); `check`
 //! builds automaton, product and solver and keeps them, so `step`, `simulate`, `monte_carlo` and
 //! `export` work on the last check.
+//!
+//! Two caches, each of one entry: loading the built-in model that is already loaded keeps it
+//! (generating `rocksample:7:8` takes a while, and the page reloads the model it shows after a
+//! crash or a change of mind), and a check of the formula the previous check had, on the same
+//! model, reuses its automaton and product (only the solver's settings changed). Answers say when
+//! a cache was used (`timings.reused`, `timings.reused_product`) and where the core's time went.
 
-use super::check::{Check, ProductReply};
+use super::check::{Check, Product, ProductReply, Settings};
 use super::protocol::{
-    CatalogEntry, ErrorReply, GridView, LabelledCell, ModelInfo, ModelSource, NamedFormula, Names,
-    ParsedFormula, Request,
+    CatalogEntry, CheckTimings, ErrorReply, GridView, LabelledCell, LoadTimings, ModelInfo,
+    ModelSource, NamedFormula, Names, ParsedFormula, Request,
 };
 use super::rollout;
 use crate::automaton::{self, view::AutomatonView, Dra};
@@ -15,18 +21,23 @@ use crate::ltl::{self, Formula};
 use crate::model::{self, domains::GridLayout, Pomdp};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
+use web_time::Instant;
 
 /// One page's state in the core: the loaded model and the running or finished check.
 #[wasm_bindgen]
 #[derive(Default)]
 pub struct Session {
     model: Option<LoadedModel>,
+    /// The automaton and product of the last check on `model`.
+    product: Option<(AutomatonReply, Product)>,
     check: Option<Check>,
 }
 
 /// A loaded model and what the page needs to draw it.
 struct LoadedModel {
     name: String,
+    /// The built-in spec it was generated from, if any.
+    spec: Option<String>,
     pomdp: Pomdp,
     layout: Option<GridLayout>,
 }
@@ -53,9 +64,15 @@ impl Session {
 
 /// What `check` answers before the solver runs.
 #[derive(Serialize)]
-struct Started {
-    automaton: AutomatonReply,
+struct Started<'a> {
+    automaton: &'a AutomatonReply,
     product: ProductReply,
+    timings: CheckTimings,
+}
+
+/// Milliseconds since `start`.
+fn ms_since(start: Instant) -> f64 {
+    start.elapsed().as_secs_f64() * 1e3
 }
 
 fn no_model() -> ErrorReply {
@@ -81,9 +98,21 @@ impl Session {
             Request::Catalog => Ok(to_js(&catalog())),
             Request::LoadModel { source } => {
                 self.check = None;
+                let same = |m: &LoadedModel| match &source {
+                    ModelSource::Builtin { spec } => m.spec.as_deref() == Some(spec.as_str()),
+                    _ => false,
+                };
+                if let Some(m) = self.model.as_ref().filter(|m| same(m)) {
+                    let timings = LoadTimings {
+                        reused: true,
+                        ..LoadTimings::default()
+                    };
+                    return Ok(to_js(&model_info(m, timings)));
+                }
                 self.model = None;
-                let loaded = load(&source)?;
-                let info = model_info(&loaded);
+                self.product = None;
+                let (loaded, timings) = load(&source)?;
+                let info = model_info(&loaded, timings);
                 self.model = Some(loaded);
                 Ok(to_js(&info))
             }
@@ -110,14 +139,42 @@ impl Session {
             } => {
                 self.check = None;
                 let model = self.model.as_ref().ok_or_else(no_model)?;
-                let f = parse_formula(&formula)?;
-                let dra = translate(&f)?;
-                let automaton = automaton_reply(&dra);
-                let check =
-                    Check::new(&model.pomdp, &formula, dra, &solver, precision, timeout_ms)?;
-                let product = check.product_reply();
+                let settings = Settings::new(&solver, precision, timeout_ms)?;
+                let mut timings = CheckTimings::default();
+                let reuse = self
+                    .product
+                    .as_ref()
+                    .is_some_and(|(_, p)| p.formula == formula);
+                if reuse {
+                    timings.reused_product = true;
+                } else {
+                    self.product = None;
+                    let t = Instant::now();
+                    let f = parse_formula(&formula)?;
+                    timings.parse_ms = ms_since(t);
+                    let t = Instant::now();
+                    let dra = translate(&f)?;
+                    timings.translate_ms = ms_since(t);
+                    let t = Instant::now();
+                    let automaton = automaton_reply(&dra);
+                    timings.automaton_view_ms = ms_since(t);
+                    let t = Instant::now();
+                    let product = Product::build(&model.pomdp, &formula, dra)?;
+                    timings.product_ms = ms_since(t);
+                    self.product = Some((automaton, product));
+                }
+                let (automaton, product) = self.product.as_ref().ok_or_else(no_check)?;
+                let t = Instant::now();
+                let check = Check::new(product, &settings)?;
+                timings.solver_init_ms = ms_since(t);
+                let started = Started {
+                    automaton,
+                    product: check.product_reply(),
+                    timings,
+                };
+                let answer = to_js(&started);
                 self.check = Some(check);
-                Ok(to_js(&Started { automaton, product }))
+                Ok(answer)
             }
             Request::Step { budget_ms } => Ok(to_js(&self.check_mut()?.step(budget_ms))),
             Request::PolicyAction { belief } => {
@@ -198,8 +255,9 @@ fn catalog() -> Vec<CatalogEntry> {
         .collect()
 }
 
-fn load(source: &ModelSource) -> Result<LoadedModel, ErrorReply> {
+fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> {
     let err = |e: &dyn std::fmt::Display| ErrorReply::new("model", e);
+    let t = Instant::now();
     let (pomdp, layout) = match source {
         ModelSource::Builtin { spec } => {
             if !model::load::is_spec(spec) {
@@ -227,20 +285,33 @@ fn load(source: &ModelSource) -> Result<LoadedModel, ErrorReply> {
         }
         ModelSource::Json { text } => (model::json::parse(text).map_err(|e| err(&e))?, None),
     };
+    let build_ms = ms_since(t);
+    let t = Instant::now();
     model::validate(&pomdp).map_err(|e| err(&e))?;
+    let timings = LoadTimings {
+        build_ms,
+        validate_ms: ms_since(t),
+        reused: false,
+    };
     let name = match source {
         ModelSource::Builtin { spec } => spec.clone(),
         ModelSource::Cassandra { .. } => "your .pomdp model".to_string(),
         ModelSource::Json { .. } => "your JSON model".to_string(),
     };
-    Ok(LoadedModel {
+    let spec = match source {
+        ModelSource::Builtin { spec } => Some(spec.clone()),
+        _ => None,
+    };
+    let loaded = LoadedModel {
         name,
+        spec,
         pomdp,
         layout,
-    })
+    };
+    Ok((loaded, timings))
 }
 
-fn model_info(loaded: &LoadedModel) -> ModelInfo {
+fn model_info(loaded: &LoadedModel, timings: LoadTimings) -> ModelInfo {
     let m = &loaded.pomdp;
     ModelInfo {
         name: loaded.name.clone(),
@@ -254,6 +325,7 @@ fn model_info(loaded: &LoadedModel) -> ModelInfo {
             observations: m.observations.clone(),
         },
         layout: loaded.layout.as_ref().map(grid_view),
+        timings,
     }
 }
 
