@@ -329,7 +329,11 @@ async function check() {
     if (e.fatal) state.model = null; // the fresh worker has no model loaded
   } finally {
     setRunning(false);
-    if (state.automatonSvg && ui.automaton.querySelector('img')) inlineAutomaton(ui.automaton, state.automatonSvg);
+    // The inline SVG (whose states a rollout highlights) replaces the image in a task of its own,
+    // not in the one that shows the result: each main-thread task stays a few milliseconds.
+    setTimeout(() => {
+      if (!state.running && state.automatonSvg && ui.automaton.querySelector('img')) inlineAutomaton(ui.automaton, state.automatonSvg);
+    }, 0);
   }
 }
 

@@ -11,7 +11,7 @@ import { execFileSync } from 'node:child_process';
 import os from 'node:os';
 import { existsSync } from 'node:fs';
 import { readFile } from 'node:fs/promises';
-import { startSession, openPage, screenshot, within } from './harness.mjs';
+import { startSession, openPage, screenshot, within, traceMainThread } from './harness.mjs';
 
 let session;
 before(async () => { session = await startSession(); });
@@ -95,38 +95,65 @@ for (const d of DOMAINS) {
   });
 }
 
+/**
+ * Judges the main thread's stalls while solving against the 50 ms bound: `longTasks` from the
+ * page's long-task observer (wall time), `tasks` from Chrome's trace (wall and CPU time of every
+ * main-thread task). Enforced whatever the machine's load: no task uses more than 50 ms of CPU,
+ * and every task longer than 50 ms on the wall clock ran less than half of that time (the thread
+ * was descheduled: the machine stalled it, not the page). On a machine loaded at most one task per
+ * core the observer must also see no long task at all. Returns the summary line the test prints.
+ */
+function assertNoStalls(longTasks, tasks, what) {
+  const load = os.loadavg()[0] / os.cpus().length;
+  const longest = Math.max(0, ...longTasks.map((e) => e.duration));
+  const cpus = tasks.map((t) => t.cpu ?? t.wall);
+  const longestCpu = Math.max(0, ...cpus);
+  const slow = tasks.filter((t) => t.wall > 50);
+  const summary = `${what}: ${longTasks.length} long tasks (observer), longest ${longest.toFixed(0)} ms wall; `
+    + `${tasks.length} main-thread tasks traced, longest ${Math.max(0, ...tasks.map((t) => t.wall)).toFixed(0)} ms wall, `
+    + `most CPU ${longestCpu.toFixed(1)} ms; load ${load.toFixed(1)} per core`;
+  assert.ok(tasks.length > 0, `the trace recorded no main-thread task (${summary})`);
+  assert.ok(longestCpu <= 50, `a main-thread task used ${longestCpu.toFixed(1)} ms of CPU (${summary})`);
+  for (const t of slow) {
+    assert.ok(t.cpu !== null && t.cpu <= t.wall / 2,
+      `a ${t.wall.toFixed(0)} ms main-thread task ran ${t.cpu?.toFixed(1)} ms of it: the page stalled itself (${summary})`);
+  }
+  if (load <= 1) assert.deepEqual(longTasks, [], `long tasks while solving: ${JSON.stringify(longTasks)} (${summary})`);
+  return summary;
+}
+
 test('the plots update while solving, the main thread never stalls > 50 ms, Stop stops within 200 ms', async () => {
   const page = await observedPage();
   await page.getByTestId('model-select').selectOption('gridworld:10');
   await page.getByTestId('model-info').filter({ hasText: 'states' }).waitFor({ timeout: 20000 });
   await page.getByTestId('formula-input').fill('!C U A & !C U B');
   await page.getByTestId('precision-input').fill('1e-6');
-  const t0 = await page.evaluate(() => performance.now());
-  await page.getByTestId('check-button').click();
-  const plot = page.getByTestId('bound-plot');
-  await page.waitForFunction(() => Number(document.getElementById('bound-plot').dataset.points ?? 0) >= 3, null, { timeout: 30000 });
-  const first = Number(await plot.getAttribute('data-points'));
-  await page.waitForTimeout(1500);
-  const second = Number(await plot.getAttribute('data-points'));
+  const { value: { t0, t1, first, second, stopMs }, tasks } = await traceMainThread(session, page, async () => {
+    const t0 = await page.evaluate(() => performance.now());
+    await page.getByTestId('check-button').click();
+    const plot = page.getByTestId('bound-plot');
+    await page.waitForFunction(() => Number(document.getElementById('bound-plot').dataset.points ?? 0) >= 3, null, { timeout: 30000 });
+    const first = Number(await plot.getAttribute('data-points'));
+    await page.waitForTimeout(1500);
+    const second = Number(await plot.getAttribute('data-points'));
+    const stopMs = await within(5000, page.evaluate(() => new Promise((ok) => {
+      const badge = document.getElementById('run-state');
+      const start = performance.now();
+      new MutationObserver(() => { if (/stopped/.test(badge.textContent)) ok(performance.now() - start); })
+        .observe(badge, { childList: true, characterData: true, subtree: true });
+      document.getElementById('stop-button').click();
+    })), 'stop');
+    const t1 = await page.evaluate(() => performance.now());
+    return { t0, t1, first, second, stopMs };
+  });
   assert.ok(second > first, `the plot did not grow while solving (${first} → ${second} points)`);
   await screenshot(page, 'app-solving');
-  const stopMs = await within(5000, page.evaluate(() => new Promise((ok) => {
-    const badge = document.getElementById('run-state');
-    const start = performance.now();
-    new MutationObserver(() => { if (/stopped/.test(badge.textContent)) ok(performance.now() - start); })
-      .observe(badge, { childList: true, characterData: true, subtree: true });
-    document.getElementById('stop-button').click();
-  })), 'stop');
   assert.ok(stopMs <= 200, `stop took ${stopMs.toFixed(0)} ms`);
-  const t1 = await page.evaluate(() => performance.now());
   const stalls = await page.evaluate(([a, b]) => window.__longTasks.filter((e) => e.start >= a && e.start <= b), [t0, t1]);
-  // The drawing (two uPlot charts and the result, at most 4 times a second) takes a few ms a
-  // frame on an idle machine; on a machine loaded beyond its cores the same frames stretch past
-  // 50 ms, so the strict check only applies when the load allows it (the test says which applied).
-  const load = os.loadavg()[0] / os.cpus().length;
-  const longest = Math.max(0, ...stalls.map((e) => e.duration));
-  console.log(`# long tasks while solving (with drawing): ${stalls.length}, longest ${longest.toFixed(0)} ms, load ${load.toFixed(1)} per core`);
-  if (load <= 1) assert.deepEqual(stalls, [], `long tasks while solving: ${JSON.stringify(stalls)}`);
+  // The drawing (two uPlot charts and the result, at most 4 times a second) takes a few ms of
+  // CPU a frame; on a machine loaded beyond its cores the same frames stretch on the wall clock,
+  // which the trace's CPU times tell apart (assertNoStalls).
+  console.log(`# ${assertNoStalls(stalls, tasks, 'while solving, with drawing')}`);
   const after = await bounds(page);
   assert.ok(after.lower > 0 && after.lower <= after.upper, JSON.stringify(after));
   const how = (await page.getByTestId('run-state').textContent()).includes('restarted') ? 'by replacing the worker' : 'by the worker itself';
@@ -137,7 +164,7 @@ test('the plots update while solving, the main thread never stalls > 50 ms, Stop
 
 test('progress arrives steadily and the main thread never stalls while the worker solves', async () => {
   const page = await observedPage();
-  const out = await within(60000, page.evaluate(async () => {
+  const { value: out, tasks } = await traceMainThread(session, page, () => within(60000, page.evaluate(async () => {
     const { request } = window.pomcheck;
     await request('load_model', { source: { kind: 'builtin', spec: 'gridworld:10' } });
     const t0 = performance.now();
@@ -149,8 +176,9 @@ test('progress arrives steadily and the main thread never stalls while the worke
     const solver = seen.slice(1).map((s, i) => s[1] - seen[i][1]);
     const stalls = window.__longTasks.filter((e) => e.start >= t0);
     return { wall, solver, n: seen.length, stalls };
-  }), 'progress');
+  }), 'progress'));
   assert.deepEqual(out.stalls, [], 'the main thread stalled while the worker solved');
+  console.log(`# ${assertNoStalls(out.stalls, tasks, 'while solving, no drawing')}`);
   const overhead = out.wall.map((w, i) => w - out.solver[i]);
   const maxWall = Math.max(...out.wall);
   console.log(`# ${out.n} progress messages in 4 s; longest interval ${maxWall.toFixed(0)} ms, of which the solver's step ${out.solver[out.wall.indexOf(maxWall)].toFixed(0)} ms; worker overhead max ${Math.max(...overhead).toFixed(1)} ms`);

@@ -51,3 +51,28 @@ export function within(ms, promise, what = 'operation') {
     new Promise((_, fail) => { timer = setTimeout(() => fail(new Error(`${what} timed out after ${ms} ms`)), ms); }),
   ]).finally(() => clearTimeout(timer));
 }
+
+/**
+ * Runs `fn()` while Chrome traces `page`'s browser (category `toplevel`) and resolves with
+ * `{value, tasks}`: fn's value and every task the renderer's main thread ran meanwhile, as
+ * `{wall, cpu}` in milliseconds — the wall time a long-task observer sees, and the CPU time the
+ * thread actually got (the trace's thread time; `null` where Chrome does not record it). On a
+ * machine loaded beyond its cores a task's wall time stretches while its CPU time does not, so
+ * the two together tell the page's own stalls from the machine's.
+ */
+export async function traceMainThread(session, page, fn) {
+  await session.browser.startTracing(page, { categories: ['toplevel'] });
+  let value;
+  let buffer;
+  try {
+    value = await fn();
+  } finally {
+    buffer = await session.browser.stopTracing();
+  }
+  const events = JSON.parse(buffer.toString()).traceEvents ?? [];
+  const main = new Set(events.filter((e) => e.name === 'thread_name' && e.args?.name === 'CrRendererMain').map((e) => `${e.pid}:${e.tid}`));
+  const tasks = events
+    .filter((e) => e.ph === 'X' && e.name === 'ThreadControllerImpl::RunTask' && main.has(`${e.pid}:${e.tid}`))
+    .map((e) => ({ wall: e.dur / 1000, cpu: typeof e.tdur === 'number' ? e.tdur / 1000 : null }));
+  return { value, tasks };
+}

@@ -194,3 +194,85 @@ fn a_check_steps_to_certified_bounds_then_simulates_and_exports() {
     let err = ask(&mut s, json!({"kind": "export", "what": "png"})).unwrap_err();
     assert_eq!(err["stage"], "export");
 }
+
+/// Steps the session's check until it is done; its last progress.
+fn solve(s: &mut Session) -> Value {
+    let mut last = Value::Null;
+    for _ in 0..500 {
+        last = ask(s, json!({"kind": "step", "budget_ms": 20})).unwrap();
+        if last["done"] == true {
+            break;
+        }
+    }
+    assert_eq!(last["done"], true, "{last}");
+    last
+}
+
+#[wasm_bindgen_test]
+fn the_session_reuses_the_same_model_and_product_and_says_so() {
+    let mut s = Session::new();
+    let load = |s: &mut Session, spec: &str| {
+        ask(
+            s,
+            json!({"kind": "load_model", "source": {"kind": "builtin", "spec": spec}}),
+        )
+        .unwrap()
+    };
+    let check = |s: &mut Session, formula: &str, precision: f64| {
+        ask(
+            s,
+            json!({"kind": "check", "formula": formula, "precision": precision}),
+        )
+        .unwrap()
+    };
+    let first = load(&mut s, "gridworld:3");
+    assert_eq!(first["timings"]["reused"], false, "{first}");
+    assert!(first["timings"]["build_ms"].as_f64().unwrap() >= 0.0);
+    let started = check(&mut s, "G !C", 1e-3);
+    let timings = &started["timings"];
+    assert_eq!(timings["reused_product"], false, "{timings}");
+    for key in [
+        "parse_ms",
+        "translate_ms",
+        "automaton_view_ms",
+        "product_ms",
+        "solver_init_ms",
+    ] {
+        assert!(timings[key].as_f64().unwrap() >= 0.0, "{key}: {timings}");
+    }
+    let a = solve(&mut s);
+
+    // The same spec again: kept, but the check is dropped as for any load.
+    let again = load(&mut s, "gridworld:3");
+    assert_eq!(again["timings"]["reused"], true, "{again}");
+    assert_eq!(again["states"], first["states"]);
+    let err = ask(&mut s, json!({"kind": "step", "budget_ms": 10})).unwrap_err();
+    assert_eq!(err["stage"], "check", "{err}");
+
+    // The same formula at another precision reuses the product; the answer is the same problem's.
+    let started = check(&mut s, "G !C", 1e-6);
+    assert_eq!(started["timings"]["reused_product"], true, "{started}");
+    assert!(started["automaton"]["dot"]
+        .as_str()
+        .unwrap()
+        .starts_with("digraph"));
+    let b = solve(&mut s);
+    let (la, ua) = (a["lower"].as_f64().unwrap(), a["upper"].as_f64().unwrap());
+    let (lb, ub) = (b["lower"].as_f64().unwrap(), b["upper"].as_f64().unwrap());
+    assert!(
+        lb <= ua + 1e-9 && la <= ub + 1e-9 && ub - lb <= 1e-6 + 1e-12,
+        "1e-3: [{la}, {ua}], 1e-6: [{lb}, {ub}]"
+    );
+
+    // Another formula, or another model, builds afresh.
+    let started = check(&mut s, "F A", 1e-3);
+    assert_eq!(started["timings"]["reused_product"], false, "{started}");
+    let other = load(&mut s, "rocksample:4:2");
+    assert_eq!(other["timings"]["reused"], false, "{other}");
+    let started = check(&mut s, "G !bad", 1e-3);
+    assert_eq!(started["timings"]["reused_product"], false, "{started}");
+    assert!(
+        started["product"]["pomdp_states"].as_u64().unwrap() > 0,
+        "{started}"
+    );
+}
