@@ -138,4 +138,12 @@ if (native.length) {
   const rest = median(native.map((x) => x.seconds - x.j.total_seconds)) * 1000;
   console.log(`native stages, ms (medians): prepare (parse, translate, product, MEC) ${ms('prepare_seconds')}, solve (init + SARSOP) ${ms('solve_seconds')}, process start + model generation + JSON ${rest.toFixed(2)}`);
 }
+// Per backup: the trajectories agree while the solve fits in one slice (the same seed and RNG on
+// both sides); when slices cut trials (the page's 40 ms, the CLI's 250 ms) they part ways, and
+// the time per backup is the like-for-like figure of the solver's speed.
+const perBackup = (xs) => median(xs.map((x) => (x.check.worker.step_ms + x.check.timings.solver_init_ms) * 1000 / Math.max(1, x.progress.backups)));
+if (native.length) {
+  const nb = median(native.map((x) => x.j.solve_seconds * 1e6 / Math.max(1, x.j.backups)));
+  console.log(`solve µs per backup (init included; medians): fresh page ${perBackup(warm.map((w) => w.first)).toFixed(1)}, ?nowarm ${perBackup(cold.map((w) => w.first)).toFixed(1)}, again ${perBackup(warm.map((w) => w.again)).toFixed(1)}, native ${nb.toFixed(1)}; α-vectors at the end: fresh ${warm.map((w) => w.first.progress.alpha_vectors).join(' ')}, native ${native.map((x) => x.j.alpha_vectors).join(' ')}`);
+}
 console.log(`command: node tests/e2e/bench.mjs '${spec}' '${formula}' ${precision} ${runs}`);

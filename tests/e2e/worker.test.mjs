@@ -1,5 +1,6 @@
 // The worker protocol through the page's api.js: a Rust panic is reported as a readable error and
-// a fresh worker answers the next request; a malformed request is an error, not a crash.
+// a fresh worker answers the next request; a malformed request is an error, not a crash; the
+// core's warm-up is answered once and does not get in the way of a check.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { startSession, openPage, within } from './harness.mjs';
@@ -40,5 +41,28 @@ test('a malformed request is a protocol error and the worker survives', async ()
   assert.equal(out.error.stage, 'protocol');
   assert.match(out.error.message, /malformed request/);
   assert.match(out.version, /^\d+\.\d+\.\d+/);
+  await page.close();
+});
+
+test('the warm-up runs once and a check during it works; answers carry their timings', async () => {
+  const page = await openPage(session, '?nowarm');
+  await page.getByTestId('core-status').filter({ hasText: 'pomcheck' }).waitFor({ timeout: 20000 });
+  const out = await within(60000, page.evaluate(async () => {
+    const { request } = window.pomcheck;
+    const warm = request('warm_up');
+    const info = await request('load_model', { source: { kind: 'builtin', spec: 'rocksample:4:2' } });
+    const r = await request('check', { formula: 'F good & F exit & G !bad', precision: 1e-3 });
+    return { warm: await warm, again: await request('warm_up'), info, r };
+  }), 'warm-up and check');
+  assert.equal(out.again.repeated, true);
+  assert.ok(out.warm.ms >= 0 && typeof out.warm.cancelled === 'boolean', JSON.stringify(out.warm));
+  assert.equal(out.r.stopped, false);
+  assert.equal(out.r.progress.done, true);
+  assert.ok(out.r.progress.upper - out.r.progress.lower <= 1e-3 + 1e-12, JSON.stringify(out.r.progress));
+  const t = out.r.worker_timing;
+  assert.ok(t.slices >= 1 && t.check_ms >= 0 && t.step_ms >= 0 && t.received <= t.posted, JSON.stringify(t));
+  assert.ok(out.info.worker_timing.received <= out.info.worker_timing.posted, JSON.stringify(out.info.worker_timing));
+  assert.equal(out.info.timings.reused, false);
+  assert.ok(out.r.timings.product_ms >= 0 && out.r.timings.reused_product === false, JSON.stringify(out.r.timings));
   await page.close();
 });
