@@ -46,12 +46,13 @@ test('a malformed request is a protocol error and the worker survives', async ()
 
 test('the warm-up runs once and a check during it works; answers carry their timings', async () => {
   const page = await openPage(session, '?nowarm');
-  await page.getByTestId('core-status').filter({ hasText: 'pomcheck' }).waitFor({ timeout: 20000 });
+  // The page's own start-up (which loads its default model) is over before the test loads one.
+  await page.getByTestId('core-status').and(page.locator('[data-ready]')).waitFor({ timeout: 60000 });
   const out = await within(60000, page.evaluate(async () => {
     const { request } = window.pomcheck;
-    const warm = request('warm_up');
+    const warm = request('warm_up').catch((e) => { throw new Error(`warm_up: ${JSON.stringify(e)}`); });
     const info = await request('load_model', { source: { kind: 'builtin', spec: 'rocksample:4:2' } });
-    const r = await request('check', { formula: 'F good & F exit & G !bad', precision: 1e-3 });
+    const r = await request('check', { formula: 'F good & F exit & G !bad', precision: 1e-3 }).catch((e) => { throw new Error(JSON.stringify(e)); });
     return { warm: await warm, again: await request('warm_up'), info, r };
   }), 'warm-up and check');
   assert.equal(out.again.repeated, true);
