@@ -128,8 +128,8 @@ async function runCheck(msg) {
     timing.slices += 1;
     if (!step.ok) break;
     last = step.value;
-    if (last.done) { finish(last, false); break; }
     self.postMessage({ id, kind: 'progress', value: { phase: 'solving', ...last } });
+    if (last.done) { finish(last, false); break; }
   }
   if (job === me) job = null;
 }

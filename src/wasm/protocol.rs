@@ -256,8 +256,10 @@ pub struct GridView {
     pub cells: Vec<LabelledCell>,
     /// RockSample: the rocks' cells, in rock order; empty otherwise.
     pub rocks: Vec<(usize, usize)>,
-    /// RockSample: per state, whether each rock is good; empty otherwise.
-    pub rock_bits: Vec<Vec<bool>>,
+    /// RockSample: per state, a bit mask of the good rocks (bit `k` for rock `k`), `None` off the
+    /// grid; empty otherwise. (A mask, not a list of booleans: on `rocksample:7:8` the lists were
+    /// two thirds of the `load_model` answer.)
+    pub rock_bits: Vec<Option<u32>>,
 }
 
 /// A labelled cell of a grid.

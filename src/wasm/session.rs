@@ -351,8 +351,19 @@ fn grid_view(l: &GridLayout) -> GridView {
             })
             .collect(),
         rocks: l.rocks.iter().copied().map(cell).collect(),
-        rock_bits: l.rock_bits.clone(),
+        rock_bits: l.rock_bits.iter().map(|bits| rock_mask(bits)).collect(),
     }
+}
+
+/// A state's rocks as a bit mask (bit `k` set when rock `k` is good); `None` for a state without
+/// rocks (off the grid). RockSample has at most a few rocks, far fewer than 32.
+fn rock_mask(bits: &[bool]) -> Option<u32> {
+    (!bits.is_empty()).then(|| {
+        bits.iter()
+            .enumerate()
+            .filter(|&(k, &good)| good && k < 32)
+            .fold(0, |mask, (k, _)| mask | 1 << k)
+    })
 }
 
 fn parse_formula(text: &str) -> Result<Formula, ErrorReply> {

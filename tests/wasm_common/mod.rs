@@ -269,6 +269,12 @@ fn the_session_reuses_the_same_model_and_product_and_says_so() {
     assert_eq!(started["timings"]["reused_product"], false, "{started}");
     let other = load(&mut s, "rocksample:4:2");
     assert_eq!(other["timings"]["reused"], false, "{other}");
+    // Each state's good rocks as a bit mask over the 2 rocks; the terminal state has none.
+    let masks = other["layout"]["rock_bits"].as_array().unwrap();
+    assert_eq!(masks.len() as u64, other["states"].as_u64().unwrap());
+    assert_eq!(masks.last().unwrap(), &Value::Null);
+    let seen: std::collections::BTreeSet<u64> = masks.iter().filter_map(Value::as_u64).collect();
+    assert_eq!(seen, (0..4).collect(), "{masks:?}");
     let started = check(&mut s, "G !bad", 1e-3);
     assert_eq!(started["timings"]["reused_product"], false, "{started}");
     assert!(

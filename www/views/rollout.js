@@ -67,8 +67,14 @@ function drawGrid(ctx, canvas, step, layout) {
   // labelled with its number and (small) its true state.
   if (layout.rocks?.length) {
     const good = new Float64Array(layout.rocks.length);
-    for (const [s, p] of step.belief) (layout.rock_bits[s] ?? []).forEach((g, k) => { if (g) good[k] += p; });
-    const truth = layout.rock_bits[step.model_state] ?? [];
+    // rock_bits[s]: bit k set when rock k is good in state s; null off the grid.
+    const bit = (mask, k) => ((mask >>> k) & 1) === 1;
+    for (const [s, p] of step.belief) {
+      const mask = layout.rock_bits[s];
+      if (mask !== null && mask !== undefined) for (let k = 0; k < good.length; k++) if (bit(mask, k)) good[k] += p;
+    }
+    const mask = layout.rock_bits[step.model_state];
+    const truth = mask === null || mask === undefined ? [] : layout.rocks.map((_, k) => bit(mask, k));
     layout.rocks.forEach(([x, y], k) => {
       const [px, py] = cell(x, y);
       const r = size * 0.3;
