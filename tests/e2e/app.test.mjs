@@ -1,7 +1,9 @@
 // The application end to end in headless Chromium, through its controls (data-testid hooks):
 // each paper domain checks a formula and shows bounds that bracket the reference values (and the
 // CLI's, when `pomcheck check` answers); the plots update while solving and the main thread never
-// stalls more than 50 ms (a long-task observer); Stop stops within 200 ms; a bad formula and a bad
+// stalls more than 50 ms (a long-task observer for the wall clock, Chrome's trace for each task's
+// CPU time, so that a loaded machine is told apart from a page that stalls); Stop stops within
+// 200 ms; a bad formula and a bad
 // model show their errors; a worker panic is reported and the next check works; a shared URL
 // reproduces its run; rollout, Monte Carlo and exports work; the site loads offline.
 // Screenshots of each view go to target/screenshots/app-*.png.
