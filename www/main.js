@@ -30,8 +30,14 @@ const plots = new BoundPlots($('bound-plot'), $('gap-plot'));
 const mcPlot = new MonteCarloPlot($('mc-plot'));
 window.addEventListener('resize', () => { plots.resize(); mcPlot.resize(); });
 
-// A crashed worker was replaced: it has no model, no check. Say so, and reload the model lazily.
+const warmUpCore = () => (new URLSearchParams(location.search).has('nowarm')
+  ? Promise.resolve({ skipped: true })
+  : request('warm_up').catch((e) => ({ error: e })));
+
+// A crashed worker was replaced: it has no model, no check. Say so, and reload the model lazily;
+// the fresh worker's code is cold again, so warm it up (the next check cancels that).
 onRestart((error) => {
+  warmUpCore();
   state.model = null;
   state.result = null;
   state.episode = null;
@@ -437,9 +443,7 @@ async function start() {
     // Warm both workers up now the page is usable: Graphviz compiles, and the core runs a few
     // short checks so that its hot code is optimised before the first real one (a check cancels
     // it). `?nowarm` in the URL skips the core's warm-up (the benchmark measures both).
-    const coreWarmUp = new URLSearchParams(location.search).has('nowarm')
-      ? Promise.resolve({ skipped: true })
-      : request('warm_up').catch((e) => ({ error: e }));
+    const coreWarmUp = warmUpCore();
     await warmUp();
     if (hash.formula !== undefined && hash.model) check();
     state.warmUp = await coreWarmUp;
