@@ -30,8 +30,14 @@ const plots = new BoundPlots($('bound-plot'), $('gap-plot'));
 const mcPlot = new MonteCarloPlot($('mc-plot'));
 window.addEventListener('resize', () => { plots.resize(); mcPlot.resize(); });
 
-// A crashed worker was replaced: it has no model, no check. Say so, and reload the model lazily.
+const warmUpCore = () => (new URLSearchParams(location.search).has('nowarm')
+  ? Promise.resolve({ skipped: true })
+  : request('warm_up').catch((e) => ({ error: e })));
+
+// A crashed worker was replaced: it has no model, no check. Say so, and reload the model lazily;
+// the fresh worker's code is cold again, so warm it up (the next check cancels that).
 onRestart((error) => {
+  warmUpCore();
   state.model = null;
   state.result = null;
   state.episode = null;
@@ -329,7 +335,11 @@ async function check() {
     if (e.fatal) state.model = null; // the fresh worker has no model loaded
   } finally {
     setRunning(false);
-    if (state.automatonSvg && ui.automaton.querySelector('img')) inlineAutomaton(ui.automaton, state.automatonSvg);
+    // The inline SVG (whose states a rollout highlights) replaces the image in a task of its own,
+    // not in the one that shows the result: each main-thread task stays a few milliseconds.
+    setTimeout(() => {
+      if (!state.running && state.automatonSvg && ui.automaton.querySelector('img')) inlineAutomaton(ui.automaton, state.automatonSvg);
+    }, 0);
   }
 }
 
@@ -430,8 +440,14 @@ async function start() {
     if (hash.formula !== undefined) ui.formula.value = hash.formula;
     await selectModel(spec, hash.formula !== undefined);
     setRunning(false);
+    // Warm both workers up now the page is usable: Graphviz compiles, and the core runs a few
+    // short checks so that its hot code is optimised before the first real one (a check cancels
+    // it). `?nowarm` in the URL skips the core's warm-up (the benchmark measures both).
+    const coreWarmUp = warmUpCore();
     await warmUp();
     if (hash.formula !== undefined && hash.model) check();
+    state.warmUp = await coreWarmUp;
+    ui.status.dataset.ready = 'true';
   } catch (e) {
     if (!ui.status.textContent.startsWith('pomcheck')) ui.status.textContent = 'error';
     showError(e);
