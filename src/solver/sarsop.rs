@@ -163,6 +163,8 @@ pub struct Sarsop {
     rng: StdRng,
     /// Whether the current trial explores: the previous one changed nothing.
     explore: bool,
+    /// The α pruning pass in progress, if any.
+    prune_pass: Option<PrunePass>,
     stop: Option<StopReason>,
 }
 
@@ -241,6 +243,7 @@ impl Sarsop {
             ranked: Vec::with_capacity(n_a),
             rng: StdRng::seed_from_u64(prep.config.seed),
             explore: false,
+            prune_pass: None,
             stop: None,
             prep,
         };
@@ -487,7 +490,7 @@ impl Sarsop {
             let node = &self.nodes[n as usize];
             if node.upper <= ut.max(node.lower + eps * scale)
                 || self.path.len() > self.depth_cap
-                || (self.path.len() % 16 == 0 && Instant::now() >= until)
+                || (self.path.len() % 4 == 0 && Instant::now() >= until)
             {
                 break;
             }
@@ -538,7 +541,7 @@ impl Sarsop {
         let (l0, u0) = (self.nodes[0].lower, self.nodes[0].upper);
         let path = std::mem::take(&mut self.path);
         for (i, &m) in path.iter().rev().enumerate() {
-            if i % 8 == 7 && Instant::now() >= until {
+            if i > 0 && Instant::now() >= until {
                 break;
             }
             self.backup(m);
@@ -637,7 +640,7 @@ impl Sarsop {
         }
         if self.trials % 10 == 0 {
             for n in (0..self.nodes.len() as u32).rev() {
-                if n % 8 == 0 && Instant::now() >= until {
+                if n % 2 == 0 && Instant::now() >= until {
                     break;
                 }
                 if self.active[n as usize] && self.nodes[n as usize].edges.is_some() {
@@ -661,14 +664,57 @@ impl Sarsop {
 
     /// Marks the beliefs reachable from the root through actions the bounds
     /// do not rule out; when the α set grew by 10%, keeps only the vectors
-    /// that are best at some active belief.
-    fn prune(&mut self) {
-        let grow_alpha = self.lower.len() as f64 > 1.1 * self.alpha_after_prune as f64 + 8.0;
-        let nodes_due = self.backups >= self.backups_at_node_prune + 50;
-        if !grow_alpha && !nodes_due {
-            return;
+    /// that are best at some active belief (or newer than the pass). The
+    /// witness pass is resumable: it stops at `until` and goes on at the
+    /// next call, so a step keeps to its budget on large graphs.
+    fn prune(&mut self, until: Instant) {
+        if self.prune_pass.is_none() {
+            let grow_alpha = self.lower.len() as f64 > 1.1 * self.alpha_after_prune as f64 + 8.0;
+            let nodes_due = self.backups >= self.backups_at_node_prune + 50;
+            if !grow_alpha && !nodes_due {
+                return;
+            }
+            self.backups_at_node_prune = self.backups;
+            self.mark_active();
+            if !grow_alpha {
+                return;
+            }
+            self.prune_pass = Some(PrunePass {
+                next: 0,
+                witnesses: Vec::new(),
+                stamp: self.lower.stamp(),
+            });
         }
-        self.backups_at_node_prune = self.backups;
+        let mut pass = self.prune_pass.take().expect("a pass");
+        while (pass.next as usize) < self.nodes.len() {
+            if pass.next % 32 == 31 && Instant::now() >= until {
+                self.prune_pass = Some(pass);
+                return;
+            }
+            let n = pass.next;
+            pass.next += 1;
+            if self.active[n as usize] {
+                self.refresh_lower(n);
+                pass.witnesses
+                    .push(self.nodes[n as usize].alpha.expect("refreshed").0);
+            }
+        }
+        pass.witnesses.sort_unstable();
+        pass.witnesses.dedup();
+        let witnessed = |id: u64| id >= pass.stamp || pass.witnesses.binary_search(&id).is_ok();
+        if self.gamma() < 1.0 {
+            // Greedy acting is the policy at γ < 1: no plan closure.
+            self.lower.retain_values(witnessed);
+        } else {
+            self.lower.retain(witnessed);
+        }
+        self.alpha_after_prune = self.lower.len();
+    }
+
+    /// Marks the beliefs reachable from the root through actions the bounds
+    /// do not rule out (cached child values: stale uppers are larger, so
+    /// this never rules out an action that fresh values would keep).
+    fn mark_active(&mut self) {
         self.active.iter_mut().for_each(|x| *x = false);
         let mut stack = vec![0u32];
         self.active[0] = true;
@@ -679,8 +725,6 @@ impl Sarsop {
             let Some(edges) = &node.edges else { continue };
             let l = node.lower;
             for e in edges {
-                // Cached child values: stale uppers are larger, so this never
-                // rules out an action that fresh values would keep.
                 let hi: f64 = e
                     .children
                     .iter()
@@ -701,26 +745,17 @@ impl Sarsop {
         self.n_expanded = (0..self.nodes.len())
             .filter(|&n| self.active[n] && self.nodes[n].edges.is_some())
             .count();
-        if grow_alpha {
-            let mut witnesses = Vec::new();
-            for n in 0..self.nodes.len() as u32 {
-                if self.active[n as usize] {
-                    self.refresh_lower(n);
-                    witnesses.push(self.nodes[n as usize].alpha.expect("refreshed").0);
-                }
-            }
-            witnesses.sort_unstable();
-            witnesses.dedup();
-            let witnessed = |id: u64| witnesses.binary_search(&id).is_ok();
-            if self.gamma() < 1.0 {
-                // Greedy acting is the policy at γ < 1: no plan closure.
-                self.lower.retain_values(witnessed);
-            } else {
-                self.lower.retain(witnessed);
-            }
-            self.alpha_after_prune = self.lower.len();
-        }
     }
+}
+
+/// An α-vector pruning pass in progress: the next node to take a witness
+/// from, the witnesses so far, and the α stamp when the pass began (newer
+/// vectors are kept).
+#[derive(Clone, Debug)]
+struct PrunePass {
+    next: u32,
+    witnesses: Vec<u64>,
+    stamp: u64,
 }
 
 /// A child of `edge` a trial may enter (off the path, with a gap), drawn by
@@ -794,7 +829,7 @@ impl Solver for Sarsop {
             if self.gamma() >= 1.0 {
                 self.discount_one_upkeep(until);
             }
-            self.prune();
+            self.prune(until);
         }
         self.progress()
     }
