@@ -6,7 +6,7 @@ import { ready, request, stop, onRestart } from './api.js';
 import { renderAutomaton, inlineAutomaton, highlightState, describePairs, warmUp } from './views/automaton.js';
 import { BoundPlots, MonteCarloPlot } from './views/plots.js';
 import { drawStep, describeStep, drawPlaceholder } from './views/rollout.js';
-import { readHash, writeHash } from './hash.js';
+import { readHash, writeHash, encodeOwn, decodeOwn, OWN_LIMIT } from './hash.js';
 import { floorTo, ceilTo, download } from './format.js';
 
 const $ = (id) => document.getElementById(id);
@@ -280,6 +280,12 @@ async function check() {
     return;
   }
   if (spec !== 'custom') writeHash({ model: spec, formula, ...config });
+  else {
+    // The pasted model goes into the link when it is small enough to share that way.
+    const own = await encodeOwn({ text: ui.ownText.value, labels: ui.ownLabels.value.trim() }).catch(() => null);
+    writeHash({ model: 'custom', own: own && own.length <= OWN_LIMIT ? own : undefined, formula, ...config });
+    ui.share.title = own && own.length <= OWN_LIMIT ? '' : 'the model is too large for a link: the link has the formula and settings only';
+  }
   ui.share.href = location.href;
   state.result = null;
   state.episode = null;
@@ -434,18 +440,28 @@ async function start() {
     if (hash.solver) ui.solver.value = hash.solver;
     if (hash.precision) ui.precision.value = hash.precision;
     if (hash.timeout_ms) ui.timeout.value = String(hash.timeout_ms / 1000);
-    const spec = hash.model && catalogEntry(hash.model) ? hash.model : state.catalog[0]?.spec ?? 'custom';
-    if (hash.model && !catalogEntry(hash.model)) showError({ stage: 'link', message: `unknown model '${hash.model}' in the link` });
+    let own = null;
+    let linkError = null;
+    if (hash.model === 'custom' && hash.own) {
+      own = await decodeOwn(hash.own).catch((e) => { linkError = e; return null; });
+      if (own) { ui.ownText.value = own.text; ui.ownLabels.value = own.labels; }
+    }
+    const known = hash.model && (catalogEntry(hash.model) || (hash.model === 'custom' && own));
+    const spec = known ? hash.model : state.catalog[0]?.spec ?? 'custom';
+    if (hash.model && !known && hash.model !== 'custom') linkError = { stage: 'link', message: `unknown model '${hash.model}' in the link` };
     ui.model.value = spec;
     if (hash.formula !== undefined) ui.formula.value = hash.formula;
     await selectModel(spec, hash.formula !== undefined);
+    if (spec === 'custom' && own) { await loadOwn(); parseFormula(); }
+    // Shown once the start-up's own model loading (which clears errors) is over.
+    if (linkError) showError(linkError);
     setRunning(false);
     // Warm both workers up now the page is usable: Graphviz compiles, and the core runs a few
     // short checks so that its hot code is optimised before the first real one (a check cancels
     // it). `?nowarm` in the URL skips the core's warm-up (the benchmark measures both).
     const coreWarmUp = warmUpCore();
     await warmUp();
-    if (hash.formula !== undefined && hash.model) check();
+    if (hash.formula !== undefined && known) check();
     state.warmUp = await coreWarmUp;
     ui.status.dataset.ready = 'true';
   } catch (e) {

@@ -279,6 +279,45 @@ test('a shared URL reproduces its run; rollout, Monte Carlo and exports work', a
   await again.close();
 });
 
+test('a pasted model travels in the shared URL and reproduces its run', async () => {
+  const text = await readFile('www/models/tiger.pomdp', 'utf8');
+  const labels = await readFile('www/models/tiger.labels.json', 'utf8');
+  const page = await observedPage();
+  await page.getByTestId('model-select').selectOption('custom');
+  await page.locator('#own-text').fill(text);
+  await page.locator('#own-labels').fill(labels);
+  await page.locator('#own-load').click();
+  await page.getByTestId('model-info').filter({ hasText: 'states' }).waitFor({ timeout: 20000 });
+  await page.getByTestId('formula-input').fill('!lose U win');
+  await page.getByTestId('precision-input').fill('0.001');
+  await page.getByTestId('check-button').click();
+  await waitIdle(page);
+  const first = await bounds(page);
+  assert.ok(first.lower <= first.upper && first.upper > 0.5, JSON.stringify(first));
+  const hash = new URL(page.url()).hash;
+  const params = new URLSearchParams(hash.slice(1));
+  assert.equal(params.get('model'), 'custom');
+  assert.ok((params.get('own') ?? '').length > 100, `no model in the link: ${hash.slice(0, 120)}`);
+  assert.deepEqual(page.errors, []);
+  await page.close();
+
+  const again = await observedPage(hash);
+  await again.getByTestId('run-state').filter({ hasText: /converged|stalled|timeout/ }).waitFor({ timeout: 60000 });
+  assert.equal(await again.getByTestId('model-select').inputValue(), 'custom');
+  assert.equal(await again.locator('#own-text').inputValue(), text);
+  const second = await bounds(again);
+  assert.ok(Math.abs(second.lower - first.lower) <= 1e-3 && Math.abs(second.upper - first.upper) <= 1e-3,
+    `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
+  assert.deepEqual(again.errors, []);
+  await again.close();
+
+  // A damaged link says so instead of failing silently.
+  const broken = await observedPage(`#model=custom&own=${params.get('own').slice(0, 40)}&formula=win`);
+  await broken.getByTestId('error-message').filter({ hasText: 'link' }).waitFor({ timeout: 10000 });
+  assert.match(await broken.getByTestId('error-message').textContent(), /cannot be read/);
+  await broken.close();
+});
+
 test('the site works offline after the first load', async () => {
   const context = await session.browser.newContext();
   const page = await context.newPage();
