@@ -185,6 +185,8 @@ test('progress arrives steadily and the main thread never stalls while the worke
   const maxWall = Math.max(...out.wall);
   console.log(`# ${out.n} progress messages in 4 s; longest interval ${maxWall.toFixed(0)} ms, of which the solver's step ${out.solver[out.wall.indexOf(maxWall)].toFixed(0)} ms; worker overhead max ${Math.max(...overhead).toFixed(1)} ms`);
   assert.ok(out.n >= 10, `only ${out.n} progress messages in 4 s`);
+  // The protocol's promise: progress at least every 100 ms while solving (40 ms slices).
+  assert.ok(maxWall <= 100, `a progress interval of ${maxWall.toFixed(0)} ms`);
   assert.ok(Math.max(...overhead) <= 50, `worker overhead ${Math.max(...overhead)} ms`);
   await page.close();
 });
