@@ -4,6 +4,10 @@
 //! observable grid (value = MDP value iteration), a problem with no path to
 //! success and one already satisfied.
 
+mod common;
+
+use common::tiger;
+
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -11,27 +15,6 @@ use pomcheck::model::{Pomdp, SparseMatrix};
 use pomcheck::solver::{
     self, Progress, SolverConfig, SolverError, SolverKind, StateBounds, StopReason,
 };
-
-fn tiger() -> Pomdp {
-    let stay = SparseMatrix::identity(2);
-    let reset = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]);
-    let hear = SparseMatrix::from_rows(
-        2,
-        vec![vec![(0, 0.85), (1, 0.15)], vec![(0, 0.15), (1, 0.85)]],
-    );
-    let blank = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]);
-    Pomdp {
-        states: vec!["tiger-left".into(), "tiger-right".into()],
-        actions: vec!["listen".into(), "open-left".into(), "open-right".into()],
-        observations: vec!["obs-left".into(), "obs-right".into()],
-        discount: 0.95,
-        transitions: vec![stay, reset.clone(), reset],
-        observation_probs: vec![hear, blank.clone(), blank],
-        rewards: vec![vec![-1.0, -1.0], vec![-100.0, 10.0], vec![10.0, -100.0]],
-        initial: vec![(0, 0.5), (1, 0.5)],
-        ..Pomdp::default()
-    }
-}
 
 /// The prize is behind the left (state 0) or right (1) door. Listening
 /// hears the right side with probability `acc` but sets off an alarm (fail)

@@ -6,6 +6,10 @@
 //! soundness against SARSOP's certified lower bounds on Tiger and random
 //! models at γ = 1 and γ < 1, and the timeout during grid construction.
 
+mod common;
+
+use common::tiger;
+
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Duration;
@@ -428,27 +432,6 @@ fn three_doors_need_sixths() {
                 assert!(p6.upper <= p.upper + 1e-9, "m {m}: {p:?} vs m 6: {p6:?}");
             }
         }
-    }
-}
-
-fn tiger() -> Pomdp {
-    let stay = SparseMatrix::identity(2);
-    let reset = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]);
-    let hear = SparseMatrix::from_rows(
-        2,
-        vec![vec![(0, 0.85), (1, 0.15)], vec![(0, 0.15), (1, 0.85)]],
-    );
-    let blank = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]);
-    Pomdp {
-        states: vec!["tiger-left".into(), "tiger-right".into()],
-        actions: vec!["listen".into(), "open-left".into(), "open-right".into()],
-        observations: vec!["obs-left".into(), "obs-right".into()],
-        discount: 0.95,
-        transitions: vec![stay, reset.clone(), reset],
-        observation_probs: vec![hear, blank.clone(), blank],
-        rewards: vec![vec![-1.0, -1.0], vec![-100.0, 10.0], vec![10.0, -100.0]],
-        initial: vec![(0, 0.5), (1, 0.5)],
-        ..Pomdp::default()
     }
 }
 

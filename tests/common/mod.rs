@@ -21,3 +21,25 @@ pub fn read_shared(relative: &str) -> String {
     let path = shared(relative);
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
 }
+
+/// Kaelbling, Littman and Cassandra's Tiger (discount 0.95), built in code.
+pub fn tiger() -> pomcheck::model::Pomdp {
+    let stay = pomcheck::model::SparseMatrix::identity(2);
+    let reset = pomcheck::model::SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]);
+    let hear = pomcheck::model::SparseMatrix::from_rows(
+        2,
+        vec![vec![(0, 0.85), (1, 0.15)], vec![(0, 0.15), (1, 0.85)]],
+    );
+    let blank = pomcheck::model::SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]);
+    pomcheck::model::Pomdp {
+        states: vec!["tiger-left".into(), "tiger-right".into()],
+        actions: vec!["listen".into(), "open-left".into(), "open-right".into()],
+        observations: vec!["obs-left".into(), "obs-right".into()],
+        discount: 0.95,
+        transitions: vec![stay, reset.clone(), reset],
+        observation_probs: vec![hear, blank.clone(), blank],
+        rewards: vec![vec![-1.0, -1.0], vec![-100.0, 10.0], vec![10.0, -100.0]],
+        initial: vec![(0, 0.5), (1, 0.5)],
+        ..pomcheck::model::Pomdp::default()
+    }
+}
