@@ -251,19 +251,21 @@ impl LowerBound {
         (values, err)
     }
 
-    /// The lower-bound policy: the vectors and their plan links, without
-    /// the bookkeeping.
+    /// The lower-bound policy: the vectors and their plan links (none once
+    /// pruning broke a plan: the policy is then greedy), without the
+    /// bookkeeping.
     pub fn policy(&self) -> AlphaPolicy {
+        let vectors = self
+            .vectors
+            .iter()
+            .map(|v| AlphaVector {
+                action: v.action,
+                values: v.values.clone(),
+            })
+            .collect();
         if self.plans_broken {
             return AlphaPolicy {
-                vectors: self
-                    .vectors
-                    .iter()
-                    .map(|v| AlphaVector {
-                        action: v.action,
-                        values: v.values.clone(),
-                    })
-                    .collect(),
+                vectors,
                 successors: Vec::new(),
             };
         }
@@ -272,24 +274,18 @@ impl LowerBound {
                 .binary_search_by_key(id, |v| v.id)
                 .expect("retain keeps every successor") as u32
         };
+        let successors = self
+            .vectors
+            .iter()
+            .map(|v| {
+                v.successors
+                    .as_ref()
+                    .map(|next| next.iter().map(index).collect())
+            })
+            .collect();
         AlphaPolicy {
-            vectors: self
-                .vectors
-                .iter()
-                .map(|v| AlphaVector {
-                    action: v.action,
-                    values: v.values.clone(),
-                })
-                .collect(),
-            successors: self
-                .vectors
-                .iter()
-                .map(|v| {
-                    v.successors
-                        .as_ref()
-                        .map(|next| next.iter().map(index).collect())
-                })
-                .collect(),
+            vectors,
+            successors,
         }
     }
 }
