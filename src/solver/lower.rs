@@ -365,4 +365,20 @@ mod tests {
         assert_eq!(p.next(2, 0), 1);
         assert_eq!(p.next(1, 0), 1, "a blind vector repeats itself");
     }
+
+    #[test]
+    fn pruning_without_plans_makes_the_policy_greedy() {
+        let mut set = LowerBound::new(vec![(0, vec![0.0, 0.0], 0.0), (1, vec![0.5, 0.0], 0.0)]);
+        let id = set.push_backup(1, vec![0.6, 0.2], 0.0, &[1, 0]);
+        set.retain_values(|v| v == id || v == 0);
+        assert_eq!(set.len(), 2, "vector 1, which the plan uses, is gone");
+        let p = set.policy();
+        assert!(!p.has_plans(), "links to a pruned vector are not exported");
+        assert_eq!(p.action(&[(0, 1.0)]), 1);
+        // Nothing pruned: the plans stay.
+        let mut whole = LowerBound::new(vec![(0, vec![0.0, 0.0], 0.0)]);
+        whole.push_backup(0, vec![0.1, 0.1], 0.0, &[0, 0]);
+        whole.retain_values(|_| true);
+        assert!(whole.policy().has_plans());
+    }
 }
