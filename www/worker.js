@@ -7,8 +7,9 @@
 //        and one {kind: 'ready', version} once the wasm is loaded.
 // `onmessage` is attached before any await, so a request sent while the module loads is queued.
 //
-// A check is a job: `check` builds automaton, product and solver in one call, the worker runs the
-// first solver slice (SLICE_MS) at once, then posts the progress after each slice and yields to its
+// A check is a job: `check` builds automaton, product and solver in one call, the worker runs a
+// 1 ms slice and a SLICE_MS slice at once (so the plot has a start even when one slice finishes
+// the check), then posts the progress after each slice and yields to its
 // own event loop between slices (a MessageChannel task: setTimeout would be clamped to 4 ms), so a
 // `stop` message is seen within one slice. A Rust panic leaves the wasm instance unusable: the
 // worker reports it as a fatal error and the page starts a fresh worker.
@@ -116,14 +117,16 @@ async function runCheck(msg) {
   };
   let last = null;
   for (;;) {
-    if (timing.slices > 0) {
+    // The first slice is 1 ms, so that even a check done in one slice plots a start and an end;
+    // the second follows at once.
+    if (timing.slices > 1) {
       const y = performance.now();
       await yieldNow();
       timing.yield_ms += performance.now() - y;
     }
     if (me.stopRequested) { finish(last, true); break; }
     const s = performance.now();
-    const step = call({ id, kind: 'step', budget_ms: msg.slice_ms ?? SLICE_MS });
+    const step = call({ id, kind: 'step', budget_ms: timing.slices === 0 ? 1 : (msg.slice_ms ?? SLICE_MS) });
     timing.step_ms += performance.now() - s;
     timing.slices += 1;
     if (!step.ok) break;

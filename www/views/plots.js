@@ -13,7 +13,13 @@ const REDRAW_MS = 250;
 
 function widthOf(el) { return Math.max(260, Math.floor(el.clientWidth || el.parentElement?.clientWidth || 400)); }
 
-function fmtSeconds(_u, values) { return values.map((v) => (v == null ? '' : `${+v.toFixed(2)} s`)); }
+/** Tick labels with as many decimals as the tick spacing needs; milliseconds below 10 ms steps. */
+function fmtSeconds(_u, values, _axis, _space, incr) {
+  const ms = incr > 0 && incr < 0.01;
+  const step = ms ? incr * 1000 : incr;
+  const d = step > 0 ? Math.min(6, Math.max(0, Math.ceil(-Math.log10(step) - 1e-9))) : 2;
+  return values.map((v) => (v == null ? '' : ms ? `${(v * 1000).toFixed(d)} ms` : `${v.toFixed(d)} s`));
+}
 
 /** The live bound plots. `update(progress)` appends a point; `reset()` clears. */
 export class BoundPlots {
