@@ -65,3 +65,22 @@ fn bad_formulas_and_labels_are_errors() {
         "{stderr}"
     );
 }
+
+#[test]
+fn lovejoy_grid_limit_is_a_flag_and_its_error_names_it() {
+    let base = [
+        "check",
+        "gridworld:3",
+        "!C U A & !C U B",
+        "--solver",
+        "lovejoy:2",
+    ];
+    let (ok, _, err) = pomcheck(&[&base[..], &["--max-grid-points", "100"]].concat());
+    assert!(!ok);
+    assert!(err.contains("--max-grid-points"), "{err}");
+    let (ok, out, err) = pomcheck(&[&base[..], &["--max-grid-points", "1000", "--json"]].concat());
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    let (lower, upper) = (v["lower"].as_f64().unwrap(), v["upper"].as_f64().unwrap());
+    assert!(0.0 <= lower && lower <= upper && upper <= 1.0, "{v}");
+}

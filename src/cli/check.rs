@@ -33,6 +33,10 @@ pub struct SolveOptions {
     /// reachability problem at discount 1 (the paper's reference setting).
     #[arg(long, value_name = "GAMMA")]
     pub discount: Option<f64>,
+    /// The most grid points `--solver lovejoy:M` may build (it refuses
+    /// beyond; about 2.8 KB each).
+    #[arg(long, value_name = "N", default_value_t = crate::solver::DEFAULT_MAX_GRID_POINTS)]
+    pub max_grid_points: usize,
 }
 
 impl SolveOptions {
@@ -44,6 +48,7 @@ impl SolveOptions {
             precision: self.precision,
             timeout: self.timeout,
             discount: self.discount,
+            max_grid_points: self.max_grid_points,
             ..CheckConfig::default()
         })
     }

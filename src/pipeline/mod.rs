@@ -50,6 +50,9 @@ pub struct CheckConfig {
     pub product: ProductConfig,
     /// Seed for the solver's random choices.
     pub seed: u64,
+    /// The most grid points Lovejoy's solver may build (see
+    /// [`SolverConfig::max_grid_points`]).
+    pub max_grid_points: usize,
 }
 
 impl Default for CheckConfig {
@@ -61,6 +64,7 @@ impl Default for CheckConfig {
             discount: None,
             product: ProductConfig::default(),
             seed: 0,
+            max_grid_points: SolverConfig::default().max_grid_points,
         }
     }
 }
@@ -217,6 +221,7 @@ pub fn solve_prepared(
         precision: config.precision,
         timeout: config.timeout,
         seed: config.seed,
+        max_grid_points: config.max_grid_points,
         ..SolverConfig::default()
     };
     let start = Instant::now();

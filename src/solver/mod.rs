@@ -199,13 +199,16 @@ pub struct SolverConfig {
     pub seed: u64,
 }
 
+/// The default of [`SolverConfig::max_grid_points`].
+pub const DEFAULT_MAX_GRID_POINTS: usize = 100_000;
+
 impl Default for SolverConfig {
     fn default() -> SolverConfig {
         SolverConfig {
             precision: 1e-3,
             timeout: None,
             belief_tolerance: 1e-12,
-            max_grid_points: 100_000,
+            max_grid_points: DEFAULT_MAX_GRID_POINTS,
             seed: 0,
         }
     }
@@ -287,7 +290,7 @@ pub enum SolverError {
         resolution: u32,
     },
     /// The Lovejoy grid exceeds the configured limit.
-    #[error("lovejoy grid at resolution {resolution} needs more than {limit} points (limit max_grid_points)")]
+    #[error("lovejoy grid at resolution {resolution} needs more than {limit} points (the grid limit: --max-grid-points on the command line)")]
     GridTooLarge {
         /// The resolution.
         resolution: u32,
