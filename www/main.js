@@ -283,8 +283,9 @@ async function check() {
   else {
     // The pasted model goes into the link when it is small enough to share that way.
     const own = await encodeOwn({ text: ui.ownText.value, labels: ui.ownLabels.value.trim() }).catch(() => null);
-    writeHash({ model: 'custom', own: own && own.length <= OWN_LIMIT ? own : undefined, formula, ...config });
-    ui.share.title = own && own.length <= OWN_LIMIT ? '' : 'the model is too large for a link: the link has the formula and settings only';
+    const fits = own !== null && own.length <= OWN_LIMIT;
+    writeHash({ model: 'custom', own: fits ? own : undefined, formula, ...config });
+    ui.share.title = fits ? '' : 'the model is too large for a link: the link has the formula and settings only';
   }
   ui.share.href = location.href;
   state.result = null;

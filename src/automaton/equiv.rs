@@ -62,8 +62,8 @@ struct Product {
     states: Vec<(u32, u32)>,
     /// Distinct successors of each state.
     succ: Vec<Vec<u32>>,
-    /// `edges[s]`: `(letter, target)` for every letter.
-    edges: Vec<Vec<(Letter, u32)>>,
+    /// `next[s][letter]`: the successor on every letter.
+    next: Vec<Vec<u32>>,
 }
 
 impl Product {
@@ -119,32 +119,27 @@ impl Product {
         let mut states = vec![start];
         let mut ids: HashMap<(u32, u32), u32> = HashMap::from([(start, 0)]);
         let mut succ: Vec<Vec<u32>> = Vec::new();
-        let mut edges: Vec<Vec<(Letter, u32)>> = Vec::new();
+        let mut next: Vec<Vec<u32>> = Vec::new();
         let mut i = 0;
         while i < states.len() {
             let (qa, qb) = states[i];
-            let row: Vec<(Letter, u32)> = (0..l as Letter)
+            let row: Vec<u32> = (0..l as Letter)
                 .map(|x| {
                     let t = (a.step(qa, x), b.step(qb, x));
-                    let id = *ids.entry(t).or_insert_with(|| {
+                    *ids.entry(t).or_insert_with(|| {
                         states.push(t);
                         states.len() as u32 - 1
-                    });
-                    (x, id)
+                    })
                 })
                 .collect();
-            let mut out: Vec<u32> = row.iter().map(|&(_, t)| t).collect();
+            let mut out = row.clone();
             out.sort_unstable();
             out.dedup();
             succ.push(out);
-            edges.push(row);
+            next.push(row);
             i += 1;
         }
-        Product {
-            states,
-            succ,
-            edges,
-        }
+        Product { states, succ, next }
     }
 
     /// The letters of a shortest path from `from` to `to` through states
@@ -158,10 +153,10 @@ impl Product {
             if s == to {
                 break;
             }
-            for &(x, t) in &self.edges[s as usize] {
+            for (x, &t) in self.next[s as usize].iter().enumerate() {
                 if allowed(t) && !seen[t as usize] {
                     seen[t as usize] = true;
-                    back.insert(t, (s, x));
+                    back.insert(t, (s, x as Letter));
                     queue.push_back(t);
                 }
             }
@@ -192,11 +187,12 @@ impl Product {
             if s == start && at == start {
                 // Close with one step out and back (the component is
                 // non-trivial: a self-loop or a longer cycle).
-                let &(x, t) = self.edges[at as usize]
+                let (x, &t) = self.next[at as usize]
                     .iter()
-                    .find(|&&(_, t)| inside(t))
+                    .enumerate()
+                    .find(|&(_, &t)| inside(t))
                     .expect("a non-trivial component");
-                cycle.push(x);
+                cycle.push(x as Letter);
                 cycle.extend(self.path(t, start, &inside));
                 at = start;
                 continue;

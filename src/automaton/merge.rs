@@ -8,9 +8,11 @@
 //! discharged" copies Safra's construction creates). Merging such states is
 //! not always correct — it changes which states a run visits infinitely
 //! often — so every merge is checked: redirect the transitions into `q` to
-//! `r`, minimise, and keep the result only if it is language-equivalent to
-//! the automaton before the merge ([`super::equiv::equivalent`], an exact
-//! decision procedure). Candidate pairs are the states that agree on a
+//! `r` and keep the result only if it is language-equivalent to the
+//! automaton before the merge ([`super::equiv::equivalent`], an exact
+//! decision procedure). Merged states just become unreachable; each pass
+//! over the candidates ends with a minimisation, and passes repeat while
+//! they merge something. Candidate pairs are the states that agree on a
 //! fixed sample of lasso words read from them (a necessary condition for
 //! equivalent languages, and a cheap filter); the merges tried are bounded
 //! by [`MAX_ATTEMPTS`]. The sample is drawn with a fixed seed, so the
@@ -113,21 +115,39 @@ fn signature(dra: &Dra, q: u32, samples: &[Lasso]) -> Vec<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::automaton::translate;
-    use crate::ltl::parse;
+    use crate::automaton::RabinPair;
+
+    /// Over one proposition `a` (letters 0 = `!a`, 1 = `a`), with `inf` the
+    /// states of the single pair's `Inf` set.
+    fn dra(delta: Vec<u32>, inf: Vec<u32>) -> Dra {
+        Dra {
+            aps: vec!["a".into()],
+            n_states: delta.len() / 2,
+            initial: 0,
+            delta,
+            pairs: vec![RabinPair { fin: vec![], inf }],
+        }
+    }
 
     #[test]
-    fn reduction_preserves_the_language() {
-        for text in [
-            "G (a -> F b)",
-            "F G a | G F b",
-            "G (a -> (b U (c | G a)))",
-            "(G F a -> G F b) & F G c",
-        ] {
-            let d = translate(&parse(text).expect("parses")).expect("translates");
-            let r = reduce(&d);
-            assert!(r.n_states <= d.n_states, "{text}");
-            assert!(equivalent(&r, &d), "{text}");
-        }
+    fn equivalent_states_with_different_marks_merge() {
+        // Every run comes back to the marked state 0, so both states accept
+        // every word; Moore minimisation keeps them apart (different marks).
+        let d = dra(vec![0, 1, 0, 0], vec![0]);
+        assert_eq!(minimise(&d).n_states, 2);
+        let r = reduce(&d);
+        assert_eq!(r.n_states, 1);
+        assert!(equivalent(&r, &d));
+    }
+
+    #[test]
+    fn a_merge_that_changes_the_language_is_refused() {
+        // G F a: state 1 (just read `a`) is marked. Both states accept the
+        // same words, yet redirecting either into the other changes the
+        // language, and the check says so.
+        let d = dra(vec![0, 1, 0, 1], vec![1]);
+        let r = reduce(&d);
+        assert_eq!(r.n_states, 2);
+        assert!(equivalent(&r, &d));
     }
 }

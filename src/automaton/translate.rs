@@ -25,7 +25,7 @@
 //!    states on no cycle lose their marks (they are visited at most once);
 //! 5. language-equivalent states are merged where an exact equivalence
 //!    check proves the merge harmless ([`super::merge`], [`super::equiv`]):
-//!    this took the largest specification pattern from 39 states to 13.
+//!    this took the largest specification pattern from 39 states to 15.
 //!
 //! Limits are errors, not panics: more than [`MAX_APS`] propositions,
 //! formulas deeper than [`MAX_DEPTH`], automata beyond

@@ -594,7 +594,8 @@ impl Sarsop {
             if !enterable {
                 continue;
             }
-            // Tied actions first, by guidance; then the rest by upper value.
+            // Tied actions first, by lower value then guidance; then the
+            // rest by upper value.
             let tied = self.q_up[a] >= best - tol;
             let key = if tied {
                 (self.q_low[a], guide.score(b, a))

@@ -172,10 +172,15 @@ pub fn action_values_at(q: &[Vec<f64>], b: &[(u32, f64)]) -> f64 {
 }
 
 /// The sawtooth term of point `p` at the belief scattered in `dense`:
-/// `c·y + φ (v_i − c·b_i)`, or `None` when `φ = 0` or the point cannot help.
-fn term(store: &BeliefStore, dense: &[f64], cy: f64, p: &Point) -> Option<f64> {
+/// `c·y + φ (v_i − c·b_i)`, or `None` when `φ = 0`, the point cannot help,
+/// or the term cannot be below `cut`. Since `φ ≤ y(s)/b_i(s)` for the
+/// point's largest entry `s` and the gain is negative, the term is at least
+/// `c·y + gain · y(s)/b_i(s)`, which is checked before the full ratio scan
+/// (skipping a point only ever leaves the bound higher: still sound).
+fn term(store: &BeliefStore, dense: &[f64], cy: f64, p: &Point, cut: f64) -> Option<f64> {
     let gain = p.value - p.corner_low;
-    if gain >= 0.0 {
+    let phi_max = dense[p.top.0 as usize] / p.top.1;
+    if gain >= 0.0 || phi_max <= 0.0 || cy + gain * phi_max >= cut {
         return None;
     }
     let mut phi = f64::INFINITY;
@@ -308,14 +313,7 @@ impl UpperBound {
             if p.bloom & !y_bloom != 0 || p.len > y.len() {
                 return;
             }
-            // The term is at least `cy + gain · y(top)/b_i(top)` (gain < 0):
-            // skip the ratio scan when that cannot beat `best`.
-            let gain = p.value - p.corner_low;
-            let phi_max = dense[p.top.0 as usize] / p.top.1;
-            if gain >= 0.0 || phi_max <= 0.0 || cy + gain * phi_max >= cut {
-                return;
-            }
-            if let Some(x) = term(store, &dense, cy, p) {
+            if let Some(x) = term(store, &dense, cy, p, cut) {
                 best = best.min(x);
                 cut = cut.min(x);
             }
