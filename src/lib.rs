@@ -28,6 +28,8 @@
 #![deny(missing_docs)]
 
 pub mod automaton;
+pub mod chain;
+pub mod controller;
 pub mod graph;
 pub mod ltl;
 pub mod model;
@@ -36,6 +38,7 @@ pub mod policy;
 pub mod product;
 pub mod props;
 pub mod solver;
+pub mod support;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;

@@ -1,0 +1,449 @@
+//! Almost-sure winning belief supports per Rabin pair, and the controllers
+//! that use them.
+//!
+//! The set of product states `(s, q)` the agent may be in — its *support*
+//! `B` — is a function of what it has seen: `succ(B, a, z)` is the set of
+//! `(s', δ(q, L(s) ∪ L(s, a)))` with `(s, q) ∈ B`, `T(s'|s,a) > 0` and
+//! `O(z|s',a) > 0`. So a strategy on supports is observation based. Per Rabin
+//! pair `i` ([`winning`], after `ltl-semantics.md` §4 and Chatterjee, Chmelík
+//! & Tracol, JCSS 2016):
+//!
+//! ```text
+//! W := reachable supports with no state in L_i
+//! repeat
+//!   Allow(B) := actions a with succ(B, a, z) ∈ W for every possible z; drop B if empty
+//!   G := pairs ((s,q), B), B ∈ W, (s,q) ∈ B, moves under Allow(B) with T·O > 0
+//!   W := supports all of whose pairs can reach a pair with q ∈ K_i in G
+//! until W is stable
+//! ```
+//!
+//! From `B ∈ W_i` the uniform strategy on `Allow_i(B)` keeps the run in
+//! `W_i` (every successor support is in `W_i`), never visits `L_i`, and from
+//! every pair reaches `K_i` with positive probability, so every BSCC of the
+//! chain it induces meets `K_i` and misses `L_i`: φ holds with probability 1.
+//! Randomisation matters: a deterministic memoryless choice can lose half
+//! where the uniform one wins surely ("alternate", `tests/data/`).
+//!
+//! [`Supports::combine`] turns this into a finite-state controller with a
+//! plan: follow the plan, track the support, and switch to `σ_i` as soon as
+//! the support enters `W_i`. Whatever the plan, the result is an ordinary
+//! controller, whose value [`crate::chain`] then proves.
+//!
+//! **Cost and caps.** Supports can be exponentially many; only the reachable
+//! ones are built, breadth first, up to [`SupportConfig::max_supports`]
+//! supports and [`SupportConfig::max_entries`] product states in all. A
+//! support beyond the cap is treated as *not winning* (sound: it only shrinks
+//! `W`), and the combined controller stops tracking there (it follows the
+//! plan alone). Each fixpoint round is linear in the pair graph
+//! (`Σ_B |B| · |A| · successors · observations`).
+
+use std::collections::HashMap;
+
+use web_time::Instant;
+
+use crate::automaton::Dra;
+use crate::controller::{Controller, Node};
+use crate::model::Pomdp;
+use crate::product::build::{check_model, LabelKinds, Letters};
+use crate::product::ProductError;
+
+/// Caps of the support exploration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SupportConfig {
+    /// The most supports to build (default 20,000).
+    pub max_supports: usize,
+    /// The most product states over all supports (default 4,000,000).
+    pub max_entries: usize,
+    /// The most nodes of a combined controller (default 200,000).
+    pub max_nodes: usize,
+}
+
+impl Default for SupportConfig {
+    fn default() -> SupportConfig {
+        SupportConfig {
+            max_supports: 20_000,
+            max_entries: 4_000_000,
+            max_nodes: 200_000,
+        }
+    }
+}
+
+/// A successor support: explored, beyond the cap, or empty (the
+/// observation is impossible).
+const OVER: u32 = u32::MAX;
+const EMPTY: u32 = u32::MAX - 1;
+
+/// The reachable supports and, per Rabin pair, the almost-sure winning ones.
+#[derive(Clone, Debug)]
+pub struct Supports {
+    /// Product states `(s, q)`, indexed by the ids supports use.
+    states: Vec<(u32, u32)>,
+    /// Supports as sorted product-state ids; support 0 is the initial one.
+    members: Vec<Vec<u32>>,
+    /// `succ[B][a · |Z| + z]`: the successor support, [`OVER`] or [`EMPTY`].
+    succ: Vec<Vec<u32>>,
+    /// Per pair, per support: the allowed actions (empty: not winning).
+    allow: Vec<Vec<Vec<u32>>>,
+    n_actions: usize,
+    n_observations: usize,
+    /// Whether the exploration hit a cap.
+    pub truncated: bool,
+    /// Seconds for exploration and fixpoints.
+    pub seconds: f64,
+}
+
+impl Supports {
+    /// Reachable supports built.
+    pub fn len(&self) -> usize {
+        self.members.len()
+    }
+
+    /// Whether no support was built.
+    pub fn is_empty(&self) -> bool {
+        self.members.is_empty()
+    }
+
+    /// Product states over all supports.
+    pub fn entries(&self) -> usize {
+        self.members.iter().map(Vec::len).sum()
+    }
+
+    /// Winning supports of pair `i`.
+    pub fn winning_count(&self, i: usize) -> usize {
+        self.allow[i].iter().filter(|a| !a.is_empty()).count()
+    }
+
+    /// Whether support `b` is winning for some pair: the first such pair.
+    pub fn winning_pair(&self, b: u32) -> Option<usize> {
+        if b >= EMPTY {
+            return None;
+        }
+        (0..self.allow.len()).find(|&i| !self.allow[i][b as usize].is_empty())
+    }
+
+    /// Whether the initial support is almost-surely winning.
+    pub fn initial_wins(&self) -> bool {
+        self.winning_pair(0).is_some()
+    }
+
+    /// The product states `(model state, automaton state)` of support `b`.
+    pub fn support(&self, b: u32) -> Vec<(u32, u32)> {
+        self.members[b as usize]
+            .iter()
+            .map(|&p| self.states[p as usize])
+            .collect()
+    }
+
+    /// The controller "follow `plan`, track the support, switch to the
+    /// uniform strategy on `Allow_i` once the support is in `W_i`". `None`
+    /// when it would exceed `max_nodes`.
+    pub fn combine(&self, plan: &Controller, max_nodes: usize) -> Option<Controller> {
+        let (n_a, n_o) = (self.n_actions, self.n_observations);
+        if plan.n_actions != n_a || plan.n_observations != n_o {
+            return None;
+        }
+        // Node keys: (plan node, support) while planning; (pair, support)
+        // with the PAIR flag once switched; support OVER = not tracked.
+        const SWITCHED: u32 = 1 << 31;
+        let mut index: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut keys: Vec<(u32, u32)> = Vec::new();
+        let key_of = |p: u32, b: u32| -> (u32, u32) {
+            match self.winning_pair(b) {
+                Some(i) => (SWITCHED | i as u32, b),
+                None => (p, b),
+            }
+        };
+        let first = key_of(plan.initial, 0);
+        index.insert(first, 0);
+        keys.push(first);
+        let mut nodes: Vec<Node> = Vec::new();
+        let mut next = 0;
+        while next < keys.len() {
+            let (p, b) = keys[next];
+            next += 1;
+            let act: Vec<(u32, f64)> = if p & SWITCHED != 0 {
+                let allowed = &self.allow[(p & !SWITCHED) as usize][b as usize];
+                let w = 1.0 / allowed.len() as f64;
+                allowed.iter().map(|&a| (a, w)).collect()
+            } else {
+                plan.nodes[p as usize].act.clone()
+            };
+            let mut row = vec![0u32; n_a * n_o];
+            for &(a, _) in &act {
+                for z in 0..n_o {
+                    let b2 = if b >= EMPTY {
+                        OVER
+                    } else {
+                        self.succ[b as usize][a as usize * n_o + z]
+                    };
+                    let target = if p & SWITCHED != 0 {
+                        match self.winning_pair(b2) {
+                            // Allowed actions keep the support in W_i.
+                            Some(_) => (p, b2),
+                            // Impossible observation: any node will do.
+                            None => keys[0],
+                        }
+                    } else {
+                        let p2 = plan.successor(p, a, z as u32);
+                        if b2 == EMPTY {
+                            (p2, OVER)
+                        } else {
+                            key_of(p2, b2)
+                        }
+                    };
+                    let id = match index.get(&target) {
+                        Some(&id) => id,
+                        None => {
+                            if keys.len() >= max_nodes {
+                                return None;
+                            }
+                            let id = keys.len() as u32;
+                            index.insert(target, id);
+                            keys.push(target);
+                            id
+                        }
+                    };
+                    row[a as usize * n_o + z] = id;
+                }
+            }
+            nodes.push(Node { act, next: row });
+        }
+        Some(Controller {
+            initial: 0,
+            nodes,
+            n_actions: n_a,
+            n_observations: n_o,
+        })
+    }
+
+    /// The support strategy alone from the initial support: uniform on
+    /// `Allow_i` of the first winning pair, one node per winning support.
+    /// `None` when the initial support is not winning.
+    pub fn strategy(&self) -> Option<Controller> {
+        if !self.initial_wins() {
+            return None;
+        }
+        // A plan that is never followed: the initial node switches at once.
+        let dummy =
+            crate::controller::memoryless(vec![(0, 1.0)], self.n_actions, self.n_observations);
+        self.combine(&dummy, usize::MAX)
+    }
+}
+
+/// Explores the reachable supports of `model ⊗ dra` and computes the
+/// almost-sure winning ones of every Rabin pair.
+pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Supports, ProductError> {
+    let start = Instant::now();
+    let letters = Letters::new(model, &dra.aps, LabelKinds::Both)?;
+    check_model(model)?;
+    let (n_a, n_o) = (model.n_actions(), model.n_observations());
+    let mut state_index: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut states: Vec<(u32, u32)> = Vec::new();
+    let mut intern_state = |s: u32, q: u32, states: &mut Vec<(u32, u32)>| -> u32 {
+        *state_index.entry((s, q)).or_insert_with(|| {
+            states.push((s, q));
+            states.len() as u32 - 1
+        })
+    };
+    let mut support_index: HashMap<Vec<u32>, u32> = HashMap::new();
+    let mut members: Vec<Vec<u32>> = Vec::new();
+    let mut b0: Vec<u32> = model
+        .initial
+        .iter()
+        .map(|&(s, _)| intern_state(s, dra.initial, &mut states))
+        .collect();
+    b0.sort_unstable();
+    b0.dedup();
+    support_index.insert(b0.clone(), 0);
+    let mut entries = b0.len();
+    members.push(b0);
+    let mut succ: Vec<Vec<u32>> = Vec::new();
+    let mut truncated = false;
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); n_o];
+    let mut next = 0;
+    while next < members.len() {
+        let mut row = vec![EMPTY; n_a * n_o];
+        for a in 0..n_a {
+            let obs = &model.observation_probs[a];
+            for &p in &members[next] {
+                let (s, q) = states[p as usize];
+                let q2 = dra.step(q, letters.read(s, a as u32));
+                for (s2, _) in model.transitions[a].row(s as usize).iter() {
+                    let id = intern_state(s2, q2, &mut states);
+                    for (z, _) in obs.row(s2 as usize).iter() {
+                        buckets[z as usize].push(id);
+                    }
+                }
+            }
+            for (z, bucket) in buckets.iter_mut().enumerate() {
+                if bucket.is_empty() {
+                    continue;
+                }
+                bucket.sort_unstable();
+                bucket.dedup();
+                let id = match support_index.get(bucket.as_slice()) {
+                    Some(&id) => id,
+                    None if members.len() < config.max_supports
+                        && entries + bucket.len() <= config.max_entries =>
+                    {
+                        let id = members.len() as u32;
+                        entries += bucket.len();
+                        support_index.insert(bucket.clone(), id);
+                        members.push(bucket.clone());
+                        id
+                    }
+                    None => {
+                        truncated = true;
+                        OVER
+                    }
+                };
+                row[a * n_o + z] = id;
+                bucket.clear();
+            }
+        }
+        succ.push(row);
+        next += 1;
+    }
+    let allow = dra
+        .pairs
+        .iter()
+        .map(|pair| {
+            let mut fin = vec![false; dra.n_states];
+            let mut inf = vec![false; dra.n_states];
+            pair.fin.iter().for_each(|&q| fin[q as usize] = true);
+            pair.inf.iter().for_each(|&q| inf[q as usize] = true);
+            fixpoint(
+                model,
+                dra,
+                &letters,
+                (&states, &state_index),
+                &members,
+                &succ,
+                (&fin, &inf),
+                n_o,
+            )
+        })
+        .collect();
+    Ok(Supports {
+        states,
+        members,
+        succ,
+        allow,
+        n_actions: n_a,
+        n_observations: n_o,
+        truncated,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The fixpoint of one pair: the allowed actions of every support (empty
+/// for supports not in `W`).
+#[allow(clippy::too_many_arguments)]
+fn fixpoint(
+    model: &Pomdp,
+    dra: &Dra,
+    letters: &Letters,
+    (states, state_index): (&[(u32, u32)], &HashMap<(u32, u32), u32>),
+    members: &[Vec<u32>],
+    succ: &[Vec<u32>],
+    (fin, inf): (&[bool], &[bool]),
+    n_o: usize,
+) -> Vec<Vec<u32>> {
+    let n_b = members.len();
+    let n_a = model.n_actions();
+    let mut alive: Vec<bool> = members
+        .iter()
+        .map(|m| m.iter().all(|&p| !fin[states[p as usize].1 as usize]))
+        .collect();
+    // Pair ids: offset of each support's members.
+    let mut offset = Vec::with_capacity(n_b + 1);
+    offset.push(0usize);
+    for m in members {
+        offset.push(offset.last().unwrap() + m.len());
+    }
+    let n_pairs = *offset.last().unwrap();
+    let position = |b: usize, p: u32| -> usize {
+        offset[b]
+            + members[b]
+                .binary_search(&p)
+                .expect("successor in its support")
+    };
+    let mut allow: Vec<Vec<u32>> = vec![Vec::new(); n_b];
+    loop {
+        // Allowed actions, to a fixpoint of "successors stay alive".
+        loop {
+            let mut changed = false;
+            for b in 0..n_b {
+                if !alive[b] {
+                    continue;
+                }
+                allow[b] = (0..n_a as u32)
+                    .filter(|&a| {
+                        succ[b][a as usize * n_o..(a as usize + 1) * n_o]
+                            .iter()
+                            .all(|&t| t == EMPTY || (t != OVER && alive[t as usize]))
+                    })
+                    .collect();
+                if allow[b].is_empty() {
+                    alive[b] = false;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        // Reverse edges of the pair graph under the allowed actions.
+        let mut rev: Vec<Vec<u32>> = vec![Vec::new(); n_pairs];
+        let mut good = vec![false; n_pairs];
+        let mut queue: Vec<u32> = Vec::new();
+        for b in 0..n_b {
+            if !alive[b] {
+                continue;
+            }
+            for (j, &p) in members[b].iter().enumerate() {
+                let (s, q) = states[p as usize];
+                let me = offset[b] + j;
+                if inf[q as usize] {
+                    good[me] = true;
+                    queue.push(me as u32);
+                }
+                for &a in &allow[b] {
+                    let q2 = dra.step(q, letters.read(s, a));
+                    let obs = &model.observation_probs[a as usize];
+                    for (s2, _) in model.transitions[a as usize].row(s as usize).iter() {
+                        for (z, _) in obs.row(s2 as usize).iter() {
+                            let t = succ[b][a as usize * n_o + z as usize] as usize;
+                            let p2 = state_index[&(s2, q2)];
+                            rev[position(t, p2)].push(me as u32);
+                        }
+                    }
+                }
+            }
+        }
+        while let Some(x) = queue.pop() {
+            for &y in &rev[x as usize] {
+                if !good[y as usize] {
+                    good[y as usize] = true;
+                    queue.push(y);
+                }
+            }
+        }
+        let mut changed = false;
+        for b in 0..n_b {
+            if alive[b] && !(offset[b]..offset[b + 1]).all(|x| good[x]) {
+                alive[b] = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    for b in 0..n_b {
+        if !alive[b] {
+            allow[b].clear();
+        }
+    }
+    allow
+}
