@@ -14,7 +14,8 @@ use serde_json::{json, Value};
 
 use super::common::{ModelArgs, PropsArgs, Query};
 use super::{CliError, CliResult};
-use crate::pipeline::{self, CheckConfig, CheckReport, Checked};
+use crate::controller::{self, fsc};
+use crate::pipeline::{self, Certificate, CheckConfig, CheckReport, Checked};
 use crate::solver::{policy_xml, SolverKind};
 
 /// Solver options shared by `check` and `simulate`.
@@ -72,9 +73,17 @@ pub struct Args {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Write the policy here (`.policy`/`.xml`: SARSOP XML; otherwise JSON).
+    /// Write the policy behind the lower bound here: the α-vectors (`.policy`/`.xml`: SARSOP
+    /// XML; otherwise JSON with plan links) when the lower bound is the solver's plan, else the
+    /// controller that achieved it (pomcheck-fsc/1 JSON).
     #[arg(long, value_name = "FILE")]
     pub policy_out: Option<String>,
+    /// Write the controller behind the lower bound as pomcheck-fsc/1 JSON.
+    #[arg(long, value_name = "FILE")]
+    pub controller_out: Option<String>,
+    /// Write the controller behind the lower bound as Graphviz DOT (its reachable part).
+    #[arg(long, value_name = "FILE")]
+    pub controller_dot: Option<String>,
 }
 
 /// Loads the model and runs the pipeline on every query (the formula, or
@@ -122,6 +131,11 @@ pub fn report_json(r: &CheckReport) -> Value {
         "lower": r.lower,
         "upper": r.upper,
         "gap": r.gap,
+        "proxy_lower": r.proxy_lower,
+        "proxy_exact": r.proxy_exact,
+        "lower_source": r.lower_source,
+        "chain_states": r.chain_states,
+        "certify_seconds": r.certify_seconds,
         "alpha_vectors": r.alpha_vectors,
         "belief_points": r.belief_points,
         "automaton_states": r.automaton_states,
@@ -142,7 +156,42 @@ pub fn report_json(r: &CheckReport) -> Value {
     })
 }
 
-/// The policy as JSON: the problem's state and action names and the vectors.
+/// The certificate part of the JSON report: every controller evaluated and the support
+/// analysis.
+pub fn certificate_json(c: &Certificate) -> Value {
+    let candidates: Vec<Value> = c
+        .candidates
+        .iter()
+        .map(|k| {
+            json!({
+                "controller": k.name,
+                "lower": k.value.map(|v| v.0),
+                "upper": k.value.map(|v| v.1),
+                "nodes": k.nodes,
+                "chain_states": k.chain_states,
+                "seconds": k.seconds,
+                "error": k.error,
+            })
+        })
+        .collect();
+    let supports = c.supports.as_ref().map(|s| {
+        json!({
+            "supports": s.supports,
+            "winning_per_pair": s.winning,
+            "initial_wins": s.initial_wins,
+            "truncated": s.truncated,
+            "seconds": s.seconds,
+        })
+    });
+    json!({
+        "controller_nodes": c.controller.as_ref().map(|k| k.nodes.len()),
+        "candidates": candidates,
+        "supports": supports,
+    })
+}
+
+/// The policy as JSON: the problem's state and action names, the vectors and their plan links
+/// (`successors[i][o]`, `null` for a blind vector; absent when the policy is greedy).
 pub fn policy_json(checked: &Checked) -> Value {
     let p = &checked.prepared.problem.pomdp;
     let vectors: Vec<Value> = checked
@@ -151,22 +200,68 @@ pub fn policy_json(checked: &Checked) -> Value {
         .iter()
         .map(|v| json!({"action": v.action, "values": v.values}))
         .collect();
-    json!({
+    let mut out = json!({
         "states": p.states,
         "actions": p.actions,
         "vectors": vectors,
-    })
+    });
+    if checked.policy.has_plans() {
+        out["successors"] = json!(checked.policy.successors);
+    }
+    out
 }
 
-/// Writes the policy to `path` in the format its extension says.
+/// Whether the lower bound is the solver's own plan (expressible as α-vectors).
+fn lower_is_plan(checked: &Checked) -> bool {
+    matches!(
+        checked.certificate.source.as_str(),
+        "proxy plan" | "proxy plan (discounted)" | "plan"
+    )
+}
+
+/// Writes the policy to `path` in the format its extension says (see [`Args::policy_out`]).
 pub fn write_policy(path: &str, checked: &Checked) -> CliResult {
-    let text = if path.ends_with(".policy") || path.ends_with(".xml") {
-        policy_xml::write(&checked.policy)
+    let xml = path.ends_with(".policy") || path.ends_with(".xml");
+    let text = if lower_is_plan(checked) {
+        if xml {
+            policy_xml::write(&checked.policy)
+        } else {
+            serde_json::to_string_pretty(&policy_json(checked))?
+        }
+    } else if xml {
+        return Err(format!(
+            "the lower bound comes from the controller `{}`, which α-vectors cannot express: \
+             give --policy-out a .json name (pomcheck-fsc/1)",
+            checked.certificate.source
+        )
+        .into());
     } else {
-        serde_json::to_string_pretty(&policy_json(checked))?
+        controller_text(checked)?
     };
     std::fs::write(path, text).map_err(|e| format!("cannot write `{path}`: {e}"))?;
     Ok(())
+}
+
+/// The controller behind the lower bound in the pomcheck-fsc/1 format.
+fn controller_text(checked: &Checked) -> Result<String, CliError> {
+    let c = checked
+        .certificate
+        .controller
+        .as_ref()
+        .ok_or("no controller is behind the lower bound (nothing was certified)")?;
+    Ok(fsc::write(c, &checked.prepared.model))
+}
+
+/// The controller behind the lower bound as DOT (reachable part, at most 500 nodes).
+fn controller_dot(checked: &Checked) -> Result<String, CliError> {
+    let cert = &checked.certificate;
+    let c = cert
+        .controller
+        .as_ref()
+        .ok_or("no controller is behind the lower bound (nothing was certified)")?;
+    let used = (!cert.used.is_empty()).then_some(cert.used.as_slice());
+    let v = controller::view(c, &checked.prepared.model, used, 500);
+    Ok(controller::view::to_dot(&v, None))
 }
 
 /// The human-readable report lines.
@@ -176,10 +271,34 @@ pub fn report_lines(r: &CheckReport) -> Vec<String> {
     } else {
         "Pr^max(b0 ⊨ φ)".to_string()
     };
-    vec![
-        format!("{:.6} ≤ {value} ≤ {:.6}", r.lower, r.upper),
+    let mut lines = vec![format!("{:.6} ≤ {value} ≤ {:.6}", r.lower, r.upper)];
+    if r.chain_states > 0 {
+        lines.push(format!(
+            "lower bound: the exact value of controller `{}` (Markov chain of {} states, {:.3} s)",
+            r.lower_source, r.chain_states, r.certify_seconds
+        ));
+    } else {
+        lines.push(format!("lower bound: {}", r.lower_source));
+    }
+    if !r.proxy_exact && r.discount >= 1.0 {
+        if r.proxy_lower > r.lower + 1e-9 {
+            lines.push(format!(
+                "the reachability proxy reaches its accepting end components with probability \
+                 ≥ {:.6}, but an agent that cannot see where it is may be unable to stay in them: \
+                 that number overstates φ and is not printed as the lower bound",
+                r.proxy_lower
+            ));
+        } else {
+            lines.push(
+                "the proxy is not exact for this formula (success does not imply φ); the lower \
+                 bound comes from controllers evaluated on φ itself"
+                    .into(),
+            );
+        }
+    }
+    lines.extend([
         format!(
-            "gap {:.3e} ({}, {}), solver {}, {} backups",
+            "gap {:.3e} ({}; solver stopped: {}), solver {}, {} backups",
             r.gap,
             if r.converged {
                 "converged"
@@ -210,7 +329,8 @@ pub fn report_lines(r: &CheckReport) -> Vec<String> {
             "time: MEC {:.3} s, preparation {:.3} s, solver {:.3} s, total {:.3} s",
             r.mec_seconds, r.prepare_seconds, r.solve_seconds, r.total_seconds
         ),
-    ]
+    ]);
+    lines
 }
 
 /// Runs `pomcheck check`.
@@ -224,14 +344,26 @@ pub fn run(args: Args) -> CliResult {
     if args.policy_out.is_some() && all.len() > 1 {
         return Err("--policy-out needs one property: choose it with --property NAME".into());
     }
+    if (args.controller_out.is_some() || args.controller_dot.is_some()) && all.len() > 1 {
+        return Err("--controller-out/--controller-dot need one property: choose it with --property NAME".into());
+    }
     if let (Some(path), Some((_, checked))) = (&args.policy_out, all.first()) {
         write_policy(path, checked)?;
+    }
+    if let (Some(path), Some((_, checked))) = (&args.controller_out, all.first()) {
+        std::fs::write(path, controller_text(checked)?)
+            .map_err(|e| format!("cannot write `{path}`: {e}"))?;
+    }
+    if let (Some(path), Some((_, checked))) = (&args.controller_dot, all.first()) {
+        std::fs::write(path, controller_dot(checked)?)
+            .map_err(|e| format!("cannot write `{path}`: {e}"))?;
     }
     if args.json {
         let mut objects: Vec<Value> = all
             .iter()
             .map(|(q, c)| {
                 let mut o = report_json(&c.report);
+                o["certificate"] = certificate_json(&c.certificate);
                 o["property"] = json!(q.name);
                 o["formula"] = json!(q.ltl);
                 o

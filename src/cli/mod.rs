@@ -10,6 +10,7 @@ pub mod bench;
 pub mod check;
 pub mod common;
 pub mod convert;
+pub mod evaluate;
 pub mod figure;
 pub mod info;
 pub mod mdp;
@@ -54,6 +55,8 @@ pub enum Command {
     Check(check::Args),
     /// Run the computed policy and estimate its satisfaction probability.
     Simulate(simulate::Args),
+    /// The certified probability that a given policy (controller) satisfies φ.
+    Evaluate(evaluate::Args),
     /// Reproduce the paper's Table 1.
     Table(table::Args),
     /// Reproduce the data of the paper's figures.
@@ -74,6 +77,7 @@ pub fn main() -> i32 {
         Command::Solve(a) => solve::run(a),
         Command::Check(a) => check::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Evaluate(a) => evaluate::run(a),
         Command::Table(a) => table::run(a),
         Command::Figure(a) => figure::run(a),
         Command::Bench(a) => bench::run(a),

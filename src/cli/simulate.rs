@@ -1,9 +1,14 @@
-//! `pomcheck simulate`: solves like `check`, then runs the lower-bound policy
-//! and estimates its satisfaction probability by Monte Carlo
-//! ([`crate::policy::monte_carlo`]), with a 95% Wilson interval.
+//! `pomcheck simulate`: solves like `check`, then runs the controller behind
+//! the certified lower bound and estimates its satisfaction probability by
+//! Monte Carlo, with a 95% Wilson interval.
 //!
-//! Episodes still running at `--max-steps` count as not satisfied, so the
-//! estimate is a lower estimate of the policy's value.
+//! When the lower bound is the solver's plan on an exact proxy, episodes run
+//! on the reachability problem ([`crate::policy::monte_carlo`]: reaching
+//! success is satisfying φ). Otherwise the controller that achieved the lower
+//! bound runs on the model itself ([`crate::policy::ControllerRunner`]), each
+//! run judged by the bottom SCC of the controller's chain it enters. Episodes
+//! still running at `--max-steps` count as not satisfied, so the estimate is
+//! a lower estimate of the controller's value.
 
 use serde_json::json;
 
@@ -11,7 +16,8 @@ use super::check::{run_check, SolveOptions};
 use super::common::ModelArgs;
 use super::common::PropsArgs;
 use super::CliResult;
-use crate::policy::{monte_carlo, SimulationConfig};
+use crate::chain::{self, ChainConfig};
+use crate::policy::{monte_carlo, ControllerRunner, SimulationConfig};
 
 /// Arguments of `pomcheck simulate`.
 #[derive(Debug, clap::Args)]
@@ -54,13 +60,24 @@ pub fn run(args: Args) -> CliResult {
         seed: args.seed,
         record: false,
     };
-    let mc = monte_carlo(
-        &checked.prepared.problem,
-        &checked.policy,
-        args.episodes,
-        0,
-        &config,
-    );
+    let cert = &checked.certificate;
+    let on_model = cert.chain_states > 0;
+    let mc = match (&cert.controller, &checked.prepared.dra) {
+        (Some(c), Some(dra)) if on_model => {
+            let model = &checked.prepared.model;
+            let chain = chain::build(model, dra, c, &ChainConfig::default())?;
+            let runner = ControllerRunner::new(model, dra, c, &chain)
+                .ok_or("the formula's propositions are not labels of the model")?;
+            runner.monte_carlo(args.episodes, 0, &config)
+        }
+        _ => monte_carlo(
+            &checked.prepared.problem,
+            &checked.policy,
+            args.episodes,
+            0,
+            &config,
+        ),
+    };
     let r = &checked.report;
     if args.json {
         let v = json!({
@@ -74,12 +91,13 @@ pub fn run(args: Args) -> CliResult {
             "seed": args.seed,
             "lower": r.lower,
             "upper": r.upper,
+            "controller": r.lower_source,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!(
-            "estimate {:.4} (95% CI [{:.4}, {:.4}]) from {} of {} episodes, seed {}",
-            mc.estimate, mc.ci_low, mc.ci_high, mc.successes, mc.episodes, args.seed
+            "controller `{}`: estimate {:.4} (95% CI [{:.4}, {:.4}]) from {} of {} episodes, seed {}",
+            r.lower_source, mc.estimate, mc.ci_low, mc.ci_high, mc.successes, mc.episodes, args.seed
         );
         println!(
             "{} episodes cut off at {} steps and counted as not satisfied",

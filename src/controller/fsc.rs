@@ -39,10 +39,9 @@ pub fn is_fsc(text: &str) -> bool {
 }
 
 fn field_err(field: impl Into<String>, what: &str) -> ControllerError {
-    ControllerError::WrongShape {
-        what: format!("field `{}`: {what}", field.into()),
-        given: 0,
-        expected: 0,
+    ControllerError::Field {
+        field: field.into(),
+        message: what.to_string(),
     }
 }
 

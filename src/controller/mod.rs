@@ -29,6 +29,7 @@
 //! [`Controller::validate`]: every node's action distribution sums to 1 (up to
 //! `1e-9`, then renormalised), and every successor index is in range.
 
+pub mod alpha_file;
 pub mod fsc;
 pub mod greedy;
 pub mod view;
@@ -138,6 +139,17 @@ pub enum ControllerError {
         /// serde_json's message.
         message: String,
     },
+    /// A field has the wrong type or content.
+    #[error("field `{field}`: {message}")]
+    Field {
+        /// The field path.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The policy does not fit the model (or the product it is over).
+    #[error("{0}")]
+    Mismatch(String),
     /// The controller would exceed its size limit.
     #[error("the controller needs more than {limit} nodes")]
     TooLarge {

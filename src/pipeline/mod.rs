@@ -27,9 +27,16 @@ use std::time::Duration;
 
 use web_time::Instant;
 
+pub mod certify;
+pub mod evaluate;
+
+pub use certify::{certify, Candidate, CertifyConfig, Certificate, SupportStats};
+pub use evaluate::{evaluate, EvaluateConfig, EvaluateReport, Evaluated, PolicyKind};
+
+use crate::automaton::Dra;
 use crate::ltl::{self, Formula, ParseError};
 use crate::model::Pomdp;
-use crate::product::reduce::{reduce, ReduceError};
+use crate::product::reduce::{reduce_with_automaton, ReduceError};
 use crate::product::{ProductConfig, ReachabilityProblem};
 use crate::solver::{self, AlphaPolicy, SolverConfig, SolverError, SolverKind, StateBounds};
 
@@ -53,6 +60,8 @@ pub struct CheckConfig {
     /// The most grid points Lovejoy's solver may build (see
     /// [`SolverConfig::max_grid_points`]).
     pub max_grid_points: usize,
+    /// Limits of the certified lower bound on φ ([`certify`]).
+    pub certify: CertifyConfig,
 }
 
 impl Default for CheckConfig {
@@ -65,6 +74,7 @@ impl Default for CheckConfig {
             product: ProductConfig::default(),
             seed: 0,
             max_grid_points: SolverConfig::default().max_grid_points,
+            certify: CertifyConfig::default(),
         }
     }
 }
@@ -86,6 +96,12 @@ pub enum PipelineError {
     /// The solver refused the problem or the settings.
     #[error("solver: {0}")]
     Solver(#[from] SolverError),
+    /// The policy file does not parse or does not fit the model.
+    #[error("policy: {0}")]
+    Policy(#[from] crate::controller::ControllerError),
+    /// The controller's chain could not be built (too large).
+    #[error("evaluation: {0}")]
+    Chain(crate::chain::ChainError),
     /// A setting of [`CheckConfig`] is invalid.
     #[error("config: {0}")]
     Config(String),
@@ -98,6 +114,11 @@ pub struct Prepared {
     pub formula: Formula,
     /// The reachability problem (discount 1, product states then `done`).
     pub problem: ReachabilityProblem,
+    /// The automaton of the formula (`None` when the reachability shortcut
+    /// applied).
+    pub dra: Option<Dra>,
+    /// The model the problem was built from (controllers act on it).
+    pub model: Arc<Pomdp>,
     /// Seconds spent parsing, translating and building the product.
     pub seconds: f64,
 }
@@ -105,10 +126,22 @@ pub struct Prepared {
 /// What a check found (plain data; front ends serialise it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CheckReport {
-    /// A certified lower bound on the value at `b0`.
+    /// A certified lower bound on `Pr^max(b0 ⊨ φ)` (on the discounted value
+    /// with [`CheckConfig::discount`]): the value of a named controller.
     pub lower: f64,
-    /// A certified upper bound on the value at `b0`.
+    /// A certified upper bound on `Pr^max(b0 ⊨ φ)` (the proxy's).
     pub upper: f64,
+    /// The reachability proxy's certified lower bound (a bound on φ only when
+    /// `proxy_exact`).
+    pub proxy_lower: f64,
+    /// Whether reaching success implies φ whatever the agent does next.
+    pub proxy_exact: bool,
+    /// Which controller achieved `lower`.
+    pub lower_source: String,
+    /// States of that controller's Markov chain (0 when none was built).
+    pub chain_states: usize,
+    /// Seconds spent certifying the lower bound (supports and chains).
+    pub certify_seconds: f64,
     /// `upper − lower`.
     pub gap: f64,
     /// α-vectors of the lower-bound policy.
@@ -152,6 +185,8 @@ pub struct CheckReport {
 pub struct Checked {
     /// The numbers.
     pub report: CheckReport,
+    /// The certified lower bound, with the controller behind it.
+    pub certificate: Certificate,
     /// The lower-bound policy, over the states of `prepared.problem.pomdp`.
     pub policy: AlphaPolicy,
     /// The problem that was solved (with the discount the solver used).
@@ -169,10 +204,12 @@ pub fn prepare(
         rendered: error.render(formula_text),
         error,
     })?;
-    let problem = reduce(pomdp, &formula, config)?;
+    let (problem, dra) = reduce_with_automaton(pomdp, &formula, config)?;
     Ok(Prepared {
         formula,
         problem,
+        dra,
+        model: Arc::new(pomdp.clone()),
         seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -240,10 +277,46 @@ pub fn solve_prepared(
     // The value is a probability (a discounted one when γ < 1), so [0, 1] bounds it: clipping
     // the certified bounds to it only tightens them (it removes rounding margins below 0 and
     // above 1, e.g. a printed "-0.000000").
-    let (lower, upper) = (progress.lower.max(0.0), progress.upper.min(1.0));
+    let (proxy_lower, upper) = (progress.lower.max(0.0), progress.upper.min(1.0));
+    let certificate = if problem.pomdp.discount < 1.0 {
+        // Bounds on the discounted success value: the proxy's plan value is
+        // the lower bound asked for; φ itself is not what is bounded.
+        Certificate {
+            lower: proxy_lower,
+            source: "proxy plan (discounted)".into(),
+            proxy_lower,
+            proxy_exact: problem.proxy_exact,
+            controller: None,
+            used: Vec::new(),
+            chain_states: 0,
+            seconds: 0.0,
+            candidates: Vec::new(),
+            supports: None,
+        }
+    } else {
+        certify(
+            &prepared.model,
+            prepared.dra.as_ref(),
+            problem,
+            &policy,
+            proxy_lower,
+            &config.certify,
+        )
+    };
+    let lower = certificate.lower;
+    debug_assert!(
+        certificate.lower <= upper + 1e-9,
+        "certified lower {} above upper {upper}",
+        certificate.lower
+    );
     let report = CheckReport {
         lower,
         upper,
+        proxy_lower,
+        proxy_exact: certificate.proxy_exact,
+        lower_source: certificate.source.clone(),
+        chain_states: certificate.chain_states,
+        certify_seconds: certificate.seconds,
         gap: upper - lower,
         alpha_vectors: progress.alpha_vectors,
         belief_points: progress.belief_points,
@@ -254,8 +327,8 @@ pub fn solve_prepared(
         mec_seconds: stats.mec_seconds,
         prepare_seconds: prepared.seconds,
         solve_seconds,
-        total_seconds: prepared.seconds + solve_seconds,
-        converged: progress.gap() <= config.precision,
+        total_seconds: prepared.seconds + solve_seconds + certificate.seconds,
+        converged: upper - lower <= config.precision,
         stop,
         shortcut: stats.shortcut,
         mdp_upper: problem.mdp_value().1,
@@ -265,6 +338,7 @@ pub fn solve_prepared(
     };
     Ok(Checked {
         report,
+        certificate,
         policy,
         prepared,
     })

@@ -26,6 +26,10 @@
 //! `O(|Γ| · |supp b|)` for the action and `O(|supp b| · successors)` for the
 //! update.
 
+pub mod controller;
+
+pub use controller::{ControllerEpisode, ControllerRunner};
+
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 

@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use web_time::Instant;
 
 use super::problem::{assemble, Naming, Partial};
-use super::success::success_states;
+use super::success::{closed_accepting, success_states};
 use super::{ProductConfig, ProductError, ReachabilityProblem};
 use crate::automaton::{Dra, Letter, MAX_APS};
 use crate::graph::{Mdp, MdpBuilder};
@@ -50,6 +50,12 @@ pub fn build(
 
     let start = Instant::now();
     let success = success_states(&raw.mdp, &raw.aut_state, dra);
+    let closed = closed_accepting(&raw.mdp, &raw.aut_state, dra);
+    let proxy_exact = success
+        .success
+        .iter()
+        .zip(&closed)
+        .all(|(&s, &c)| !s || c);
     let mec_seconds = start.elapsed().as_secs_f64();
     let partial = Partial {
         automaton_states: dra.n_states,
@@ -57,6 +63,7 @@ pub fn build(
         product_seconds,
         mec_seconds,
         shortcut: false,
+        proxy_exact,
     };
     Ok(assemble(
         pomdp,

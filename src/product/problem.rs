@@ -43,6 +43,13 @@ pub struct ReachabilityProblem {
     pub origin: Vec<Option<(u32, u32)>>,
     /// Whether each state of `pomdp` is a success state.
     pub success: Vec<bool>,
+    /// Whether reaching success implies φ whatever the agent does next
+    /// (every success state lies in a set that every action keeps inside
+    /// and that satisfies a Rabin pair: [`super::success::closed_accepting`];
+    /// always true for the pure reachability shortcut). Then the
+    /// reachability problem's lower bound is a lower bound on `Pr^max(φ)`;
+    /// otherwise it bounds nothing about φ, only the upper bound does.
+    pub proxy_exact: bool,
     /// Sizes and timings.
     pub stats: ProductStats,
 }
@@ -112,6 +119,7 @@ pub(crate) struct Partial {
     pub product_seconds: f64,
     pub mec_seconds: f64,
     pub shortcut: bool,
+    pub proxy_exact: bool,
 }
 
 /// Builds the reachability problem from an explored product.
@@ -275,6 +283,7 @@ pub(crate) fn assemble(
         state_lower: bounds.lower,
         origin,
         success: new_success,
+        proxy_exact: partial.proxy_exact,
         stats,
     }
 }

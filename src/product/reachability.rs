@@ -95,6 +95,7 @@ pub fn build_reachability(
         product_seconds: start.elapsed().as_secs_f64(),
         mec_seconds: 0.0,
         shortcut: true,
+        proxy_exact: true,
     };
     Ok(assemble(
         pomdp,

@@ -14,7 +14,7 @@ use web_time::Instant;
 
 use super::{build, build_reachability, ProductConfig, ProductError, ReachabilityProblem};
 use crate::automaton::translate::{translate, TranslateError};
-use crate::automaton::Letter;
+use crate::automaton::{Dra, Letter};
 use crate::ltl::Formula;
 use crate::model::Pomdp;
 
@@ -38,6 +38,16 @@ pub fn reduce(
     formula: &Formula,
     config: &ProductConfig,
 ) -> Result<ReachabilityProblem, ReduceError> {
+    reduce_with_automaton(pomdp, formula, config).map(|(p, _)| p)
+}
+
+/// [`reduce`], also returning the automaton when one was built (`None` when
+/// the pure reachability shortcut applied).
+pub fn reduce_with_automaton(
+    pomdp: &Pomdp,
+    formula: &Formula,
+    config: &ProductConfig,
+) -> Result<(ReachabilityProblem, Option<Dra>), ReduceError> {
     if let Some(objective) = formula.as_reachability() {
         let aps = formula.atoms();
         let holds = |l: Letter, f: &Formula| {
@@ -51,7 +61,7 @@ pub fn reduce(
         let goal = |l: Letter| holds(l, &objective.goal);
         match build_reachability(pomdp, &aps, &stay, &goal, config) {
             Err(ProductError::StateActionProposition { .. }) => {}
-            other => return Ok(other?),
+            other => return Ok((other?, None)),
         }
     }
     let start = Instant::now();
@@ -59,5 +69,5 @@ pub fn reduce(
     let automaton_seconds = start.elapsed().as_secs_f64();
     let mut problem = build(pomdp, &dra, config)?;
     problem.stats.automaton_seconds = automaton_seconds;
-    Ok(problem)
+    Ok((problem, Some(dra)))
 }

@@ -71,6 +71,59 @@ pub fn success_states(mdp: &Mdp, aut_state: &[u32], dra: &Dra) -> Success {
     }
 }
 
+/// The states from which *every* continuation is accepted, found
+/// structurally: per Rabin pair `i`, the greatest set of product states whose
+/// automaton state is in `K_i` and not in `L_i` and that every action keeps
+/// inside the set (all successors of all choices). A run that enters such a
+/// set stays there and visits only `K_i` states, so it is accepted, whatever
+/// the agent does. When every success state lies in one, reaching success is
+/// exactly satisfying φ for every strategy, so the reachability problem's
+/// lower bound (the value of an executable plan) is a lower bound on
+/// `Pr^max(φ)` too ("the proxy is exact"). Co-safety formulas, whose
+/// accepting states are absorbing sinks, are the common instance; the
+/// success states of the paper's three domains are of this kind.
+/// Cost: one backward pass per pair.
+pub fn closed_accepting(mdp: &Mdp, aut_state: &[u32], dra: &Dra) -> Vec<bool> {
+    let n = mdp.n_states();
+    let mut any = vec![false; n];
+    for pair in &dra.pairs {
+        let fin = flags(dra.n_states, &pair.fin);
+        let inf = flags(dra.n_states, &pair.inf);
+        let mut inside: Vec<bool> = (0..n)
+            .map(|p| {
+                let q = aut_state[p] as usize;
+                inf[q] && !fin[q]
+            })
+            .collect();
+        // Remove states with a successor outside, and propagate backwards.
+        let mut queue: Vec<u32> = (0..n)
+            .filter(|&p| {
+                inside[p]
+                    && mdp
+                        .choices(p)
+                        .any(|c| mdp.successors(c).iter().any(|&t| !inside[t as usize]))
+            })
+            .map(|p| p as u32)
+            .collect();
+        for &p in &queue {
+            inside[p as usize] = false;
+        }
+        while let Some(t) = queue.pop() {
+            for &c in mdp.predecessors(t as usize) {
+                let p = mdp.state_of(c as usize) as usize;
+                if inside[p] {
+                    inside[p] = false;
+                    queue.push(p as u32);
+                }
+            }
+        }
+        for (a, b) in any.iter_mut().zip(&inside) {
+            *a |= *b;
+        }
+    }
+    any
+}
+
 fn flags(n: usize, members: &[u32]) -> Vec<bool> {
     let mut f = vec![false; n];
     for &q in members {

@@ -1,0 +1,285 @@
+//! The certified lower bound on `Pr^max(b0 ⊨ φ)` itself: the best of several
+//! finite-state controllers, each evaluated exactly.
+//!
+//! The solver's lower bound is the value of a plan on the *reachability
+//! problem* (the proxy). It bounds `Pr^max(φ)` only when reaching success
+//! implies φ whatever happens next ([`ReachabilityProblem::proxy_exact`]:
+//! guarantee formulas, the paper's three domains); otherwise the agent may
+//! be unable to stay in an accepting end component it cannot see, and the
+//! proxy overstates φ ("guess": proxy 1, truth ½). So [`certify`]:
+//!
+//! - when the proxy is exact, takes the proxy's lower bound (the plan's
+//!   value; reaching success is satisfying φ) — no chain is built, so
+//!   Table 1 stays as cheap as it was;
+//! - otherwise evaluates, with [`crate::chain`], the controllers
+//!   1. `plan`: the solver's plan from `b0` (α-vector links; a greedy
+//!      policy's explored belief controller when there are none),
+//!   2. `plan+supports`: the same plan, switching to the almost-sure winning
+//!      support strategy ([`crate::support`]) once the belief support is
+//!      winning for some Rabin pair,
+//!   3. `uniform`: the memoryless uniform random strategy,
+//!   4. `always <a>` for each action (when there are at most 16),
+//!
+//!   and reports the best certified value and which controller achieved it.
+//!   A controller whose chain exceeds the limits is skipped with its error
+//!   recorded; with none evaluated the certified lower bound is 0.
+//!
+//! The upper bound stays the proxy's certified upper bound (sound for every
+//! formula, `ltl-semantics.md` §1). Cost: the support exploration plus one
+//! chain per candidate; memoryless chains have at most `|S × Q|` states.
+
+use web_time::Instant;
+
+use crate::automaton::Dra;
+use crate::chain::{self, ChainConfig};
+use crate::controller::{self, Controller};
+use crate::model::Pomdp;
+use crate::product::ReachabilityProblem;
+use crate::solver::AlphaPolicy;
+use crate::support::{self, SupportConfig};
+
+/// Limits of the certification.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CertifyConfig {
+    /// Limits and precision of each chain.
+    pub chain: ChainConfig,
+    /// Caps of the support exploration.
+    pub supports: SupportConfig,
+    /// Belief nodes of a greedy policy's controller (default 10,000).
+    pub max_greedy_beliefs: usize,
+    /// Evaluate the controllers even when the proxy is exact (for reports
+    /// and benchmarks; default off).
+    pub always_evaluate: bool,
+}
+
+impl Default for CertifyConfig {
+    fn default() -> CertifyConfig {
+        CertifyConfig {
+            chain: ChainConfig::default(),
+            supports: SupportConfig::default(),
+            max_greedy_beliefs: 10_000,
+            always_evaluate: false,
+        }
+    }
+}
+
+/// One evaluated controller.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Candidate {
+    /// Its name (`plan`, `plan+supports`, `uniform`, `always a`).
+    pub name: String,
+    /// The certified interval of its satisfaction probability, when
+    /// evaluated.
+    pub value: Option<(f64, f64)>,
+    /// Its chain's states (0 when not built).
+    pub chain_states: usize,
+    /// Its nodes.
+    pub nodes: usize,
+    /// Seconds to build and evaluate it.
+    pub seconds: f64,
+    /// Why it could not be evaluated.
+    pub error: Option<String>,
+}
+
+/// What the support analysis found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SupportStats {
+    /// Reachable supports built.
+    pub supports: usize,
+    /// Winning supports per Rabin pair.
+    pub winning: Vec<usize>,
+    /// Whether the initial support is almost-surely winning.
+    pub initial_wins: bool,
+    /// Whether a cap was hit (supports beyond it count as not winning).
+    pub truncated: bool,
+    /// Seconds.
+    pub seconds: f64,
+}
+
+/// The certified lower bound on `Pr^max(b0 ⊨ φ)` and where it comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Certificate {
+    /// A certified lower bound on `Pr^max(b0 ⊨ φ)`.
+    pub lower: f64,
+    /// The controller that achieved it (`proxy plan` when the proxy is
+    /// exact, `none` when nothing was certified).
+    pub source: String,
+    /// The reachability problem's own lower bound.
+    pub proxy_lower: f64,
+    /// Whether the proxy's lower bound is a lower bound on φ.
+    pub proxy_exact: bool,
+    /// The controller behind `lower`, restricted to the nodes its chain
+    /// visits (the plan's controller when the proxy is exact).
+    pub controller: Option<Controller>,
+    /// The `(node, action, observation)` moves of `controller` with positive
+    /// probability (empty when no chain was built).
+    pub used: Vec<(u32, u32, u32)>,
+    /// States of the winning candidate's chain (0 when none was built).
+    pub chain_states: usize,
+    /// Seconds spent on supports and chains.
+    pub seconds: f64,
+    /// Every controller evaluated.
+    pub candidates: Vec<Candidate>,
+    /// The support analysis, when it ran.
+    pub supports: Option<SupportStats>,
+}
+
+/// The plan's controller: α-vector links from the best vector at `b0`, or
+/// the greedy policy's explored beliefs.
+pub fn plan_controller(
+    problem: &ReachabilityProblem,
+    policy: &AlphaPolicy,
+    model: &Pomdp,
+    max_greedy_beliefs: usize,
+) -> Option<Controller> {
+    if policy.vectors.is_empty() {
+        return None;
+    }
+    let (n_a, n_o) = (model.n_actions(), model.n_observations());
+    if policy.has_plans() {
+        let start = policy.best(&problem.pomdp.initial)?;
+        controller::from_plan(policy, start, n_a, n_o)
+    } else {
+        Some(controller::greedy(
+            &problem.pomdp,
+            policy,
+            n_o,
+            max_greedy_beliefs,
+        ))
+    }
+}
+
+/// The certified lower bound for a solved problem (see the module doc).
+/// `dra` is the automaton of φ (`None` for the reachability shortcut, which
+/// is always exact); `proxy_lower` the solver's certified lower bound at
+/// `b0`.
+pub fn certify(
+    model: &Pomdp,
+    dra: Option<&Dra>,
+    problem: &ReachabilityProblem,
+    policy: &AlphaPolicy,
+    proxy_lower: f64,
+    config: &CertifyConfig,
+) -> Certificate {
+    let start = Instant::now();
+    let plan = plan_controller(problem, policy, model, config.max_greedy_beliefs);
+    let exact = problem.proxy_exact || dra.is_none();
+    let mut cert = Certificate {
+        lower: 0.0,
+        source: "none".into(),
+        proxy_lower,
+        proxy_exact: exact,
+        controller: None,
+        used: Vec::new(),
+        chain_states: 0,
+        seconds: 0.0,
+        candidates: Vec::new(),
+        supports: None,
+    };
+    if exact {
+        cert.lower = proxy_lower.max(0.0);
+        cert.source = "proxy plan".into();
+        cert.controller = plan.clone();
+    }
+    let Some(dra) = dra else {
+        cert.seconds = start.elapsed().as_secs_f64();
+        return cert;
+    };
+    if exact && !config.always_evaluate {
+        cert.seconds = start.elapsed().as_secs_f64();
+        return cert;
+    }
+    let (n_a, n_o) = (model.n_actions(), model.n_observations());
+    let mut candidates: Vec<(String, Result<Controller, String>)> = Vec::new();
+    let supports = support::winning(model, dra, &config.supports);
+    if let Some(plan) = &plan {
+        candidates.push(("plan".into(), Ok(plan.clone())));
+    }
+    match &supports {
+        Ok(sup) => {
+            cert.supports = Some(SupportStats {
+                supports: sup.len(),
+                winning: (0..dra.pairs.len()).map(|i| sup.winning_count(i)).collect(),
+                initial_wins: sup.initial_wins(),
+                truncated: sup.truncated,
+                seconds: sup.seconds,
+            });
+            if let Some(plan) = &plan {
+                let combined = sup
+                    .combine(plan, config.supports.max_nodes)
+                    .ok_or_else(|| {
+                        format!(
+                            "more than {} controller nodes",
+                            config.supports.max_nodes
+                        )
+                    });
+                candidates.push(("plan+supports".into(), combined));
+            } else if let Some(s) = sup.strategy() {
+                candidates.push(("support strategy".into(), Ok(s)));
+            }
+        }
+        Err(e) => candidates.push(("plan+supports".into(), Err(e.to_string()))),
+    }
+    let uniform: Vec<(u32, f64)> = (0..n_a as u32).map(|a| (a, 1.0 / n_a as f64)).collect();
+    candidates.push(("uniform".into(), Ok(controller::memoryless(uniform, n_a, n_o))));
+    if n_a <= 16 {
+        for a in 0..n_a as u32 {
+            candidates.push((
+                format!("always {}", model.actions[a as usize]),
+                Ok(controller::memoryless(vec![(a, 1.0)], n_a, n_o)),
+            ));
+        }
+    }
+    for (name, c) in candidates {
+        let t = Instant::now();
+        let mut cand = Candidate {
+            name: name.clone(),
+            value: None,
+            chain_states: 0,
+            nodes: 0,
+            seconds: 0.0,
+            error: None,
+        };
+        match c {
+            Err(e) => cand.error = Some(e),
+            Ok(c) => {
+                cand.nodes = c.nodes.len();
+                match chain::evaluate(model, dra, &c, &config.chain) {
+                    Err(e) => cand.error = Some(e.to_string()),
+                    Ok((e, ch)) => {
+                        cand.value = Some((e.lower, e.upper));
+                        cand.chain_states = e.states;
+                        if e.lower > cert.lower || cert.source == "none" {
+                            let keep = ch.nodes();
+                            let restricted = c.restrict(&keep);
+                            let mut index = vec![u32::MAX; c.nodes.len()];
+                            for (i, &n) in keep.iter().enumerate() {
+                                index[n as usize] = i as u32;
+                            }
+                            cert.used = ch
+                                .used
+                                .iter()
+                                .map(|&(n, a, z)| (index[n as usize], a, z))
+                                .collect();
+                            cert.controller = Some(restricted);
+                            cert.lower = e.lower;
+                            cert.source = name;
+                            cert.chain_states = e.states;
+                        }
+                    }
+                }
+            }
+        }
+        cand.seconds = t.elapsed().as_secs_f64();
+        cert.candidates.push(cand);
+    }
+    if exact && proxy_lower > cert.lower {
+        // Evaluated for the report only: the proxy's plan value still holds.
+        cert.lower = proxy_lower;
+        cert.source = "proxy plan".into();
+        cert.controller = plan;
+        cert.used.clear();
+    }
+    cert.seconds = start.elapsed().as_secs_f64();
+    cert
+}
