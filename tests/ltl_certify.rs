@@ -43,7 +43,10 @@ fn evaluate_file(m: &Pomdp, phi: &str, file: &str) -> (f64, f64) {
 
 /// `lo ≤ value ≤ hi` and the interval is tight around it.
 fn assert_certifies(lo: f64, hi: f64, value: f64, what: &str) {
-    assert!(lo <= value && value <= hi, "{what}: [{lo}, {hi}] misses {value}");
+    assert!(
+        lo <= value && value <= hi,
+        "{what}: [{lo}, {hi}] misses {value}"
+    );
     assert!(hi - lo < 1e-9, "{what}: [{lo}, {hi}] is not tight");
 }
 
@@ -54,8 +57,16 @@ fn guess_g_p_is_one_half_and_the_proxy_is_not_printed() {
     let r = &c.report;
     assert!(r.proxy_lower > 0.999, "the proxy is 1: {}", r.proxy_lower);
     assert!(!r.proxy_exact);
-    assert!(r.lower <= 0.5, "the printed lower bound {} exceeds the truth 1/2", r.lower);
-    assert!(r.lower > 0.5 - 1e-9, "a controller achieving 1/2 exists: {}", r.lower);
+    assert!(
+        r.lower <= 0.5,
+        "the printed lower bound {} exceeds the truth 1/2",
+        r.lower
+    );
+    assert!(
+        r.lower > 0.5 - 1e-9,
+        "a controller achieving 1/2 exists: {}",
+        r.lower
+    );
     assert!(r.upper >= 0.5);
     assert_ne!(r.lower_source, "proxy plan");
     assert!(r.chain_states > 0);
@@ -67,7 +78,11 @@ fn guess_g_p_is_one_half_and_the_proxy_is_not_printed() {
 fn alternate_g_f_p_is_one_but_always_a_gets_one_half() {
     let m = model("alternate.json");
     let c = check(&m, "G F p");
-    assert!(c.report.lower > 1.0 - 1e-9, "uniform or supports win surely: {}", c.report.lower);
+    assert!(
+        c.report.lower > 1.0 - 1e-9,
+        "uniform or supports win surely: {}",
+        c.report.lower
+    );
     assert!(c.report.upper >= 1.0 - 1e-12);
     let (lo, hi) = evaluate_file(&m, "G F p", "alternate-always-a.fsc.json");
     assert_certifies(lo, hi, 0.5, "always a");
@@ -80,11 +95,18 @@ fn co_safe_f_g_is_one_half_and_the_proxy_is_exact() {
     let m = model("cosafe.json");
     let c = check(&m, "F g");
     assert!(c.report.proxy_exact);
-    assert!(c.report.lower <= 0.5 && c.report.upper >= 0.5, "{:?}", c.report);
+    assert!(
+        c.report.lower <= 0.5 && c.report.upper >= 0.5,
+        "{:?}",
+        c.report
+    );
     assert!(c.report.gap < 1e-6);
     // Through the automaton (not the shortcut) the proxy is still exact.
     let c = check(&m, "F (g & X g)");
-    assert!(c.report.proxy_exact, "an absorbing accepting sink is closed");
+    assert!(
+        c.report.proxy_exact,
+        "an absorbing accepting sink is closed"
+    );
     assert!(c.report.lower <= 0.5 && c.report.lower > 0.5 - 1e-6);
 }
 
@@ -92,8 +114,16 @@ fn co_safe_f_g_is_one_half_and_the_proxy_is_exact() {
 fn per_pair_f_g_p_is_one() {
     let m = model("perpair.json");
     let c = check(&m, "F G p");
-    assert!(c.report.upper >= 1.0 - 1e-12, "per-pair success states: {}", c.report.upper);
-    assert!(c.report.lower > 1.0 - 1e-9, "always a wins: {}", c.report.lower);
+    assert!(
+        c.report.upper >= 1.0 - 1e-12,
+        "per-pair success states: {}",
+        c.report.upper
+    );
+    assert!(
+        c.report.lower > 1.0 - 1e-9,
+        "always a wins: {}",
+        c.report.lower
+    );
 }
 
 #[test]
@@ -103,10 +133,22 @@ fn a_controller_file_agrees_with_its_monte_carlo_run() {
     let ev = pipeline::evaluate(&m, "G F p", &text, &EvaluateConfig::default()).unwrap();
     let runner = ControllerRunner::new(&m, &ev.dra, &ev.controller, &ev.chain).unwrap();
     let n = 4000;
-    let mc = runner.monte_carlo(n, 0, &SimulationConfig { max_steps: 1000, seed: 7, record: false });
+    let mc = runner.monte_carlo(
+        n,
+        0,
+        &SimulationConfig {
+            max_steps: 1000,
+            seed: 7,
+            record: false,
+        },
+    );
     let p = ev.report.lower;
     let se = (p * (1.0 - p) / n as f64).sqrt();
-    assert!((mc.estimate - p).abs() <= 4.0 * se, "MC {} vs exact {p}", mc.estimate);
+    assert!(
+        (mc.estimate - p).abs() <= 4.0 * se,
+        "MC {} vs exact {p}",
+        mc.estimate
+    );
     assert_eq!(mc.truncated, 0, "every run enters a bottom SCC");
 }
 

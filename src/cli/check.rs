@@ -345,7 +345,10 @@ pub fn run(args: Args) -> CliResult {
         return Err("--policy-out needs one property: choose it with --property NAME".into());
     }
     if (args.controller_out.is_some() || args.controller_dot.is_some()) && all.len() > 1 {
-        return Err("--controller-out/--controller-dot need one property: choose it with --property NAME".into());
+        return Err(
+            "--controller-out/--controller-dot need one property: choose it with --property NAME"
+                .into(),
+        );
     }
     if let (Some(path), Some((_, checked))) = (&args.policy_out, all.first()) {
         write_policy(path, checked)?;

@@ -47,7 +47,10 @@ pub fn parse_xml(text: &str) -> Result<AlphaPolicy, ControllerError> {
         let tag = &text[i..end];
         length = attr(tag, "vectorLength").and_then(|v| v.parse().ok());
         if length.is_none() {
-            return Err(at_line(line_of(i), "`AlphaVector` needs a numeric `vectorLength`"));
+            return Err(at_line(
+                line_of(i),
+                "`AlphaVector` needs a numeric `vectorLength`",
+            ));
         }
     }
     let mut pos = 0;
@@ -67,8 +70,8 @@ pub fn parse_xml(text: &str) -> Result<AlphaPolicy, ControllerError> {
             .ok_or_else(|| at_line(line_of(start), "missing `</Vector>`"))?;
         let body = &text[tag_end + 1..close];
         let values: Result<Vec<f64>, _> = body.split_whitespace().map(str::parse).collect();
-        let values =
-            values.map_err(|e| at_line(line_of(tag_end), format!("a value does not parse: {e}")))?;
+        let values = values
+            .map_err(|e| at_line(line_of(tag_end), format!("a value does not parse: {e}")))?;
         if let Some(n) = length {
             if values.len() != n {
                 return Err(at_line(
@@ -143,7 +146,10 @@ pub fn parse_json(text: &str) -> Result<AlphaPolicy, ControllerError> {
                 .map(|a| a.iter().map(|x| x.as_u64().map(|x| x as u32)).collect())
                 .unwrap_or(None);
             let row = row.ok_or_else(|| {
-                shape(&format!("successors[{i}]"), "expected vector indices or null")
+                shape(
+                    &format!("successors[{i}]"),
+                    "expected vector indices or null",
+                )
             })?;
             if let Some(&bad) = row.iter().find(|&&j| j as usize >= out.len()) {
                 return Err(ControllerError::NodeOutOfRange {

@@ -205,14 +205,9 @@ pub fn certify(
                 seconds: sup.seconds,
             });
             if let Some(plan) = &plan {
-                let combined = sup
-                    .combine(plan, config.supports.max_nodes)
-                    .ok_or_else(|| {
-                        format!(
-                            "more than {} controller nodes",
-                            config.supports.max_nodes
-                        )
-                    });
+                let combined = sup.combine(plan, config.supports.max_nodes).ok_or_else(|| {
+                    format!("more than {} controller nodes", config.supports.max_nodes)
+                });
                 candidates.push(("plan+supports".into(), combined));
             } else if let Some(s) = sup.strategy() {
                 candidates.push(("support strategy".into(), Ok(s)));
@@ -221,7 +216,10 @@ pub fn certify(
         Err(e) => candidates.push(("plan+supports".into(), Err(e.to_string()))),
     }
     let uniform: Vec<(u32, f64)> = (0..n_a as u32).map(|a| (a, 1.0 / n_a as f64)).collect();
-    candidates.push(("uniform".into(), Ok(controller::memoryless(uniform, n_a, n_o))));
+    candidates.push((
+        "uniform".into(),
+        Ok(controller::memoryless(uniform, n_a, n_o)),
+    ));
     if n_a <= 16 {
         for a in 0..n_a as u32 {
             candidates.push((

@@ -27,8 +27,8 @@ use crate::chain::{self, Chain, ChainConfig, ChainError};
 use crate::controller::{alpha_file, fsc, Controller, ControllerError};
 use crate::ltl;
 use crate::model::Pomdp;
-use crate::product::ProductConfig;
 use crate::product::reduce::ReduceError;
+use crate::product::ProductConfig;
 
 /// Settings of an evaluation.
 #[derive(Clone, Debug, PartialEq)]
@@ -135,7 +135,10 @@ pub fn evaluate(
     let start = Instant::now();
     let trimmed = policy_text.trim_start();
     let (controller, kind) = if fsc::is_fsc(policy_text) {
-        (fsc::parse(policy_text, model).map_err(policy_err)?, PolicyKind::Fsc)
+        (
+            fsc::parse(policy_text, model).map_err(policy_err)?,
+            PolicyKind::Fsc,
+        )
     } else {
         let policy = if trimmed.starts_with('<') {
             alpha_file::parse_xml(policy_text)

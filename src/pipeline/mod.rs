@@ -30,7 +30,7 @@ use web_time::Instant;
 pub mod certify;
 pub mod evaluate;
 
-pub use certify::{certify, Candidate, CertifyConfig, Certificate, SupportStats};
+pub use certify::{certify, Candidate, Certificate, CertifyConfig, SupportStats};
 pub use evaluate::{evaluate, EvaluateConfig, EvaluateReport, Evaluated, PolicyKind};
 
 use crate::automaton::Dra;

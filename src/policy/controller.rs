@@ -145,7 +145,12 @@ impl<'a> ControllerRunner<'a> {
 
     /// `episodes` seeded episodes (one generator seeded with `config.seed`):
     /// the estimate with its 95% Wilson interval.
-    pub fn monte_carlo(&self, episodes: usize, curve_every: usize, config: &SimulationConfig) -> MonteCarlo {
+    pub fn monte_carlo(
+        &self,
+        episodes: usize,
+        curve_every: usize,
+        config: &SimulationConfig,
+    ) -> MonteCarlo {
         let mut rng = StdRng::seed_from_u64(config.seed);
         let quiet = SimulationConfig {
             record: false,

@@ -51,11 +51,7 @@ pub fn build(
     let start = Instant::now();
     let success = success_states(&raw.mdp, &raw.aut_state, dra);
     let closed = closed_accepting(&raw.mdp, &raw.aut_state, dra);
-    let proxy_exact = success
-        .success
-        .iter()
-        .zip(&closed)
-        .all(|(&s, &c)| !s || c);
+    let proxy_exact = success.success.iter().zip(&closed).all(|(&s, &c)| !s || c);
     let mec_seconds = start.elapsed().as_secs_f64();
     let partial = Partial {
         automaton_states: dra.n_states,
