@@ -327,9 +327,9 @@ fn classify(
             inf[i][q as usize] = true;
         }
     }
-    for s in 0..n {
+    for (s, &(_, q, _)) in triple.iter().enumerate() {
         let c = sccs.component[s] as usize;
-        let q = triple[s].1 as usize;
+        let q = q as usize;
         for i in 0..pairs {
             meets_k[c * pairs + i] |= inf[i][q];
             meets_l[c * pairs + i] |= fin[i][q];

@@ -312,16 +312,16 @@ pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Suppo
             let mut inf = vec![false; dra.n_states];
             pair.fin.iter().for_each(|&q| fin[q as usize] = true);
             pair.inf.iter().for_each(|&q| inf[q as usize] = true);
-            fixpoint(
+            let explored = Explored {
                 model,
                 dra,
-                &letters,
-                (&states, &state_index),
-                &members,
-                &succ,
-                (&fin, &inf),
-                n_o,
-            )
+                letters: &letters,
+                states: &states,
+                state_index: &state_index,
+                members: &members,
+                succ: &succ,
+            };
+            fixpoint(&explored, &fin, &inf)
         })
         .collect();
     Ok(Supports {
@@ -336,19 +336,35 @@ pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Suppo
     })
 }
 
-/// The fixpoint of one pair: the allowed actions of every support (empty
-/// for supports not in `W`).
-#[allow(clippy::too_many_arguments)]
-fn fixpoint(
-    model: &Pomdp,
-    dra: &Dra,
-    letters: &Letters,
-    (states, state_index): (&[(u32, u32)], &HashMap<(u32, u32), u32>),
-    members: &[Vec<u32>],
-    succ: &[Vec<u32>],
-    (fin, inf): (&[bool], &[bool]),
-    n_o: usize,
-) -> Vec<Vec<u32>> {
+/// The explored supports, as the fixpoint reads them.
+struct Explored<'a> {
+    model: &'a Pomdp,
+    dra: &'a Dra,
+    letters: &'a Letters,
+    /// Product states by id.
+    states: &'a [(u32, u32)],
+    /// Product state → id.
+    state_index: &'a HashMap<(u32, u32), u32>,
+    /// Supports as sorted product-state ids.
+    members: &'a [Vec<u32>],
+    /// Successor supports per action and observation.
+    succ: &'a [Vec<u32>],
+}
+
+/// The fixpoint of one pair (`fin` = `L_i`, `inf` = `K_i` as flags over
+/// automaton states): the allowed actions of every support (empty for
+/// supports not in `W`).
+fn fixpoint(g: &Explored<'_>, fin: &[bool], inf: &[bool]) -> Vec<Vec<u32>> {
+    let Explored {
+        model,
+        dra,
+        letters,
+        states,
+        state_index,
+        members,
+        succ,
+    } = *g;
+    let n_o = model.n_observations();
     let n_b = members.len();
     let n_a = model.n_actions();
     let mut alive: Vec<bool> = members
