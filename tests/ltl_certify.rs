@@ -127,6 +127,18 @@ fn per_pair_f_g_p_is_one() {
 }
 
 #[test]
+fn planning_towards_a_winning_support_finds_the_sensing_action() {
+    // "guess" with a `look` action that reveals x or y at a 10% risk: the
+    // proxy (1) guesses blindly, the truth (0.9) looks first.
+    let m = model("sense.json");
+    let c = check(&m, "G p");
+    assert!(c.report.proxy_lower > 0.999);
+    assert!(c.report.lower <= 0.9, "{:?}", c.report);
+    assert!(c.report.lower > 0.9 - 1e-9, "{:?}", c.report);
+    assert_eq!(c.report.lower_source, "support plan");
+}
+
+#[test]
 fn a_controller_file_agrees_with_its_monte_carlo_run() {
     let m = model("alternate.json");
     let text = std::fs::read_to_string(data("alternate-always-a.fsc.json")).unwrap();

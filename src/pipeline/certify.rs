@@ -19,6 +19,9 @@
 //!      winning for some Rabin pair,
 //!   3. `uniform`: the memoryless uniform random strategy,
 //!   4. `always <a>` for each action (when there are at most 16),
+//!   5. `support plan`: when some belief support is winning but the initial
+//!      one is not, SARSOP's plan on the problem "reach a winning support"
+//!      ([`crate::support::plan`]), switching to the support strategy there,
 //!
 //!   and reports the best certified value and which controller achieved it.
 //!   A controller whose chain exceeds the limits is skipped with its error
@@ -35,7 +38,7 @@ use crate::chain::{self, ChainConfig};
 use crate::controller::{self, Controller};
 use crate::model::Pomdp;
 use crate::product::ReachabilityProblem;
-use crate::solver::AlphaPolicy;
+use crate::solver::{self, AlphaPolicy, SolverConfig, SolverKind, StateBounds};
 use crate::support::{self, SupportConfig};
 
 /// Limits of the certification.
@@ -50,6 +53,12 @@ pub struct CertifyConfig {
     /// Evaluate the controllers even when the proxy is exact (for reports
     /// and benchmarks; default off).
     pub always_evaluate: bool,
+    /// The solver settings for planning towards winning supports
+    /// ([`crate::support::plan`]); `None` skips that candidate. Set by
+    /// [`super::solve_prepared`] from the check's own settings.
+    pub planner: Option<SolverConfig>,
+    /// The most states of the support-augmented problem (default 200,000).
+    pub max_planning_states: usize,
 }
 
 impl Default for CertifyConfig {
@@ -59,6 +68,8 @@ impl Default for CertifyConfig {
             supports: SupportConfig::default(),
             max_greedy_beliefs: 10_000,
             always_evaluate: false,
+            planner: None,
+            max_planning_states: 200_000,
         }
     }
 }
@@ -190,10 +201,11 @@ pub fn certify(
         return cert;
     }
     let (n_a, n_o) = (model.n_actions(), model.n_observations());
-    let mut candidates: Vec<(String, Result<Controller, String>)> = Vec::new();
+    // (name, controller or why not, seconds spent making it)
+    let mut candidates: Vec<(String, Result<Controller, String>, f64)> = Vec::new();
     let supports = support::winning(model, dra, &config.supports);
     if let Some(plan) = &plan {
-        candidates.push(("plan".into(), Ok(plan.clone())));
+        candidates.push(("plan".into(), Ok(plan.clone()), 0.0));
     }
     match &supports {
         Ok(sup) => {
@@ -204,31 +216,40 @@ pub fn certify(
                 truncated: sup.truncated,
                 seconds: sup.seconds,
             });
+            if let Some(planner) = &config.planner {
+                if !sup.initial_wins() {
+                    let t = Instant::now();
+                    let c = support_plan(model, dra, sup, planner, config.max_planning_states);
+                    candidates.push(("support plan".into(), c, t.elapsed().as_secs_f64()));
+                }
+            }
             if let Some(plan) = &plan {
                 let combined = sup.combine(plan, config.supports.max_nodes).ok_or_else(|| {
                     format!("more than {} controller nodes", config.supports.max_nodes)
                 });
-                candidates.push(("plan+supports".into(), combined));
+                candidates.push(("plan+supports".into(), combined, 0.0));
             } else if let Some(s) = sup.strategy() {
-                candidates.push(("support strategy".into(), Ok(s)));
+                candidates.push(("support strategy".into(), Ok(s), 0.0));
             }
         }
-        Err(e) => candidates.push(("plan+supports".into(), Err(e.to_string()))),
+        Err(e) => candidates.push(("plan+supports".into(), Err(e.to_string()), 0.0)),
     }
     let uniform: Vec<(u32, f64)> = (0..n_a as u32).map(|a| (a, 1.0 / n_a as f64)).collect();
     candidates.push((
         "uniform".into(),
         Ok(controller::memoryless(uniform, n_a, n_o)),
+        0.0,
     ));
     if n_a <= 16 {
         for a in 0..n_a as u32 {
             candidates.push((
                 format!("always {}", model.actions[a as usize]),
                 Ok(controller::memoryless(vec![(a, 1.0)], n_a, n_o)),
+                0.0,
             ));
         }
     }
-    for (name, c) in candidates {
+    for (name, c, made) in candidates {
         let t = Instant::now();
         let mut cand = Candidate {
             name: name.clone(),
@@ -268,7 +289,7 @@ pub fn certify(
                 }
             }
         }
-        cand.seconds = t.elapsed().as_secs_f64();
+        cand.seconds = made + t.elapsed().as_secs_f64();
         cert.candidates.push(cand);
     }
     if exact && proxy_lower > cert.lower {
@@ -280,4 +301,37 @@ pub fn certify(
     }
     cert.seconds = start.elapsed().as_secs_f64();
     cert
+}
+
+/// The controller "plan towards a winning support, then play the support
+/// strategy": SARSOP on [`support::winning_support_problem`], its plan,
+/// combined with the supports.
+fn support_plan(
+    model: &Pomdp,
+    dra: &Dra,
+    sup: &support::Supports,
+    planner: &SolverConfig,
+    max_states: usize,
+) -> Result<Controller, String> {
+    let problem = support::winning_support_problem(model, dra, sup, max_states)
+        .map_err(|e| e.to_string())?
+        .ok_or_else(|| format!("no winning support, or more than {max_states} augmented states"))?;
+    let bounds = StateBounds {
+        upper: Some(problem.state_upper.clone()),
+        lower: Some(problem.state_lower.clone()),
+    };
+    let pomdp = std::sync::Arc::new(problem.pomdp.clone());
+    let mut s = solver::create(SolverKind::Sarsop, pomdp, bounds, planner.clone())
+        .map_err(|e| e.to_string())?;
+    loop {
+        let p = s.step(std::time::Duration::from_millis(250));
+        if p.stop.is_some() {
+            break;
+        }
+    }
+    let policy = s.policy();
+    let plan = plan_controller(&problem, &policy, model, 10_000)
+        .ok_or_else(|| "the planner returned no policy".to_string())?;
+    sup.combine(&plan, usize::MAX)
+        .ok_or_else(|| "the combined controller is too large".to_string())
 }

@@ -263,7 +263,7 @@ pub fn solve_prepared(
     };
     let start = Instant::now();
     let pomdp = Arc::new(problem.pomdp.clone());
-    let mut s = solver::create(config.solver, pomdp, bounds, solver_config)?;
+    let mut s = solver::create(config.solver, pomdp, bounds, solver_config.clone())?;
     let progress = loop {
         let p = s.step(Duration::from_millis(250));
         if p.stop.is_some() {
@@ -294,13 +294,22 @@ pub fn solve_prepared(
             supports: None,
         }
     } else {
+        let mut certify_config = config.certify.clone();
+        if certify_config.planner.is_none() {
+            // Plan towards winning supports with the check's own settings,
+            // capped so that a check with no timeout still ends.
+            certify_config.planner = Some(SolverConfig {
+                timeout: Some(config.timeout.unwrap_or(10.0).min(30.0)),
+                ..solver_config.clone()
+            });
+        }
         certify(
             &prepared.model,
             prepared.dra.as_ref(),
             problem,
             &policy,
             proxy_lower,
-            &config.certify,
+            &certify_config,
         )
     };
     let lower = certificate.lower;

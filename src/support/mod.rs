@@ -37,6 +37,10 @@
 //! plan alone). Each fixpoint round is linear in the pair graph
 //! (`Σ_B |B| · |A| · successors · observations`).
 
+pub mod plan;
+
+pub use plan::winning_support_problem;
+
 use std::collections::HashMap;
 
 use web_time::Instant;
@@ -78,6 +82,8 @@ const EMPTY: u32 = u32::MAX - 1;
 pub struct Supports {
     /// Product states `(s, q)`, indexed by the ids supports use.
     states: Vec<(u32, u32)>,
+    /// `(s, q)` → its id in `states`.
+    state_index: HashMap<(u32, u32), u32>,
     /// Supports as sorted product-state ids; support 0 is the initial one.
     members: Vec<Vec<u32>>,
     /// `succ[B][a · |Z| + z]`: the successor support, [`OVER`] or [`EMPTY`].
@@ -111,6 +117,11 @@ impl Supports {
     /// Winning supports of pair `i`.
     pub fn winning_count(&self, i: usize) -> usize {
         self.allow[i].iter().filter(|a| !a.is_empty()).count()
+    }
+
+    /// The id of product state `(s, q)`, if some support holds it.
+    pub fn states_index(&self, s: u32, q: u32) -> Option<u32> {
+        self.state_index.get(&(s, q)).copied()
     }
 
     /// Whether support `b` is winning for some pair: the first such pair.
@@ -326,6 +337,7 @@ pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Suppo
         .collect();
     Ok(Supports {
         states,
+        state_index,
         members,
         succ,
         allow,
