@@ -86,6 +86,12 @@ fn alternate_g_f_p_is_one_but_always_a_gets_one_half() {
     assert!(c.report.upper >= 1.0 - 1e-12);
     let (lo, hi) = evaluate_file(&m, "G F p", "alternate-always-a.fsc.json");
     assert_certifies(lo, hi, 0.5, "always a");
+    let text = std::fs::read_to_string(data("alternate-always-a.fsc.json")).unwrap();
+    let ev = pipeline::evaluate(&m, "G F p", &text, &EvaluateConfig::default()).unwrap();
+    assert_eq!(
+        ev.report.exact.map(|f| f.to_string()),
+        Some("1/2".to_string())
+    );
     let (lo, hi) = evaluate_file(&m, "G F p", "alternate-two-node.fsc.json");
     assert_certifies(lo, hi, 1.0, "two-node alternation");
 }
@@ -360,6 +366,38 @@ fn on_fully_observable_models_lower_and_upper_meet_the_mdp_value() {
             r.lower,
             r.lower_source,
             r.proxy_lower
+        );
+    }
+}
+
+#[test]
+fn the_certified_controller_simulated_meets_the_lower_bound() {
+    for (file, phi) in [
+        ("guess.json", "G p"),
+        ("sense.json", "G p"),
+        ("alternate.json", "G F p"),
+    ] {
+        let m = model(file);
+        let c = check(&m, phi);
+        let ctrl = c.certificate.controller.as_ref().expect("a controller");
+        let dra = c.prepared.dra.as_ref().expect("an automaton");
+        let ch = chain::build(&m, dra, ctrl, &ChainConfig::default()).unwrap();
+        let runner = ControllerRunner::new(&m, dra, ctrl, &ch).unwrap();
+        let mc = runner.monte_carlo(
+            3000,
+            0,
+            &SimulationConfig {
+                max_steps: 10_000,
+                seed: 3,
+                record: false,
+            },
+        );
+        assert!(
+            mc.ci_low <= c.report.lower + 1e-9 && c.report.lower <= mc.ci_high + 1e-9,
+            "{file}: lower {} outside the Monte Carlo interval [{}, {}]",
+            c.report.lower,
+            mc.ci_low,
+            mc.ci_high
         );
     }
 }

@@ -32,13 +32,19 @@
 //! the limit is an error, and the caller prints the best bound it *did*
 //! certify, never an uncertified one.
 //!
-//! *Alternative rejected*: exact rational elimination. Exact, but cubic, and
-//! the model's probabilities are already binary fractions; interval
-//! iteration to `1e-12` with proven rounding meets the same standard as the
-//! rest of the solver at a fraction of the cost.
+//! Small chains whose probabilities are simple fractions also get their
+//! exact value as a fraction ([`exact`]: `1/2`, not `0.4999999999999989`).
+//!
+//! *Alternative rejected*: exact rational elimination for every chain.
+//! Exact, but cubic; interval iteration to `1e-12` with proven rounding meets
+//! the same standard as the rest of the solver at a fraction of the cost.
 //!
 //! **Architecture invariant.** With [`crate::product`], the only module that
 //! sees a model and an automaton together.
+
+pub mod exact;
+
+pub use exact::{exact_value, Fraction};
 
 use std::collections::HashMap;
 
@@ -159,6 +165,9 @@ pub struct Evaluation {
     pub accepting_bsccs: usize,
     /// Whether the interval iteration reached its precision.
     pub converged: bool,
+    /// The exact value as a fraction, for small chains whose probabilities
+    /// are simple fractions ([`exact`]).
+    pub exact: Option<Fraction>,
     /// Seconds to build and solve.
     pub seconds: f64,
 }
@@ -363,6 +372,7 @@ pub fn solve(chain: &Chain, config: &ChainConfig) -> Evaluation {
         bsccs: chain.bsccs,
         accepting_bsccs: chain.accepting_bsccs,
         converged: bounds.converged,
+        exact: exact_value(chain),
         seconds: start.elapsed().as_secs_f64(),
     }
 }

@@ -93,6 +93,7 @@ pub fn run(args: Args) -> CliResult {
             "accepting_bsccs": r.accepting_bsccs,
             "automaton_states": r.automaton_states,
             "converged": r.converged,
+            "exact": r.exact.map(|f| f.to_string()),
             "seconds": r.seconds,
             "formula": query.ltl,
         });
@@ -116,6 +117,9 @@ pub fn run(args: Args) -> CliResult {
             r.nodes,
             r.kind.name()
         );
+        if let Some(f) = r.exact {
+            println!("exactly {f} (the model's probabilities read as the fractions they denote)");
+        }
         println!(
             "Markov chain: {} states, {} transitions, {} bottom SCCs ({} accepting); automaton {} states; {:.3} s",
             r.chain_states, r.chain_transitions, r.bsccs, r.accepting_bsccs, r.automaton_states, r.seconds

@@ -173,8 +173,14 @@ pub fn certify(
     config: &CertifyConfig,
 ) -> Certificate {
     let start = Instant::now();
-    let plan = plan_controller(problem, policy, model, config.max_greedy_beliefs);
     let exact = problem.proxy_exact || dra.is_none();
+    // The plan's controller: always when the α-vectors carry plan links
+    // (cheap); a greedy policy's belief exploration only when it is evaluated.
+    let plan = if policy.has_plans() || !exact || config.always_evaluate {
+        plan_controller(problem, policy, model, config.max_greedy_beliefs)
+    } else {
+        None
+    };
     let mut cert = Certificate {
         lower: 0.0,
         source: "none".into(),

@@ -96,6 +96,8 @@ pub struct EvaluateReport {
     pub automaton_states: usize,
     /// Whether the interval iteration reached its precision.
     pub converged: bool,
+    /// The exact value as a fraction, for small chains ([`crate::chain::exact`]).
+    pub exact: Option<crate::chain::Fraction>,
     /// Seconds, reading and translating included.
     pub seconds: f64,
 }
@@ -183,6 +185,7 @@ pub fn evaluate(
         accepting_bsccs: e.accepting_bsccs,
         automaton_states: dra.n_states,
         converged: e.converged,
+        exact: e.exact,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok(Evaluated {
