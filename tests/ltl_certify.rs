@@ -134,8 +134,9 @@ fn per_pair_f_g_p_is_one() {
 
 #[test]
 fn planning_towards_a_winning_support_finds_the_sensing_action() {
-    // "guess" with a `look` action that reveals x or y at a 10% risk: the
-    // proxy (1) guesses blindly, the truth (0.9) looks first.
+    // "guess" with a `look` action that reveals x or y at a 10% risk (and
+    // loses when repeated): the proxy (1) guesses blindly, the truth (0.9)
+    // looks once, then keeps the revealed side.
     let m = model("sense.json");
     let c = check(&m, "G p");
     assert!(c.report.proxy_lower > 0.999);

@@ -73,13 +73,19 @@ fn the_policies_check_writes_evaluate_to_its_lower_bound() {
 
 #[test]
 fn a_sarsop_policy_file_is_evaluated_as_a_greedy_controller() {
-    let policy = tmp("guess.policy");
-    let (ok, _, err) = pomcheck(&["check", &data("guess.json"), "G p", "--policy-out", &policy]);
+    let policy = tmp("cosafe.policy");
+    let (ok, _, err) = pomcheck(&[
+        "check",
+        &data("cosafe.json"),
+        "F g",
+        "--policy-out",
+        &policy,
+    ]);
     assert!(ok, "{err}");
     let (ok, out, err) = pomcheck(&[
         "evaluate",
-        &data("guess.json"),
-        "G p",
+        &data("cosafe.json"),
+        "F g",
         "--policy",
         &policy,
         "--json",
@@ -87,10 +93,20 @@ fn a_sarsop_policy_file_is_evaluated_as_a_greedy_controller() {
     assert!(ok, "{err}");
     let e = json(&out);
     assert_eq!(e["kind"], "greedy");
+    let (lo, hi) = (e["lower"].as_f64().unwrap(), e["upper"].as_f64().unwrap());
     assert!(
-        e["upper"].as_f64().unwrap() <= 0.5 + 1e-9,
-        "no controller beats 1/2: {e}"
+        lo <= 0.5 && 0.5 <= hi + 1e-12 && lo > 0.5 - 1e-9,
+        "the greedy policy guesses: [{lo}, {hi}]"
     );
+    // A controller α-vectors cannot express is refused for a .policy name.
+    let (ok, _, err) = pomcheck(&[
+        "check",
+        &data("guess.json"),
+        "G p",
+        "--policy-out",
+        &tmp("guess.policy"),
+    ]);
+    assert!(!ok && err.contains("α-vectors cannot express"), "{err}");
 }
 
 #[test]

@@ -23,6 +23,10 @@
 //!      one is not, SARSOP's plan on the problem "reach a winning support"
 //!      ([`crate::support::plan`]), switching to the support strategy there,
 //!
+//!   cheapest first; `plan` only when `plan+supports` could not be evaluated
+//!   (it is never worse), and `support plan` (a solver run) only when the
+//!   others fall short of the proxy's own lower bound,
+//!
 //!   and reports the best certified value and which controller achieved it.
 //!   A controller whose chain exceeds the limits is skipped with its error
 //!   recorded; with none evaluated the certified lower bound is 0.
@@ -207,12 +211,64 @@ pub fn certify(
         return cert;
     }
     let (n_a, n_o) = (model.n_actions(), model.n_observations());
-    // (name, controller or why not, seconds spent making it)
-    let mut candidates: Vec<(String, Result<Controller, String>, f64)> = Vec::new();
-    let supports = support::winning(model, dra, &config.supports);
-    if let Some(plan) = &plan {
-        candidates.push(("plan".into(), Ok(plan.clone()), 0.0));
+    let run = |name: &str, c: Result<Controller, String>, made: f64, cert: &mut Certificate| {
+        let t = Instant::now();
+        let mut cand = Candidate {
+            name: name.to_string(),
+            value: None,
+            chain_states: 0,
+            nodes: 0,
+            seconds: 0.0,
+            error: None,
+        };
+        let mut evaluated = false;
+        match c {
+            Err(e) => cand.error = Some(e),
+            Ok(c) => {
+                cand.nodes = c.nodes.len();
+                match chain::evaluate(model, dra, &c, &config.chain) {
+                    Err(e) => cand.error = Some(e.to_string()),
+                    Ok((e, ch)) => {
+                        evaluated = true;
+                        cand.value = Some((e.lower, e.upper));
+                        cand.chain_states = e.states;
+                        if e.lower > cert.lower || cert.source == "none" {
+                            adopt(cert, name, &c, &ch, e.lower, e.states);
+                        }
+                    }
+                }
+            }
+        }
+        cand.seconds = made + t.elapsed().as_secs_f64();
+        cert.candidates.push(cand);
+        evaluated
+    };
+    // Cheap first: the memoryless strategies (chains of at most |S × Q|).
+    let uniform: Vec<(u32, f64)> = (0..n_a as u32).map(|a| (a, 1.0 / n_a as f64)).collect();
+    run(
+        "uniform",
+        Ok(controller::memoryless(uniform, n_a, n_o)),
+        0.0,
+        &mut cert,
+    );
+    if n_a <= 16 {
+        for a in 0..n_a as u32 {
+            let name = format!("always {}", model.actions[a as usize]);
+            run(
+                &name,
+                Ok(controller::memoryless(vec![(a, 1.0)], n_a, n_o)),
+                0.0,
+                &mut cert,
+            );
+        }
     }
+    // The plan with the support strategy once winning: never worse than the
+    // plan alone (the support strategy wins surely where it takes over), so
+    // the plan alone is evaluated only when this one cannot be.
+    let t = Instant::now();
+    let supports = support::winning(model, dra, &config.supports);
+    let made = t.elapsed().as_secs_f64();
+    let mut combined_done = false;
     match &supports {
         Ok(sup) => {
             cert.supports = Some(SupportStats {
@@ -222,81 +278,32 @@ pub fn certify(
                 truncated: sup.truncated,
                 seconds: sup.seconds,
             });
-            if let Some(planner) = &config.planner {
-                if !sup.initial_wins() {
-                    let t = Instant::now();
-                    let c = support_plan(model, dra, sup, planner, config.max_planning_states);
-                    candidates.push(("support plan".into(), c, t.elapsed().as_secs_f64()));
-                }
-            }
             if let Some(plan) = &plan {
                 let combined = sup.combine(plan, config.supports.max_nodes).ok_or_else(|| {
                     format!("more than {} controller nodes", config.supports.max_nodes)
                 });
-                candidates.push(("plan+supports".into(), combined, 0.0));
+                combined_done = run("plan+supports", combined, made, &mut cert);
             } else if let Some(s) = sup.strategy() {
-                candidates.push(("support strategy".into(), Ok(s), 0.0));
+                run("support strategy", Ok(s), made, &mut cert);
             }
         }
-        Err(e) => candidates.push(("plan+supports".into(), Err(e.to_string()), 0.0)),
-    }
-    let uniform: Vec<(u32, f64)> = (0..n_a as u32).map(|a| (a, 1.0 / n_a as f64)).collect();
-    candidates.push((
-        "uniform".into(),
-        Ok(controller::memoryless(uniform, n_a, n_o)),
-        0.0,
-    ));
-    if n_a <= 16 {
-        for a in 0..n_a as u32 {
-            candidates.push((
-                format!("always {}", model.actions[a as usize]),
-                Ok(controller::memoryless(vec![(a, 1.0)], n_a, n_o)),
-                0.0,
-            ));
+        Err(e) => {
+            run("plan+supports", Err(e.to_string()), made, &mut cert);
         }
     }
-    for (name, c, made) in candidates {
-        let t = Instant::now();
-        let mut cand = Candidate {
-            name: name.clone(),
-            value: None,
-            chain_states: 0,
-            nodes: 0,
-            seconds: 0.0,
-            error: None,
-        };
-        match c {
-            Err(e) => cand.error = Some(e),
-            Ok(c) => {
-                cand.nodes = c.nodes.len();
-                match chain::evaluate(model, dra, &c, &config.chain) {
-                    Err(e) => cand.error = Some(e.to_string()),
-                    Ok((e, ch)) => {
-                        cand.value = Some((e.lower, e.upper));
-                        cand.chain_states = e.states;
-                        if e.lower > cert.lower || cert.source == "none" {
-                            let keep = ch.nodes();
-                            let restricted = c.restrict(&keep);
-                            let mut index = vec![u32::MAX; c.nodes.len()];
-                            for (i, &n) in keep.iter().enumerate() {
-                                index[n as usize] = i as u32;
-                            }
-                            cert.used = ch
-                                .used
-                                .iter()
-                                .map(|&(n, a, z)| (index[n as usize], a, z))
-                                .collect();
-                            cert.controller = Some(restricted);
-                            cert.lower = e.lower;
-                            cert.source = name;
-                            cert.chain_states = e.states;
-                        }
-                    }
-                }
-            }
+    if !combined_done {
+        if let Some(plan) = &plan {
+            run("plan", Ok(plan.clone()), 0.0, &mut cert);
         }
-        cand.seconds = made + t.elapsed().as_secs_f64();
-        cert.candidates.push(cand);
+    }
+    // Planning towards winning supports costs a solver run: only when the
+    // controllers so far fall short of the proxy's own lower bound.
+    if let (Ok(sup), Some(planner)) = (&supports, &config.planner) {
+        if !sup.initial_wins() && cert.lower < proxy_lower - 1e-9 {
+            let t = Instant::now();
+            let c = support_plan(model, dra, sup, planner, config.max_planning_states);
+            run("support plan", c, t.elapsed().as_secs_f64(), &mut cert);
+        }
     }
     if exact && proxy_lower > cert.lower {
         // Evaluated for the report only: the proxy's plan value still holds.
@@ -340,4 +347,30 @@ fn support_plan(
         .ok_or_else(|| "the planner returned no policy".to_string())?;
     sup.combine(&plan, usize::MAX)
         .ok_or_else(|| "the combined controller is too large".to_string())
+}
+
+/// Makes `c` (evaluated on `ch` to `lower`) the certificate's controller,
+/// restricted to the nodes its chain visits.
+fn adopt(
+    cert: &mut Certificate,
+    name: &str,
+    c: &Controller,
+    ch: &chain::Chain,
+    lower: f64,
+    states: usize,
+) {
+    let keep = ch.nodes();
+    let mut index = vec![u32::MAX; c.nodes.len()];
+    for (i, &n) in keep.iter().enumerate() {
+        index[n as usize] = i as u32;
+    }
+    cert.used = ch
+        .used
+        .iter()
+        .map(|&(n, a, z)| (index[n as usize], a, z))
+        .collect();
+    cert.controller = Some(c.restrict(&keep));
+    cert.lower = lower;
+    cert.source = name.to_string();
+    cert.chain_states = states;
 }
