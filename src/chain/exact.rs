@@ -187,17 +187,17 @@ pub fn exact_value(chain: &Chain) -> Option<Fraction> {
         let p = (k..u).find(|&r| m[r][k].num != 0)?;
         m.swap(k, p);
         let pivot = m[k][k];
-        for j in k..=u {
-            m[k][j] = m[k][j].div(pivot)?;
+        for x in m[k][k..=u].iter_mut() {
+            *x = x.div(pivot)?;
         }
-        for r in 0..u {
-            if r == k || m[r][k].num == 0 {
+        let pivot_row = m[k].clone();
+        for (r, row) in m.iter_mut().enumerate() {
+            if r == k || row[k].num == 0 {
                 continue;
             }
-            let f = m[r][k];
-            for j in k..=u {
-                let delta = f.mul(m[k][j])?;
-                m[r][j] = m[r][j].add(delta.neg())?;
+            let f = row[k];
+            for (x, &y) in row[k..=u].iter_mut().zip(&pivot_row[k..=u]) {
+                *x = x.add(f.mul(y)?.neg())?;
             }
         }
     }
