@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 cargo build --release --lib --target wasm32-unknown-unknown
 rm -rf www/pkg
 wasm-bindgen --target web --no-typescript --out-dir www/pkg \
-  target/wasm32-unknown-unknown/release/pomcheck.wasm
+  "${CARGO_TARGET_DIR:-target}/wasm32-unknown-unknown/release/pomcheck.wasm"
 raw=$(stat -c %s www/pkg/pomcheck_bg.wasm)
 node_modules/.bin/wasm-opt -O3 --enable-bulk-memory --enable-nontrapping-float-to-int \
   --enable-sign-ext --enable-mutable-globals --enable-reference-types --enable-multivalue \

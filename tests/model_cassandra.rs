@@ -231,3 +231,37 @@ fn names_must_be_identifiers() {
     assert_eq!((e.line, e.column), (1, 11));
     assert!(cassandra::is_identifier("tiger-left") && !cassandra::is_identifier("*"));
 }
+
+/// Cassandra's grammar takes a sign as its own token (`number: optional_sign INTTOK |
+/// optional_sign FLOATTOK` in pomdp-solve): `- 2` and `+ 0.5` are numbers wherever a number may
+/// stand (discount, start vector, T/O/R entries, rows and matrices), even across a line break or
+/// a comment.
+#[test]
+fn detached_signs_read_as_cassandra_reads_them() {
+    let attached = "discount: +0.95\nvalues: reward\nstates: 2\nactions: a b\nobservations: 2\n\
+        start: +0.25 0.75\n\
+        T: a : 0 : 1 +0.5\nT: a : 0 : 0 0.5\nT: a : 1\n+1 0\nT: b\n+0.5 .5\n-0 1\n\
+        O: * : 0 : 0 +1\nO: * : 1\n0.5 +0.5\n\
+        R: a : 0 : * : * -2\nR: b : * : * : * -1.5e1\nR: a : 1 : * : * +.5\n";
+    let detached = "discount: + 0.95\nvalues: reward\nstates: 2\nactions: a b\nobservations: 2\n\
+        start: + 0.25 0.75\n\
+        T: a : 0 : 1 + 0.5\nT: a : 0 : 0 0.5\nT: a : 1\n+\t1 0\nT: b\n+ 0.5 .5\n- 0 1\n\
+        O: * : 0 : 0 + 1\nO: * : 1\n0.5 + 0.5\n\
+        R: a : 0 : * : * - 2\nR: b : * : * : * -\n  # a comment between the sign and its number\n  1.5e1\n\
+        R: a : 1 : * : * + .5\n";
+    let (a, d) = (parse(attached), parse(detached));
+    assert!(a == d, "detached signs changed the model:\n{a:?}\n{d:?}");
+    assert_eq!(d.discount, 0.95);
+    assert_eq!(d.rewards[0], [-2.0, 0.5]);
+    assert_eq!(d.rewards[1], [-15.0, -15.0]);
+    assert!(validate(&d).is_ok());
+    // Tiger with every reward's sign detached is Tiger.
+    let tiger = std::fs::read_to_string(benchmarks_dir().join("Tiger.pomdp")).unwrap();
+    assert!(parse(&tiger.replace(" -", " - ")) == parse(&tiger));
+    // A sign before a name is still an error, at the sign.
+    let e = err(&format!("{HEAD}T: x : a : b - c\n"));
+    assert_eq!((e.line, e.column), (6, 14), "{e}");
+    // A sign is not an index.
+    let e = err(&format!("{HEAD}T: x : + 1 : b 1\n"));
+    assert_eq!((e.line, e.column), (6, 8), "{e}");
+}

@@ -7,7 +7,8 @@
 //! as a count or a list of names, `start:` as a vector, `uniform`, a state,
 //! `start include:` / `start exclude:`), then `T:`, `O:` and `R:` entries with
 //! `*` wildcards in every position, in the single-entry, row and matrix
-//! forms, plus `identity` and `uniform`. Later entries override earlier ones,
+//! forms, plus `identity` and `uniform`. A number's sign may stand as its own
+//! token (`- 2`, `+ 0.5`), as Cassandra's grammar has it. Later entries override earlier ones,
 //! zeros included. `R: a : s : s' : o` entries are reduced to the expected
 //! immediate reward `R(s, a) = Σ_{s', o} T(s'|s,a) O(o|s',a) r(s,a,s',o)`,
 //! which is all that [`Pomdp`] stores.
@@ -127,15 +128,21 @@ enum Kind {
 #[derive(Clone, Copy, Debug)]
 struct Tok<'a> {
     kind: Kind,
+    /// The word; for a number with a detached sign (`- 2`), the number
+    /// without its sign.
     text: &'a str,
     line: u32,
     col: u32,
+    /// A sign written as its own token before a number (`-` in `- 2`), which
+    /// Cassandra's grammar reads as part of the number; `None` otherwise.
+    sign: Option<u8>,
 }
 
 impl Tok<'_> {
     fn describe(&self) -> String {
-        match self.kind {
-            Kind::Eof => "end of input".to_string(),
+        match (self.kind, self.sign) {
+            (Kind::Eof, _) => "end of input".to_string(),
+            (_, Some(sign)) => format!("`{} {}`", sign as char, self.text),
             _ => format!("`{}`", self.text),
         }
     }
@@ -152,11 +159,17 @@ impl Tok<'_> {
         if !(first.is_ascii_digit() || matches!(first, b'.' | b'+' | b'-')) {
             return None;
         }
-        self.text.parse::<f64>().ok().filter(|v| v.is_finite())
+        let v = self.text.parse::<f64>().ok().filter(|v| v.is_finite())?;
+        Some(if self.sign == Some(b'-') { -v } else { v })
     }
 
+    /// An index: digits only, no sign (Cassandra's grammar has no signed
+    /// indices).
     fn integer(&self) -> Option<u64> {
-        if self.kind == Kind::Word && self.text.bytes().all(|b| b.is_ascii_digit()) {
+        if self.kind == Kind::Word
+            && self.sign.is_none()
+            && self.text.bytes().all(|b| b.is_ascii_digit())
+        {
             // An all-digit token too long for u64 is still an index (out of
             // range), not a name.
             Some(self.text.parse::<u64>().unwrap_or(u64::MAX))
@@ -185,7 +198,37 @@ impl<'a> Lexer<'a> {
         }
     }
 
+    /// The next token. A lone `+` or `-` followed (after blanks, line
+    /// breaks or comments) by an unsigned number is one number token, as in
+    /// pomdp-solve's scanner and grammar (`number: optional_sign INTTOK |
+    /// optional_sign FLOATTOK`), so `- 2` and `-2` read alike wherever a
+    /// number may stand.
     fn scan(&mut self) -> Tok<'a> {
+        let t = self.scan_one();
+        if !(t.kind == Kind::Word && matches!(t.text, "+" | "-")) {
+            return t;
+        }
+        let saved = (self.pos, self.line, self.line_start);
+        let next = self.scan_one();
+        let unsigned = next.kind == Kind::Word
+            && next
+                .text
+                .as_bytes()
+                .first()
+                .is_some_and(|b| b.is_ascii_digit() || *b == b'.');
+        if unsigned && next.number().is_some() {
+            return Tok {
+                sign: Some(t.text.as_bytes()[0]),
+                line: t.line,
+                col: t.col,
+                ..next
+            };
+        }
+        (self.pos, self.line, self.line_start) = saved;
+        t
+    }
+
+    fn scan_one(&mut self) -> Tok<'a> {
         let bytes = self.text.as_bytes();
         loop {
             match bytes.get(self.pos) {
@@ -212,6 +255,7 @@ impl<'a> Lexer<'a> {
                 text: "",
                 line,
                 col,
+                sign: None,
             },
             Some(b':') => {
                 self.pos += 1;
@@ -220,6 +264,7 @@ impl<'a> Lexer<'a> {
                     text: &self.text[start..start + 1],
                     line,
                     col,
+                    sign: None,
                 }
             }
             Some(_) => {
@@ -236,6 +281,7 @@ impl<'a> Lexer<'a> {
                     text: &self.text[start..self.pos],
                     line,
                     col,
+                    sign: None,
                 }
             }
         }
@@ -1276,12 +1322,28 @@ mod tests {
     }
 
     #[test]
+    fn a_detached_sign_joins_the_number_after_it() {
+        let mut lx = Lexer::new("- 2 +\n# c\n .5 - x -");
+        let a = lx.next();
+        assert_eq!((a.number(), a.line, a.col), (Some(-2.0), 1, 1));
+        let b = lx.next();
+        assert_eq!((b.number(), b.line, b.col), (Some(0.5), 1, 5));
+        assert_eq!(b.describe(), "`+ .5`");
+        assert_eq!(
+            (lx.next().text, lx.next().text, lx.next().text),
+            ("-", "x", "-")
+        );
+        assert_eq!(lx.next().kind, Kind::Eof);
+    }
+
+    #[test]
     fn numbers_reject_names_and_non_finite_values() {
         let tok = |text| Tok {
             kind: Kind::Word,
             text,
             line: 1,
             col: 1,
+            sign: None,
         };
         assert_eq!(tok(".5").number(), Some(0.5));
         assert_eq!(tok("5.").number(), Some(5.0));
