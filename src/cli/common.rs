@@ -77,71 +77,42 @@ pub struct PropsArgs {
     pub property: Option<String>,
 }
 
-/// A formula to check, ready for the LTL parser.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Query {
-    /// The property's name, its index, or `formula`.
-    pub name: String,
-    /// Spot-syntax LTL over the model's labels.
-    pub ltl: String,
-}
+pub use crate::props::Query;
 
 impl PropsArgs {
     /// The formulas to check: `formula` (Spot syntax) when given, else the
-    /// properties of `--props`. Adds the labels the properties need
-    /// (comparisons such as `s=3`, built-in `"init"`) to `pomdp`; conjoins
-    /// `G !"__disabled"` when the model has the sink for disabled actions
-    /// (see `model::prism::explicit`). `model` is the model's spec or path:
-    /// PRISM and DRN files are read again for their state valuations.
+    /// properties of `--props`, through [`crate::props::queries`] (the code
+    /// the web page and `bench` run too): it adds the labels the properties
+    /// need to `pomdp` and conjoins `G !"__disabled"` when the model has the
+    /// sink for disabled actions. `model` is the model's spec or path:
+    /// PRISM and DRN files are read again for their variables.
     pub fn queries(
         &self,
         formula: Option<&str>,
         model: &str,
         pomdp: &mut Pomdp,
     ) -> Result<Vec<Query>, CliError> {
-        use crate::props::{self, ModelView};
+        use crate::props::{self, Variables};
         match (formula, &self.props) {
             (Some(_), Some(_)) => Err("give either a formula or --props, not both".into()),
             (None, None) => Err("no formula: give one, or --props FILE".into()),
-            (Some(f), None) => Ok(vec![Query {
-                name: "formula".into(),
-                ltl: props::avoid_disabled(f, pomdp),
-            }]),
+            (Some(f), None) => Ok(vec![props::formula_query(f, pomdp)]),
             (None, Some(file)) => {
                 let text = std::fs::read_to_string(file)
                     .map_err(|e| format!("cannot read `{file}`: {e}"))?;
-                let entries = props::parse_props_file(&text).map_err(|e| format!("{file}: {e}"))?;
                 let lower = model.to_ascii_lowercase();
                 let prism = if lower.ends_with(".prism") || lower.ends_with(".pm") {
                     let t = std::fs::read_to_string(model)?;
                     Some(crate::model::prism::parse(&t).map_err(|e| format!("{model}: {e}"))?)
+                } else if lower.ends_with(".drn") {
+                    let t = std::fs::read_to_string(model)?;
+                    Some(crate::model::drn::parse(&t).map_err(|e| format!("{model}: {e}"))?)
                 } else {
                     None
                 };
-                let mut out = Vec::new();
-                for (k, e) in entries.iter().enumerate() {
-                    let name = e.name.clone().unwrap_or_else(|| (k + 1).to_string());
-                    if let Some(want) = &self.property {
-                        if *want != name && *want != (k + 1).to_string() {
-                            continue;
-                        }
-                    }
-                    let view = match &prism {
-                        Some(m) => ModelView {
-                            pomdp,
-                            ..ModelView::of_prism(m)
-                        },
-                        None => ModelView::of_pomdp(pomdp),
-                    };
-                    let p = props::parse_property_in(&e.text, &view)
-                        .map_err(|err| format!("{file}, line {}: {err}", e.line))?;
-                    p.apply_labels(pomdp);
-                    out.push(Query { name, ltl: p.ltl });
-                }
-                if out.is_empty() {
-                    return Err(format!("{file}: no property to check").into());
-                }
-                Ok(out)
+                let vars = prism.as_ref().map(Variables::of_prism).unwrap_or_default();
+                props::queries(&text, pomdp, vars, self.property.as_deref())
+                    .map_err(|e| format!("{file}: {e}").into())
             }
         }
     }

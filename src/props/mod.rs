@@ -28,7 +28,11 @@
 //! **Cost.** Linear in the property; each comparison label costs one pass
 //! over the states.
 
+pub mod queries;
+
 use thiserror::Error;
+
+pub use queries::{formula_query, queries, Query, Variables};
 
 use crate::model::prism::lexer::{self, Tok, Token};
 use crate::model::prism::{PrismModel, DISABLED_LABEL};
@@ -144,6 +148,9 @@ pub enum PropsErrorKind {
     /// A variable the model does not have.
     #[error("unknown variable `{0}`")]
     UnknownVariable(String),
+    /// Nothing to check: an empty file, or no property of the name asked for.
+    #[error("{0}")]
+    NoProperty(String),
 }
 
 /// Parses `Pmax=? [ φ ]` (optionally `"name": …`) against a PRISM or DRN
@@ -171,9 +178,11 @@ pub fn parse_property_in(text: &str, view: &ModelView<'_>) -> Result<Property, P
 }
 
 /// Conjoins `G !"__disabled"` to a Spot-syntax formula when the POMDP has
-/// the sink for disabled actions; returns the formula unchanged otherwise.
+/// the sink for disabled actions; returns the formula unchanged otherwise,
+/// and when it already names the sink (so applying it twice, or to a
+/// property's formula, changes nothing).
 pub fn avoid_disabled(ltl: &str, pomdp: &Pomdp) -> String {
-    if pomdp.labels.state.contains_key(DISABLED_LABEL) {
+    if pomdp.labels.state.contains_key(DISABLED_LABEL) && !ltl.contains(DISABLED_LABEL) {
         format!("({ltl}) & G !\"{DISABLED_LABEL}\"")
     } else {
         ltl.to_string()
