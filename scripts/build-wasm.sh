@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Builds the release wasm, generates the JS glue (wasm-bindgen --target web), optimises it with
 # binaryen's wasm-opt from npm (not Debian's: it breaks wasm-bindgen output), copies the front-end
-# libraries into www/vendor and the classic benchmarks from ../shared into www/models, and prints
-# the module's size. Output: www/pkg/, www/vendor/, www/models/*.pomdp (all ignored by git).
+# libraries into www/vendor and the classic and peer benchmarks from ../shared into www/models, and prints
+# the module's size. Output: www/pkg/, www/vendor/, www/models/*.{pomdp,prism,props} (all ignored by git).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -34,4 +34,17 @@ for m in Tiger Hallway; do
   else
     echo "[build] note: $src not found; the page's $m entry will be missing"
   fi
+done
+
+# Peer benchmarks (explicit PRISM POMDPs with their properties), copied the same way.
+for m in refuel-06 grid-10 nrp-8; do
+  for ext in prism props; do
+    src=../shared/benchmarks/peer/$m.$ext
+    [ -f "$src" ] || src=/work/shared/benchmarks/peer/$m.$ext
+    if [ -f "$src" ]; then
+      cp "$src" "www/models/$m.$ext"
+    else
+      echo "[build] note: $src not found; the page's peer:$m entry will be missing"
+    fi
+  done
 done

@@ -8,6 +8,9 @@ import { BoundPlots, MonteCarloPlot } from './views/plots.js';
 import { drawStep, describeStep, drawPlaceholder } from './views/rollout.js';
 import { readHash, writeHash, encodeOwn, decodeOwn, OWN_LIMIT } from './hash.js';
 import { floorTo, ceilTo, download } from './format.js';
+import { groupFiles, kindOf, refuseModel, sizeText, formulaLines, SHOW_TEXT_BYTES, LINK_MODEL_BYTES } from './files.js';
+import { Batch, toCsv, toJson } from './batch.js';
+import { BatchTable } from './views/batch.js';
 
 const $ = (id) => document.getElementById(id);
 const ui = {
@@ -20,11 +23,19 @@ const ui = {
   pairs: $('pairs'), canvas: $('belief-view'), rolloutNew: $('rollout-new'), play: $('rollout-play'),
   step: $('rollout-step'), seed: $('rollout-seed'), rolloutText: $('rollout-text'), mcEpisodes: $('mc-episodes'),
   mcRun: $('mc-run'), mcSummary: $('mc-summary'), exports: $('exports'),
+  ownProps: $('own-props'), ownNote: $('own-file-note'), modelError: $('model-error'), propsError: $('props-error'),
+  propertyPick: $('property-pick'), property: $('property-select'), formulaNote: $('formula-note'),
+  batchFiles: $('batch-files'), batchFilesNote: $('batch-files-note'), batchFormulas: $('batch-formulas'),
+  batchRun: $('batch-run'), batchStop: $('batch-stop'), batchError: $('batch-error'), batchCsv: $('batch-csv'),
+  batchJson: $('batch-json'),
 };
 
 const state = {
   catalog: [], model: null, running: false, result: null, episode: null, t: 0, timer: null,
   automatonSvg: null, parseSerial: 0, loadSerial: 0,
+  // An uploaded model file too large to show in the text area (the worker reads it), its name,
+  // and the properties of the loaded model.
+  ownFile: null, ownName: '', properties: [], batch: null, batchFiles: [],
 };
 const plots = new BoundPlots($('bound-plot'), $('gap-plot'));
 const mcPlot = new MonteCarloPlot($('mc-plot'));
@@ -48,7 +59,7 @@ onRestart((error) => {
 });
 
 // A documented test hook: the end-to-end tests send raw requests (e.g. `debug_panic`) through it.
-window.pomcheck = { request, stop, state };
+window.pomcheck = { request, stop, state, takeFiles };
 
 function showError(e) {
   const text = e ? (typeof e === 'string' ? e : `${e.stage ? `${e.stage}: ` : ''}${e.message ?? String(e)}`) : '';
@@ -58,7 +69,11 @@ function showError(e) {
 
 function setRunning(running) {
   state.running = running;
-  ui.check.disabled = running;
+  const batching = state.batch !== null;
+  ui.check.disabled = running || batching;
+  ui.check.title = batching ? 'a batch is running: stop it or wait for it' : 'Ctrl+Enter';
+  ui.batchRun.disabled = running || batching || state.batchFiles.length === 0;
+  ui.batchStop.disabled = !batching;
   ui.stop.disabled = !running;
   const haveResult = !running && state.result && !state.result.restarted;
   ui.rolloutNew.disabled = !haveResult;
@@ -94,41 +109,113 @@ function fillCatalog(catalog) {
   g.label = 'Your own';
   const own = document.createElement('option');
   own.value = 'custom';
-  own.textContent = 'paste or upload a .pomdp / JSON model…';
+  own.textContent = 'paste, upload or drop a model (.pomdp, JSON, PRISM, DRN)…';
   g.append(own);
   ui.model.append(g);
 }
 
 function catalogEntry(spec) { return state.catalog.find((e) => e.spec === spec); }
 
-/** The load request of a catalog entry: a core built-in, or a classic benchmark file of the site. */
+/**
+ * The load request of a catalog entry — a core built-in, or a benchmark file of the site (a
+ * classic `.pomdp`, a peer benchmark in PRISM) — and the text of its property file, if any.
+ */
 async function sourceOf(spec) {
   const entry = catalogEntry(spec);
-  if (!entry?.model) return { kind: 'builtin', spec };
+  if (!entry?.model) return { source: { kind: 'builtin', spec }, props: null };
   const base = new URL('./models/', import.meta.url);
-  const [text, labels] = await Promise.all([entry.model, entry.labels].map((f) => (f ? fetch(new URL(f, base)).then((r) => r.text()) : null)));
-  return { kind: 'cassandra', text, labels };
+  const [text, labels, props] = await Promise.all([entry.model, entry.labels, entry.props].map((f) => (f ? fetch(new URL(f, base)).then((r) => {
+    if (!r.ok) throw { stage: 'model', message: `${f} is missing from the site (was the wasm built with scripts/build-wasm.sh?)` };
+    return r.text();
+  }) : null)));
+  return { source: { kind: 'file', name: entry.model, text, labels }, props: props ? { text: props, name: entry.props } : null };
 }
 
-async function loadModel(source) {
+/** Shows `e` (an error reply) under `el` — the caret when it has one — or hides `el`. */
+function showUnder(el, e) {
+  el.textContent = e ? `${e.message ?? String(e)}${e.caret ? `\n${e.caret}` : ''}` : '';
+  el.hidden = !e;
+}
+
+/** Loads a model (and its properties, `{text, name}`) into the worker's session. */
+async function loadModel(source, props = null) {
   const serial = ++state.loadSerial;
   state.model = null;
+  state.properties = [];
+  showProperties();
   ui.modelInfo.textContent = 'loading…';
+  showUnder(ui.modelError, null);
+  showUnder(ui.propsError, null);
   try {
     const info = await request('load_model', { source });
     if (serial !== state.loadSerial) return null;
     state.model = info;
-    ui.modelInfo.textContent = `${info.name}: ${info.states} states, ${info.actions} actions, ${info.observations} observations`;
-    ui.atoms.textContent = info.aps.length ? info.aps.join(', ') : '(the model has no labels)';
+    const sink = info.disabled_sink ? '; actions disabled in a state lead to a sink that every formula avoids (G !"__disabled")' : '';
+    ui.modelInfo.textContent = `${info.name}: ${info.states} states, ${info.actions} actions, ${info.observations} observations${sink}`;
+    showAtoms(info.aps);
     showError(null);
-    return info;
   } catch (e) {
     if (serial !== state.loadSerial) return null;
     ui.modelInfo.textContent = '';
     ui.atoms.textContent = '—';
+    if (source.kind !== 'builtin') showUnder(ui.modelError, e);
     showError(e);
     return null;
   }
+  if (props && props.text.trim()) await loadProps(props, serial);
+  return state.model;
+}
+
+function showAtoms(aps) {
+  ui.atoms.textContent = aps.length ? aps.join(', ') : '(the model has no labels)';
+}
+
+/** Reads a property file against the loaded model: its formulas go to the picker. */
+async function loadProps(props, serial = state.loadSerial) {
+  try {
+    const reply = await request('load_props', { text: props.text, name: props.name || undefined });
+    if (serial !== state.loadSerial) return;
+    state.properties = reply.properties;
+    if (state.model) state.model.aps = reply.aps;
+    showAtoms(reply.aps);
+    showUnder(ui.propsError, null);
+  } catch (e) {
+    if (serial !== state.loadSerial) return;
+    state.properties = [];
+    showUnder(ui.propsError, e);
+    showError(e);
+  }
+  showProperties();
+}
+
+/** The property picker: shown when the loaded properties are more than one. */
+function showProperties() {
+  const list = state.properties;
+  ui.property.innerHTML = '';
+  for (const [k, p] of list.entries()) {
+    const opt = document.createElement('option');
+    opt.value = String(k);
+    opt.textContent = `${p.name}: ${p.ltl}`;
+    ui.property.append(opt);
+  }
+  ui.propertyPick.hidden = list.length < 2;
+}
+
+ui.property.addEventListener('change', () => {
+  const p = state.properties[Number(ui.property.value)];
+  if (p) { ui.formula.value = p.ltl; parseFormula(); }
+});
+
+/** Puts the first property (or the one matching the formula field) into the formula field. */
+function pickProperty(keepFormula) {
+  const list = state.properties;
+  if (!list.length) return false;
+  const same = list.findIndex((p) => p.ltl === ui.formula.value);
+  if (same >= 0) { ui.property.value = String(same); return true; }
+  if (keepFormula) return false;
+  ui.property.value = '0';
+  ui.formula.value = list[0].ltl;
+  return true;
 }
 
 function showExamples(spec) {
@@ -150,8 +237,10 @@ async function selectModel(spec, keepFormula = false) {
     ui.modelInfo.textContent = 'paste a model below and load it';
     return;
   }
-  await loadModel(await sourceOf(spec));
-  if (!keepFormula) {
+  let source;
+  try { source = await sourceOf(spec); } catch (e) { showError(e); return; }
+  await loadModel(source.source, source.props);
+  if (!pickProperty(keepFormula) && !keepFormula) {
     const first = catalogEntry(spec)?.formulas?.[0];
     if (first) ui.formula.value = first.text;
   }
@@ -159,18 +248,87 @@ async function selectModel(spec, keepFormula = false) {
 }
 
 ui.model.addEventListener('change', () => selectModel(ui.model.value));
-ui.ownFile.addEventListener('change', async () => {
-  const file = ui.ownFile.files[0];
-  if (file) ui.ownText.value = await file.text();
-});
-ui.ownLoad.addEventListener('click', () => loadOwn().then(parseFormula));
+ui.ownFile.addEventListener('change', () => { takeFiles([...ui.ownFile.files], 'own'); ui.ownFile.value = ''; });
+ui.ownLoad.addEventListener('click', () => loadOwn().then(afterOwnLoad));
+// Editing the text replaces an uploaded file that was too large to show.
+ui.ownText.addEventListener('input', () => { if (state.ownFile) setOwnFile(null); });
+
+/** An uploaded model kept as a File (too large for the text area), or none. */
+function setOwnFile(file) {
+  state.ownFile = file;
+  ui.ownNote.hidden = !file;
+  ui.ownNote.textContent = file ? `${file.name} (${sizeText(file.size)}) is loaded from the file; it is not shown here, `
+    + `to keep the page fast (files up to ${sizeText(SHOW_TEXT_BYTES)} are). Typing here replaces it.` : '';
+}
+
+function afterOwnLoad() {
+  pickProperty(false);
+  parseFormula();
+}
 
 function loadOwn() {
-  const text = ui.ownText.value;
-  const isJson = text.trimStart().startsWith('{');
-  const labels = ui.ownLabels.value.trim();
-  return loadModel(isJson ? { kind: 'json', text } : { kind: 'cassandra', text, labels: labels || null });
+  const labels = ui.ownLabels.value.trim() || null;
+  const props = { text: ui.ownProps.value, name: state.ownPropsName || '' };
+  const name = state.ownName;
+  const source = state.ownFile
+    ? { kind: 'file', name: state.ownFile.name, file: state.ownFile, labels }
+    : { kind: 'file', name, text: ui.ownText.value, labels };
+  return loadModel(source, props);
 }
+
+/**
+ * Files picked or dropped. `where` = 'own' (the model's upload) or 'batch' (the batch's); a drop
+ * on the page decides: several models, or one model with a formula list, make a batch; one model
+ * (with its .props and .labels.json) is loaded on the page; a .props alone applies to the model.
+ */
+async function takeFiles(files, where) {
+  if (!files.length) return;
+  const kinds = files.map((f) => kindOf(f.name));
+  const models = kinds.filter((k) => k === 'model').length;
+  if (where === 'batch' || models > 1 || (models === 1 && kinds.includes('formulas'))) {
+    setBatchFiles(files);
+    ui.batchFiles.closest('.panel').scrollIntoView({ behavior: 'smooth', block: 'start' });
+    return;
+  }
+  const { models: [m], refused } = groupFiles(files);
+  showError(refused.length ? { stage: 'files', message: refused.map((r) => `${r.name}: ${r.why}`).join('; ') } : null);
+  if (!m) {
+    const props = files.find((f) => kindOf(f.name) === 'props');
+    if (props) {
+      ui.ownProps.value = await props.text();
+      state.ownPropsName = props.name;
+      if (state.model) { await loadProps({ text: ui.ownProps.value, name: props.name }); afterOwnLoad(); }
+    }
+    return;
+  }
+  const refusal = refuseModel(m.file);
+  if (refusal) { showError({ stage: 'model', message: refusal }); return; }
+  ui.model.value = 'custom';
+  ui.own.hidden = false;
+  showExamples('custom');
+  state.ownName = m.file.name;
+  if (m.file.size <= SHOW_TEXT_BYTES) { ui.ownText.value = await m.file.text(); setOwnFile(null); } else { ui.ownText.value = ''; setOwnFile(m.file); }
+  ui.ownLabels.value = m.labels ? await m.labels.text() : '';
+  ui.ownProps.value = m.props ? await m.props.text() : '';
+  state.ownPropsName = m.props?.name ?? '';
+  await loadOwn();
+  afterOwnLoad();
+}
+
+// Drag and drop anywhere on the page.
+let dragDepth = 0;
+document.addEventListener('dragenter', (e) => { if (e.dataTransfer?.types?.includes('Files')) { dragDepth += 1; document.body.classList.add('dragging'); } });
+document.addEventListener('dragleave', () => { dragDepth = Math.max(0, dragDepth - 1); if (!dragDepth) document.body.classList.remove('dragging'); });
+document.addEventListener('dragover', (e) => { if (e.dataTransfer?.types?.includes('Files')) e.preventDefault(); });
+document.addEventListener('drop', (e) => {
+  dragDepth = 0;
+  document.body.classList.remove('dragging');
+  const files = [...(e.dataTransfer?.files ?? [])];
+  if (!files.length) return;
+  e.preventDefault();
+  const inBatch = e.target instanceof Element && e.target.closest('#batch-panel');
+  takeFiles(files, inBatch ? 'batch' : 'page');
+});
 
 // ---- formula --------------------------------------------------------------------------------
 
@@ -269,7 +427,10 @@ async function check() {
     ui.runState.textContent = 'loading the model';
     setRunning(true);
     if (spec === 'custom') await loadOwn();
-    else await loadModel(await sourceOf(spec));
+    else {
+      const source = await sourceOf(spec).catch((e) => { showError(e); return null; });
+      if (source) await loadModel(source.source, source.props);
+    }
     setRunning(false);
     if (!state.model) { ui.runState.textContent = 'failed'; ui.runState.className = 'badge failed'; return; }
   }
@@ -281,8 +442,11 @@ async function check() {
   }
   if (spec !== 'custom') writeHash({ model: spec, formula, ...config });
   else {
-    // The pasted model goes into the link when it is small enough to share that way.
-    const own = await encodeOwn({ text: ui.ownText.value, labels: ui.ownLabels.value.trim() }).catch(() => null);
+    // The pasted model (with its labels and properties) goes into the link when it is small
+    // enough to share that way.
+    const file = state.ownFile;
+    const text = file ? (file.size <= LINK_MODEL_BYTES ? await file.text() : null) : ui.ownText.value;
+    const own = text === null ? null : await encodeOwn({ text, labels: ui.ownLabels.value.trim(), props: ui.ownProps.value, name: state.ownName }).catch(() => null);
     const fits = own !== null && own.length <= OWN_LIMIT;
     writeHash({ model: 'custom', own: fits ? own : undefined, formula, ...config });
     ui.share.title = fits ? '' : 'the model is too large for a link: the link has the formula and settings only';
@@ -308,6 +472,7 @@ async function check() {
     const result = await request('check', { formula, ...config }, (msg) => {
       if (msg.phase === 'started') {
         started = msg;
+        showChecked(formula, msg.formula);
         showFacts(started, null);
         drawAutomaton(msg.automaton);
       } else {
@@ -348,6 +513,13 @@ async function check() {
       if (!state.running && state.automatonSvg && ui.automaton.querySelector('img')) inlineAutomaton(ui.automaton, state.automatonSvg);
     }, 0);
   }
+}
+
+/** Says so when the formula checked is not the one typed (the disabled-action sink's conjunct). */
+function showChecked(typed, checked) {
+  const differs = checked && checked !== typed;
+  ui.formulaNote.hidden = !differs;
+  ui.formulaNote.textContent = differs ? `checked as ${checked} (the model's disabled actions lead to a sink, which the run must avoid)` : '';
 }
 
 async function drawAutomaton(automaton) {
@@ -429,6 +601,67 @@ ui.exports.addEventListener('click', async (event) => {
   } catch (e) { showError(e); }
 });
 
+// ---- batch ----------------------------------------------------------------------------------
+
+const batchTable = new BatchTable($('batch-table'), $('batch-progress'), $('batch-summary'));
+let lastBatchRows = [];
+
+function setBatchFiles(files) {
+  const grouped = groupFiles(files);
+  ui.batchError.hidden = !grouped.error;
+  ui.batchError.textContent = grouped.error ?? '';
+  state.batchFiles = grouped.error ? [] : files;
+  state.batchGroups = grouped.error ? null : grouped;
+  const n = grouped.models.length;
+  const withProps = grouped.models.filter((m) => m.props).length;
+  const lists = grouped.formulaFiles.map((f) => f.name);
+  ui.batchFilesNote.textContent = grouped.error ? '' : `${files.length} files: ${n} model${n === 1 ? '' : 's'}, ${withProps} with properties`
+    + `${lists.length ? `; formula list${lists.length > 1 ? 's' : ''} ${lists.join(', ')}` : ''}`
+    + `${grouped.refused.length ? `; ignored: ${grouped.refused.map((r) => `${r.name} (${r.why})`).join(', ')}` : ''}`;
+  setRunning(state.running);
+}
+
+ui.batchFiles.addEventListener('change', () => { setBatchFiles([...ui.batchFiles.files]); });
+
+async function runBatch() {
+  const grouped = state.batchGroups;
+  if (!grouped || state.batch || state.running) return;
+  const config = settings();
+  if (!(config.precision >= 0) || !(config.timeout_ms > 0)) {
+    ui.batchError.hidden = false;
+    ui.batchError.textContent = 'precision must be a number ≥ 0 and the timeout a number of seconds > 0';
+    return;
+  }
+  if (!grouped.models.length) {
+    ui.batchError.hidden = false;
+    ui.batchError.textContent = 'no model among the files (models are .prism, .pm, .drn, .pomdp or .json)';
+    return;
+  }
+  const lists = await Promise.all(grouped.formulaFiles.map((f) => f.text()));
+  const formulas = formulaLines([ui.batchFormulas.value, ...lists].join('\n'));
+  ui.batchError.hidden = true;
+  const batch = new Batch({ models: grouped.models, formulas, settings: config, onChange: (rows, k) => batchTable.update(rows, k) });
+  state.batch = batch;
+  ui.batchCsv.disabled = true;
+  ui.batchJson.disabled = true;
+  setRunning(state.running);
+  batchTable.update(batch.rows, -1);
+  try {
+    lastBatchRows = await batch.run();
+  } finally {
+    state.batch = null;
+    batchTable.update(batch.rows, -1);
+    ui.batchCsv.disabled = false;
+    ui.batchJson.disabled = false;
+    setRunning(state.running);
+  }
+}
+
+ui.batchRun.addEventListener('click', runBatch);
+ui.batchStop.addEventListener('click', () => { ui.batchStop.disabled = true; state.batch?.stop(); });
+ui.batchCsv.addEventListener('click', () => download('pomcheck-batch.csv', 'text/csv', toCsv(lastBatchRows)));
+ui.batchJson.addEventListener('click', () => download('pomcheck-batch.json', 'application/json', toJson(lastBatchRows)));
+
 // ---- start ----------------------------------------------------------------------------------
 
 async function start() {
@@ -445,7 +678,12 @@ async function start() {
     let linkError = null;
     if (hash.model === 'custom' && hash.own) {
       own = await decodeOwn(hash.own).catch((e) => { linkError = e; return null; });
-      if (own) { ui.ownText.value = own.text; ui.ownLabels.value = own.labels; }
+      if (own) {
+        ui.ownText.value = own.text;
+        ui.ownLabels.value = own.labels;
+        ui.ownProps.value = own.props;
+        state.ownName = own.name;
+      }
     }
     const known = hash.model && (catalogEntry(hash.model) || (hash.model === 'custom' && own));
     const spec = known ? hash.model : state.catalog[0]?.spec ?? 'custom';
@@ -453,7 +691,7 @@ async function start() {
     ui.model.value = spec;
     if (hash.formula !== undefined) ui.formula.value = hash.formula;
     await selectModel(spec, hash.formula !== undefined);
-    if (spec === 'custom' && own) { await loadOwn(); parseFormula(); }
+    if (spec === 'custom' && own) { await loadOwn(); pickProperty(hash.formula !== undefined); parseFormula(); }
     // Shown once the start-up's own model loading (which clears errors) is over.
     if (linkError) showError(linkError);
     setRunning(false);

@@ -19,6 +19,15 @@
 // the page's clock), the core calls' durations and the slices — so the page and the benchmark
 // (tests/e2e/bench.mjs) can say where a check's time went.
 //
+// Sessions: requests go to the page's session, or with `session: 'batch'` to a second one that
+// the batch table uses (so a batch leaves the model and check on the page alone);
+// {kind: 'end_session', session: 'batch'} frees it.
+//
+// Files: a request may carry File or Blob objects instead of text (`source.file`, `file`); the
+// worker reads them itself (posting a File costs the page nothing, reading a 20 MB one there
+// would cost it its text in memory and a copy), in order: a request waits for the reads of the
+// requests before it, so `load_model` then `load_props` then `check` still run in that order.
+//
 // Warm-up: WebAssembly starts in V8's baseline compiler (Liftoff) and a function is recompiled by
 // the optimising one (TurboFan) only once it is hot, in the background; a check on a fresh page
 // ran 3–5 times slower than the same check a second time. `warm_up` runs a few short checks of
@@ -36,6 +45,7 @@ const WARM_UP = [
 ];
 const queue = [];
 let session = null;
+let batchSession = null;
 let job = null;
 let warm = null;
 const tick = new MessageChannel();
@@ -44,12 +54,44 @@ tick.port1.onmessage = () => waiting.shift()?.();
 const yieldNow = () => new Promise((ok) => { waiting.push(ok); tick.port2.postMessage(null); });
 const clock = () => performance.timeOrigin + performance.now();
 
+let reading = Promise.resolve();
+let pendingReads = 0;
 self.onmessage = (event) => {
   const msg = event.data;
   if (msg && typeof msg === 'object') msg.received = clock();
+  if (msg?.kind === 'stop' || (!carriesFile(msg) && pendingReads === 0)) { deliver(msg); return; }
+  // Behind a file read (its own or an earlier request's): keep the order of arrival.
+  pendingReads += 1;
+  reading = reading.then(() => readFiles(msg)).then(
+    () => { pendingReads -= 1; deliver(msg); },
+    (e) => { pendingReads -= 1; self.postMessage({ id: msg.id, kind: 'error', stage: 'file', message: `cannot read the file: ${e?.message ?? e}` }); },
+  );
+};
+
+function deliver(msg) {
   if (session) dispatch(msg);
   else queue.push(msg);
-};
+}
+
+const isFile = (v) => typeof Blob !== 'undefined' && v instanceof Blob;
+function carriesFile(msg) { return [msg, msg?.source].some((h) => isFile(h?.file) || isFile(h?.labels_file)); }
+
+/** Replaces `file` and `labels_file` (of the request and of its `source`) by `text`, `labels`. */
+async function readFiles(msg) {
+  for (const holder of [msg, msg.source]) {
+    for (const [from, to] of [['file', 'text'], ['labels_file', 'labels']]) {
+      if (holder && isFile(holder[from])) holder[to] = await holder[from].text();
+      if (holder) delete holder[from];
+    }
+  }
+}
+
+/** The core session a request addresses (`session: 'batch'`: the batch table's own). */
+function sessionOf(msg) {
+  if (msg?.session !== 'batch') return session;
+  if (!batchSession) batchSession = new core.Session();
+  return batchSession;
+}
 
 function dispatch(msg) {
   const { id, kind } = msg ?? {};
@@ -61,6 +103,11 @@ function dispatch(msg) {
     warmUp(id);
     return;
   }
+  if (kind === 'end_session') {
+    if (msg.session === 'batch' && batchSession) { batchSession.free(); batchSession = null; }
+    self.postMessage({ id, kind: 'result', value: null });
+    return;
+  }
   if (kind === 'check') {
     if (warm) warm.cancelled = true;
     if (job) job.stopRequested = true;
@@ -68,7 +115,7 @@ function dispatch(msg) {
     return;
   }
   const t0 = performance.now();
-  const out = call(msg);
+  const out = call(msg, sessionOf(msg));
   if (!out.ok) return;
   if (kind === 'load_model' && out.value) {
     out.value.worker_timing = { received: msg.received, handle_ms: performance.now() - t0, posted: clock() };
@@ -106,8 +153,9 @@ async function runCheck(msg) {
   // An older job, if any, is parked between two slices: it sees its stop flag when it wakes and
   // answers with its own last progress, never touching the core's (now replaced) check again.
   job = me;
+  const target = sessionOf(msg);
   const t0 = performance.now();
-  const started = call(msg);
+  const started = call(msg, target);
   const timing = { received, check_ms: performance.now() - t0, slices: 0, step_ms: 0, yield_ms: 0, posted: 0 };
   if (!started.ok) { if (job === me) job = null; return; }
   self.postMessage({ id, kind: 'progress', value: { phase: 'started', ...started.value } });
@@ -126,7 +174,7 @@ async function runCheck(msg) {
     }
     if (me.stopRequested) { finish(last, true); break; }
     const s = performance.now();
-    const step = call({ id, kind: 'step', budget_ms: timing.slices === 0 ? 1 : (msg.slice_ms ?? SLICE_MS) });
+    const step = call({ id, kind: 'step', budget_ms: timing.slices === 0 ? 1 : (msg.slice_ms ?? SLICE_MS) }, target);
     timing.step_ms += performance.now() - s;
     timing.slices += 1;
     if (!step.ok) break;

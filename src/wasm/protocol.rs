@@ -24,6 +24,15 @@ pub enum Request {
         /// Where the model comes from.
         source: ModelSource,
     },
+    /// Reads a PRISM/Storm property file (`Pmax=? [ φ ]`, one a line) against the loaded model:
+    /// each property as an LTL formula (the labels its comparisons need are added to the model).
+    LoadProps {
+        /// The `.props` text.
+        text: String,
+        /// The file's name, for messages.
+        #[serde(default)]
+        name: Option<String>,
+    },
     /// Parses a formula: its normal form and atomic propositions, or an error with a column.
     ParseFormula {
         /// The formula, Spot syntax.
@@ -122,6 +131,19 @@ pub enum ModelSource {
         /// The model text.
         text: String,
     },
+    /// A model file of any format the CLI reads: `.pomdp` (with an optional label sidecar),
+    /// `.json`, explicit PRISM (`.prism`, `.pm`) or Storm's DRN (`.drn`), told apart by the
+    /// name's extension, or by the text itself when the name has none of these (pasted text).
+    File {
+        /// The file name (`refuel-06.prism`), or empty for pasted text.
+        #[serde(default)]
+        name: String,
+        /// The model text.
+        text: String,
+        /// The label sidecar (JSON text) of a `.pomdp` model, if any.
+        #[serde(default)]
+        labels: Option<String>,
+    },
 }
 
 /// A failed request, as the page shows it.
@@ -131,10 +153,13 @@ pub struct ErrorReply {
     pub stage: String,
     /// The message (lower case, no final period).
     pub message: String,
-    /// For a formula error: the 1-based column.
+    /// For an error in a model or property file: the 1-based line.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<usize>,
+    /// For an error in a formula or a file: the 1-based column.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub column: Option<usize>,
-    /// For a formula error: the source with a caret under the column.
+    /// The offending source line with a caret under the column.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub caret: Option<String>,
 }
@@ -145,10 +170,61 @@ impl ErrorReply {
         ErrorReply {
             stage: stage.to_string(),
             message: message.to_string(),
+            line: None,
             column: None,
             caret: None,
         }
     }
+
+    /// An error of `stage` at `line` and `column` of `text` (both from 1), with the message
+    /// `prefix` + `message` and the line with a caret under the column.
+    pub fn at(
+        stage: &str,
+        message: impl ToString,
+        text: &str,
+        line: usize,
+        column: usize,
+    ) -> ErrorReply {
+        ErrorReply {
+            line: Some(line),
+            column: Some(column),
+            caret: Some(caret(text, line, column)),
+            ..ErrorReply::new(stage, message)
+        }
+    }
+}
+
+/// Line `line` of `text` (from 1) and a caret under byte column `column` (from 1), as the page
+/// shows it under the text: `"  12 | [a] s=0 -> x;\n     |            ^"`. Tabs before the
+/// column are kept, so the caret lines up; a line longer than 160 characters is cut around the
+/// column.
+pub fn caret(text: &str, line: usize, column: usize) -> String {
+    let source = text.lines().nth(line.saturating_sub(1)).unwrap_or("");
+    let mut at = column.saturating_sub(1).min(source.len());
+    while !source.is_char_boundary(at) {
+        at -= 1;
+    }
+    let (mut before, mut after) = (&source[..at], &source[at..]);
+    let mut cut = "";
+    if before.chars().count() > 100 {
+        let skip = before.char_indices().rev().nth(60).map_or(0, |(i, _)| i);
+        before = &before[skip..];
+        cut = "…";
+    }
+    if let Some((end, _)) = after.char_indices().nth(60) {
+        after = &after[..end];
+    }
+    let gutter = format!("{line:>4} | ");
+    let pad: String = cut
+        .chars()
+        .chain(before.chars())
+        .map(|c| if c == '\t' { '\t' } else { ' ' })
+        .collect();
+    format!(
+        "{gutter}{cut}{before}{after}\n{:>w$} | {pad}^",
+        "",
+        w = gutter.len() - 3
+    )
 }
 
 /// One entry of the model catalog.
@@ -184,6 +260,11 @@ pub struct NamedFormula {
 pub struct ModelInfo {
     /// A display name.
     pub name: String,
+    /// The format it was read from: `builtin`, `pomdp`, `json`, `prism` or `drn`.
+    pub format: String,
+    /// Whether actions disabled in some state lead to the sink (PRISM/DRN models): every
+    /// formula is then checked with `G !"__disabled"` conjoined.
+    pub disabled_sink: bool,
     /// |S|.
     pub states: usize,
     /// |A|.
@@ -271,6 +352,26 @@ pub struct LabelledCell {
     pub y: usize,
     /// Its label.
     pub label: String,
+}
+
+/// The properties of a `.props` file, as formulas.
+#[derive(Clone, Debug, Serialize)]
+pub struct PropsReply {
+    /// One entry per property, in file order.
+    pub properties: Vec<PropertyReply>,
+    /// The model's propositions after the properties' labels were added.
+    pub aps: Vec<String>,
+}
+
+/// One property of a `.props` file.
+#[derive(Clone, Debug, Serialize)]
+pub struct PropertyReply {
+    /// Its `"name"`, else its 1-based index.
+    pub name: String,
+    /// The formula to check (Spot syntax).
+    pub ltl: String,
+    /// Its line in the file.
+    pub line: usize,
 }
 
 /// A parsed formula.

@@ -13,12 +13,13 @@
 use super::check::{Check, Product, ProductReply, Settings};
 use super::protocol::{
     CatalogEntry, CheckTimings, ErrorReply, GridView, LabelledCell, LoadTimings, ModelInfo,
-    ModelSource, NamedFormula, Names, ParsedFormula, Request,
+    ModelSource, NamedFormula, Names, ParsedFormula, PropertyReply, PropsReply, Request,
 };
 use super::rollout;
 use crate::automaton::{self, view::AutomatonView, Dra};
 use crate::ltl::{self, Formula};
-use crate::model::{self, domains::GridLayout, Pomdp};
+use crate::model::{self, domains::GridLayout, prism::PrismModel, Pomdp};
+use crate::props::{self, Variables};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 use web_time::Instant;
@@ -36,10 +37,31 @@ pub struct Session {
 /// A loaded model and what the page needs to draw it.
 struct LoadedModel {
     name: String,
+    /// `builtin`, `pomdp`, `json`, `prism` or `drn`.
+    format: &'static str,
     /// The built-in spec it was generated from, if any.
     spec: Option<String>,
     pomdp: Pomdp,
+    /// A PRISM or DRN model's variables, their values and its deadlocks (for properties).
+    vars: Option<OwnedVariables>,
     layout: Option<GridLayout>,
+}
+
+/// [`Variables`], owned: what a PRISM or DRN file adds to its POMDP.
+struct OwnedVariables {
+    names: Vec<String>,
+    valuations: Vec<Vec<i64>>,
+    deadlocks: Vec<u32>,
+}
+
+impl OwnedVariables {
+    fn view(&self) -> Variables<'_> {
+        Variables {
+            names: &self.names,
+            valuations: &self.valuations,
+            deadlocks: &self.deadlocks,
+        }
+    }
 }
 
 #[wasm_bindgen]
@@ -65,6 +87,9 @@ impl Session {
 /// What `check` answers before the solver runs.
 #[derive(Serialize)]
 struct Started<'a> {
+    /// The formula checked: the one asked for, with `G !"__disabled"` conjoined when the model
+    /// has the sink for disabled actions (as `pomcheck check` does).
+    formula: &'a str,
     automaton: &'a AutomatonReply,
     product: ProductReply,
     timings: CheckTimings,
@@ -116,6 +141,30 @@ impl Session {
                 self.model = Some(loaded);
                 Ok(to_js(&info))
             }
+            Request::LoadProps { text, name } => {
+                let model = self.model.as_mut().ok_or_else(no_model)?;
+                let vars = model.vars.as_ref().map(OwnedVariables::view);
+                let queries =
+                    props::queries(&text, &mut model.pomdp, vars.unwrap_or_default(), None)
+                        .map_err(|e| {
+                            let prefix =
+                                name.as_deref().map_or(String::new(), |n| format!("{n}: "));
+                            ErrorReply::at("props", format!("{prefix}{e}"), &text, e.line, e.column)
+                        })?;
+                // The model's labels changed: a cached product of an older formula stays valid
+                // (it used none of the new labels), so the cache is kept.
+                Ok(to_js(&PropsReply {
+                    properties: queries
+                        .into_iter()
+                        .map(|q| PropertyReply {
+                            name: q.name,
+                            ltl: q.ltl,
+                            line: q.line.unwrap_or(0),
+                        })
+                        .collect(),
+                    aps: aps_of(&model.pomdp),
+                }))
+            }
             Request::ParseFormula { text } => {
                 let f = parse_formula(&text)?;
                 Ok(to_js(&ParsedFormula {
@@ -140,6 +189,12 @@ impl Session {
                 self.check = None;
                 let model = self.model.as_ref().ok_or_else(no_model)?;
                 let settings = Settings::new(&solver, precision, timeout_ms)?;
+                let asked = formula;
+                let formula = props::formula_query(&asked, &model.pomdp).ltl;
+                if formula != asked {
+                    // Errors are shown under the text as typed, not the conjunction.
+                    parse_formula(&asked)?;
+                }
                 let mut timings = CheckTimings::default();
                 let reuse = self
                     .product
@@ -168,6 +223,7 @@ impl Session {
                 let check = Check::new(product, &settings)?;
                 timings.solver_init_ms = ms_since(t);
                 let started = Started {
+                    formula: &formula,
                     automaton,
                     product: check.product_reply(),
                     timings,
@@ -258,7 +314,15 @@ fn catalog() -> Vec<CatalogEntry> {
 fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> {
     let err = |e: &dyn std::fmt::Display| ErrorReply::new("model", e);
     let t = Instant::now();
-    let (pomdp, layout) = match source {
+    let plain = |format, name: &str, pomdp| LoadedModel {
+        name: name.to_string(),
+        format,
+        spec: None,
+        pomdp,
+        vars: None,
+        layout: None,
+    };
+    let loaded = match source {
         ModelSource::Builtin { spec } => {
             if !model::load::is_spec(spec) {
                 return Err(ErrorReply::new(
@@ -266,59 +330,175 @@ fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> 
                     format!("unknown model spec `{spec}`"),
                 ));
             }
-            (
-                model::load::generate(spec).map_err(|e| err(&e))?,
-                model::domains::layout(spec),
-            )
-        }
-        ModelSource::Cassandra { text, labels } => {
-            let mut m = model::cassandra::parse(text).map_err(|e| err(&e))?;
-            model::load::renormalise(
-                &mut m,
-                model::load::LoadConfig::default().renormalise_tolerance,
-            );
-            if let Some(labels) = labels.as_deref().filter(|l| !l.trim().is_empty()) {
-                let spec = model::labels::parse_sidecar(labels).map_err(|e| err(&e))?;
-                model::labels::apply(&mut m, &spec).map_err(|e| err(&e))?;
+            LoadedModel {
+                spec: Some(spec.clone()),
+                layout: model::domains::layout(spec),
+                ..plain(
+                    "builtin",
+                    spec,
+                    model::load::generate(spec).map_err(|e| err(&e))?,
+                )
             }
-            (m, None)
         }
-        ModelSource::Json { text } => (model::json::parse(text).map_err(|e| err(&e))?, None),
+        ModelSource::Cassandra { text, labels } => plain(
+            "pomdp",
+            "your .pomdp model",
+            read_cassandra("", text, labels.as_deref())?,
+        ),
+        ModelSource::Json { text } => plain(
+            "json",
+            "your JSON model",
+            model::json::parse(text).map_err(|e| err(&e))?,
+        ),
+        ModelSource::File { name, text, labels } => {
+            let shown = if name.is_empty() {
+                "your model"
+            } else {
+                name.as_str()
+            };
+            match format_of(name, text) {
+                "pomdp" => plain(
+                    "pomdp",
+                    shown,
+                    read_cassandra(name, text, labels.as_deref())?,
+                ),
+                "json" => plain(
+                    "json",
+                    shown,
+                    model::json::parse(text).map_err(|e| err(&format!("{}{e}", prefix(name))))?,
+                ),
+                format => {
+                    let parsed = if format == "drn" {
+                        model::drn::parse(text).map_err(|e| (e.line, e.column, e.to_string()))
+                    } else {
+                        model::prism::parse(text).map_err(|e| (e.line, e.column, e.to_string()))
+                    };
+                    let m = parsed.map_err(|(line, column, message)| {
+                        ErrorReply::at(
+                            "model",
+                            format!("{}{message}", prefix(name)),
+                            text,
+                            line,
+                            column,
+                        )
+                    })?;
+                    with_variables(format, shown, m)
+                }
+            }
+        }
     };
     let build_ms = ms_since(t);
     let t = Instant::now();
-    model::validate(&pomdp).map_err(|e| err(&e))?;
+    model::validate(&loaded.pomdp).map_err(|e| err(&format!("invalid model: {e}")))?;
     let timings = LoadTimings {
         build_ms,
         validate_ms: ms_since(t),
         reused: false,
     };
-    let name = match source {
-        ModelSource::Builtin { spec } => spec.clone(),
-        ModelSource::Cassandra { .. } => "your .pomdp model".to_string(),
-        ModelSource::Json { .. } => "your JSON model".to_string(),
-    };
-    let spec = match source {
-        ModelSource::Builtin { spec } => Some(spec.clone()),
-        _ => None,
-    };
-    let loaded = LoadedModel {
-        name,
-        spec,
-        pomdp,
-        layout,
-    };
     Ok((loaded, timings))
+}
+
+/// `name: ` for messages about a named file, nothing for pasted text.
+fn prefix(name: &str) -> String {
+    if name.is_empty() {
+        String::new()
+    } else {
+        format!("{name}: ")
+    }
+}
+
+/// A `.pomdp` text with its rows renormalised as the CLI's loader does and its label sidecar
+/// applied; errors at a line and column carry the caret.
+fn read_cassandra(name: &str, text: &str, labels: Option<&str>) -> Result<Pomdp, ErrorReply> {
+    let mut m = model::cassandra::parse(text).map_err(|e| {
+        ErrorReply::at(
+            "model",
+            format!("{}{e}", prefix(name)),
+            text,
+            e.line,
+            e.column,
+        )
+    })?;
+    model::load::renormalise(
+        &mut m,
+        model::load::LoadConfig::default().renormalise_tolerance,
+    );
+    if let Some(labels) = labels.filter(|l| !l.trim().is_empty()) {
+        let err = |e: &dyn std::fmt::Display| ErrorReply::new("model", format!("labels: {e}"));
+        let spec = model::labels::parse_sidecar(labels).map_err(|e| err(&e))?;
+        model::labels::apply(&mut m, &spec).map_err(|e| err(&e))?;
+    }
+    Ok(m)
+}
+
+fn with_variables(format: &'static str, name: &str, m: PrismModel) -> LoadedModel {
+    LoadedModel {
+        name: name.to_string(),
+        format,
+        spec: None,
+        pomdp: m.pomdp,
+        vars: Some(OwnedVariables {
+            names: m.variables,
+            valuations: m.valuations,
+            deadlocks: m.deadlocks,
+        }),
+        layout: None,
+    }
+}
+
+/// The format of a model file: by the extension of `name` as `pomcheck`'s loader decides
+/// (`.pomdp`, `.json`, `.prism`/`.pm`, `.drn`), else by the text (pasted models): JSON starts
+/// with `{`, DRN's first directive is `@type:`, a PRISM file's first word (after `//` comments)
+/// is a model type or `module`/`const`; anything else is read as `.pomdp`.
+fn format_of(name: &str, text: &str) -> &'static str {
+    let ext = name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("pomdp") => return "pomdp",
+        Some("json") => return "json",
+        Some("prism") | Some("pm") => return "prism",
+        Some("drn") => return "drn",
+        _ => {}
+    }
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with("//") && !l.starts_with('#'))
+        .unwrap_or("");
+    let word = first
+        .split(|c: char| !c.is_ascii_alphanumeric() && c != '@' && c != '{')
+        .next()
+        .unwrap_or("");
+    if first.starts_with('{') {
+        "json"
+    } else if first.starts_with('@') {
+        "drn"
+    } else if matches!(
+        word,
+        "pomdp" | "mdp" | "dtmc" | "ctmc" | "smg" | "module" | "const" | "formula" | "label"
+    ) {
+        "prism"
+    } else {
+        "pomdp"
+    }
+}
+
+fn aps_of(m: &Pomdp) -> Vec<String> {
+    m.labels.names().into_iter().map(str::to_string).collect()
 }
 
 fn model_info(loaded: &LoadedModel, timings: LoadTimings) -> ModelInfo {
     let m = &loaded.pomdp;
     ModelInfo {
         name: loaded.name.clone(),
+        format: loaded.format.to_string(),
+        disabled_sink: m
+            .labels
+            .state
+            .contains_key(crate::model::prism::DISABLED_LABEL),
         states: m.states.len(),
         actions: m.actions.len(),
         observations: m.observations.len(),
-        aps: m.labels.names().into_iter().map(str::to_string).collect(),
+        aps: aps_of(m),
         names: Names {
             states: m.states.clone(),
             actions: m.actions.clone(),
@@ -368,10 +548,9 @@ fn rock_mask(bits: &[bool]) -> Option<u32> {
 
 fn parse_formula(text: &str) -> Result<Formula, ErrorReply> {
     ltl::parse(text).map_err(|e| ErrorReply {
-        stage: "formula".to_string(),
-        message: format!("column {}: {}", e.column(), e.message()),
         column: Some(e.column()),
         caret: Some(e.render(text)),
+        ..ErrorReply::new("formula", format!("column {}: {}", e.column(), e.message()))
     })
 }
 
