@@ -13,7 +13,7 @@ export function readHash(hash = location.hash) {
   const params = new URLSearchParams(hash.replace(/^#/, ''));
   const out = {};
   for (const key of ['model', 'formula', 'solver', 'own']) if (params.has(key)) out[key] = params.get(key);
-  for (const key of ['precision', 'timeout_ms']) {
+  for (const key of ['precision', 'timeout_ms', 'max_backups']) {
     const v = Number(params.get(key));
     if (params.has(key) && Number.isFinite(v) && v > 0) out[key] = v;
   }

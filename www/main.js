@@ -27,7 +27,7 @@ const ui = {
   propertyPick: $('property-pick'), property: $('property-select'), formulaNote: $('formula-note'),
   batchFiles: $('batch-files'), batchFilesNote: $('batch-files-note'), batchFormulas: $('batch-formulas'),
   batchRun: $('batch-run'), batchStop: $('batch-stop'), batchError: $('batch-error'), batchCsv: $('batch-csv'),
-  batchJson: $('batch-json'),
+  batchJson: $('batch-json'), maxBackups: $('max-backups'),
 };
 
 const state = {
@@ -361,11 +361,14 @@ async function parseFormula() {
 
 // ---- check ----------------------------------------------------------------------------------
 
+/** The solver settings; `max_backups` (a work budget, so a run is reproducible) only when set. */
 function settings() {
+  const backups = Math.round(Number(ui.maxBackups.value));
   return {
     solver: ui.solver.value,
     precision: Number(ui.precision.value),
     timeout_ms: Math.round(Number(ui.timeout.value) * 1000),
+    ...(ui.maxBackups.value.trim() && backups > 0 ? { max_backups: backups } : {}),
   };
 }
 
@@ -436,8 +439,8 @@ async function check() {
   }
   const formula = ui.formula.value;
   const config = settings();
-  if (!(config.precision >= 0) || !(config.timeout_ms > 0)) {
-    showError({ stage: 'settings', message: 'precision must be a number ≥ 0 and the timeout a number of seconds > 0' });
+  if (!(config.precision >= 0) || !(config.timeout_ms > 0) || (ui.maxBackups.value.trim() && !config.max_backups)) {
+    showError({ stage: 'settings', message: 'precision must be a number ≥ 0, the timeout a number of seconds > 0, backups empty or a whole number > 0' });
     return;
   }
   if (spec !== 'custom') writeHash({ model: spec, formula, ...config });
@@ -674,6 +677,7 @@ async function start() {
     if (hash.solver) ui.solver.value = hash.solver;
     if (hash.precision) ui.precision.value = hash.precision;
     if (hash.timeout_ms) ui.timeout.value = String(hash.timeout_ms / 1000);
+    if (hash.max_backups) ui.maxBackups.value = String(hash.max_backups);
     let own = null;
     let linkError = null;
     if (hash.model === 'custom' && hash.own) {

@@ -76,3 +76,27 @@ export async function traceMainThread(session, page, fn) {
     .map((e) => ({ wall: e.dur / 1000, cpu: typeof e.tdur === 'number' ? e.tdur / 1000 : null }));
   return { value, tasks };
 }
+
+/**
+ * The native CLI the tests compare with: $POMCHECK_BIN, else `release/pomcheck` under
+ * $CARGO_TARGET_DIR (or `target/`), which `make test` builds first.
+ */
+export function cliBinary() {
+  return process.env.POMCHECK_BIN ?? `${process.env.CARGO_TARGET_DIR ?? 'target'}/release/pomcheck`;
+}
+
+/**
+ * Drops files on `selector` of `page` as a user would: a `drop` event whose DataTransfer holds
+ * File objects built in the page from `files` = [{name, text}] (or {name, size} for a file of
+ * `size` spaces, e.g. to try a size limit).
+ */
+export async function dropFiles(page, files, selector = 'body') {
+  await page.evaluate(({ files, selector }) => {
+    const dt = new DataTransfer();
+    for (const f of files) dt.items.add(new File([f.text ?? ' '.repeat(f.size)], f.name, { type: 'text/plain' }));
+    const target = document.querySelector(selector);
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      target.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }
+  }, { files, selector });
+}
