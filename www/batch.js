@@ -7,6 +7,9 @@
 // the worker crashing) is a row with its error; the batch goes on with the next. Stop stops the
 // running check (its row keeps its last bounds, marked stopped) and skips the rest.
 //
+// A row's `lower` is certified on φ itself (the worker's `certify`, the core's pipeline::certify,
+// as `pomcheck bench` reports it), `upper` the check's certified upper bound.
+//
 // Rows export with the keys of `pomcheck bench --json` (src/cli/bench.rs: model, states,
 // actions, observations, product_states, lower, upper, gap, seconds, converged, error), plus the
 // row's `formula`, which bench's rows leave implicit in their property file.
@@ -142,8 +145,17 @@ export class Batch {
       });
       r.product_states = result.product?.product_states ?? productStates;
       if (result.progress) bounds(result.progress);
+      if (result.stopped) {
+        r.status = 'stopped';
+        r.error = 'stopped';
+      } else {
+        // `lower` is certified on φ itself, as bench's is (pipeline::certify).
+        const cert = await request('certify', BATCH);
+        r.lower = Math.max(0, Math.min(cert.lower, r.upper));
+        r.gap = r.upper - r.lower;
+        r.status = 'done';
+      }
       r.converged = r.gap !== null && r.gap <= precision;
-      if (result.stopped) { r.status = 'stopped'; r.error = 'stopped'; } else r.status = 'done';
     } catch (e) {
       if (e?.fatal) this.loaded = null; // a fresh worker: its batch session is empty
       r.product_states = productStates;

@@ -11,6 +11,7 @@ import { floorTo, ceilTo, download } from './format.js';
 import { groupFiles, kindOf, refuseModel, sizeText, formulaLines, SHOW_TEXT_BYTES, LINK_MODEL_BYTES } from './files.js';
 import { Batch, toCsv, toJson } from './batch.js';
 import { BatchTable } from './views/batch.js';
+import { renderController } from './views/controller.js';
 
 const $ = (id) => document.getElementById(id);
 const ui = {
@@ -28,6 +29,9 @@ const ui = {
   batchFiles: $('batch-files'), batchFilesNote: $('batch-files-note'), batchFormulas: $('batch-formulas'),
   batchRun: $('batch-run'), batchStop: $('batch-stop'), batchError: $('batch-error'), batchCsv: $('batch-csv'),
   batchJson: $('batch-json'), maxBackups: $('max-backups'),
+  certificate: $('certificate'), controller: $('controller'), controllerCaption: $('controller-caption'),
+  controllerExports: $('controller-exports'), policyFile: $('policy-file'), policyEvaluate: $('policy-evaluate'),
+  policyResult: $('policy-result'),
 };
 
 const state = {
@@ -80,6 +84,8 @@ function setRunning(running) {
   ui.mcRun.disabled = !haveResult;
   ui.play.disabled = !state.episode || running;
   ui.step.disabled = !state.episode || running;
+  for (const b of ui.controllerExports.querySelectorAll('button')) b.disabled = running || !state.controllerSvg;
+  ui.policyEvaluate.disabled = running || batching || !state.model || !ui.policyFile.files?.length;
   for (const b of ui.exports.querySelectorAll('button')) {
     const needsSolver = ['policy_json', 'policy_xml', 'result_json', 'product'].includes(b.dataset.export);
     b.disabled = running || (needsSolver ? !haveResult : !state.automatonSvg);
@@ -458,6 +464,9 @@ async function check() {
   state.result = null;
   state.episode = null;
   state.automatonSvg = null;
+  state.certificate = null;
+  clearController('the controller behind the lower bound appears here once the check is over');
+  ui.certificate.textContent = '';
   stopPlaying();
   plots.reset();
   drawPlaceholder(ui.canvas, 'solving…');
@@ -499,6 +508,7 @@ async function check() {
     ui.runState.className = result.stopped ? 'badge stopped' : 'badge';
     if (!started && result.automaton) drawAutomaton(result.automaton);
     drawPlaceholder(ui.canvas, result.restarted ? 'the solver was stopped hard: check again for a policy' : 'press “New episode” to simulate the policy');
+    if (!result.restarted && p) await certify(p);
   } catch (e) {
     ui.lower.textContent = '—';
     ui.upper.textContent = '—';
@@ -517,6 +527,91 @@ async function check() {
     }, 0);
   }
 }
+
+// ---- certificate and controller -------------------------------------------------------------
+
+function clearController(text) {
+  state.controllerSvg = null;
+  ui.controller.innerHTML = `<p class="muted">${text}</p>`;
+  ui.controllerCaption.textContent = '';
+}
+
+/**
+ * Certifies the finished check's lower bound on φ itself (the worker evaluates controllers
+ * exactly when the reachability proxy is not exact), shows which controller achieved it, says in
+ * words when the proxy overstates φ, and draws that controller.
+ */
+async function certify(progress) {
+  ui.runState.textContent = 'certifying';
+  ui.certificate.textContent = 'certifying the lower bound on φ…';
+  try {
+    const cert = await request('certify');
+    state.certificate = cert;
+    showBounds(cert.lower, progress.upper);
+    const lb = floorTo(Math.max(0, cert.lower), 6);
+    const proxy = floorTo(Math.max(0, cert.proxy_lower), 6);
+    let text;
+    if (cert.proxy_exact) {
+      text = `The lower bound ${lb} is certified on φ: it is the value of the solver's plan (${cert.source}), and reaching a success state satisfies φ whatever happens next.`;
+    } else if (cert.source === 'none') {
+      text = `No controller could be certified (see the candidates), so the certified lower bound on φ is ${lb}; the reachability proxy's lower bound ${proxy} is not a bound on φ here.`;
+    } else {
+      text = `The lower bound ${lb} is certified on φ by the controller “${cert.source}”, evaluated exactly on its Markov chain (${cert.chain_states} states).`;
+    }
+    if (cert.overstated) {
+      text += ` The reachability proxy overstates φ: its lower bound is ${proxy}, but reaching a success state does not`
+        + ' guarantee φ here (the agent may be unable to stay where φ holds without seeing the hidden state).';
+    }
+    const others = cert.candidates.filter((c) => c.name !== cert.source);
+    if (others.length) {
+      text += ` Also tried: ${others.map((c) => (c.value ? `${c.name} ≥ ${floorTo(Math.max(0, c.value[0]), 4)}` : `${c.name} (${c.error ?? 'not evaluated'})`)).join(', ')}.`;
+    }
+    ui.certificate.textContent = text;
+    ui.certificate.dataset.source = cert.source;
+    ui.certificate.dataset.overstated = String(cert.overstated);
+    ui.runState.textContent = progress.reason || 'done';
+    if (cert.controller) {
+      state.controllerSvg = await renderController(ui.controller, ui.controllerCaption, cert.controller, `The controller “${cert.source}”`);
+    } else clearController('no controller is behind the lower bound (nothing was certified)');
+  } catch (e) {
+    ui.certificate.textContent = '';
+    ui.runState.textContent = progress.reason || 'done';
+    showError(e);
+  }
+}
+
+ui.controllerExports.addEventListener('click', async (event) => {
+  const what = event.target?.dataset?.cexport;
+  if (!what) return;
+  try {
+    if (what === 'svg') { download('controller.svg', 'image/svg+xml', state.controllerSvg); return; }
+    const out = await request('export', { what });
+    download(out.filename, out.mime, out.text);
+  } catch (e) { showError(e); }
+});
+
+ui.policyFile.addEventListener('change', () => setRunning(state.running));
+ui.policyEvaluate.addEventListener('click', async () => {
+  const file = ui.policyFile.files?.[0];
+  if (!file || !state.model) return;
+  ui.policyResult.textContent = 'evaluating…';
+  setRunning(true);
+  try {
+    const text = await file.text();
+    const r = await request('evaluate', { formula: ui.formula.value, policy: text, name: file.name });
+    ui.policyResult.textContent = `${file.name} (${r.kind}, ${r.nodes} node${r.nodes === 1 ? '' : 's'}) satisfies φ with probability `
+      + `in [${floorTo(Math.max(0, r.lower), 6)}, ${ceilTo(Math.min(1, r.upper), 6)}], certified on its Markov chain `
+      + `(${r.chain_states} states, ${r.chain_transitions} transitions${r.converged ? '' : '; the iteration did not reach its precision'}).`;
+    ui.policyResult.dataset.lower = String(r.lower);
+    ui.policyResult.dataset.chainStates = String(r.chain_states);
+    state.controllerSvg = await renderController(ui.controller, ui.controllerCaption, r.controller, `Your policy ${file.name}`);
+  } catch (e) {
+    ui.policyResult.textContent = '';
+    showError(e);
+  } finally {
+    setRunning(false);
+  }
+});
 
 /** Says so when the formula checked is not the one typed (the disabled-action sink's conjunct). */
 function showChecked(typed, checked) {

@@ -63,6 +63,21 @@ pub enum Request {
         /// The time budget of this slice.
         budget_ms: f64,
     },
+    /// Certifies the last finished check's lower bound on `Pr^max(b0 ⊨ φ)` itself
+    /// ([`crate::pipeline::certify`]): which controller achieves it, its drawing, and whether the
+    /// reachability proxy overstates φ.
+    Certify,
+    /// Evaluates a policy file (`pomcheck-fsc/1`, Pomcheck's policy JSON or a SARSOP `.policy`)
+    /// on the loaded model for a formula, exactly ([`crate::pipeline::evaluate()`]).
+    Evaluate {
+        /// The formula, Spot syntax.
+        formula: String,
+        /// The policy file's text.
+        policy: String,
+        /// The file's name, for messages.
+        #[serde(default)]
+        name: Option<String>,
+    },
     /// The policy's action at a belief over product states.
     PolicyAction {
         /// Sparse belief: `(product state, probability)` pairs.
@@ -86,7 +101,8 @@ pub enum Request {
         #[serde(default = "default_max_steps")]
         max_steps: usize,
     },
-    /// A file for download: `hoa`, `dot`, `product`, `policy_json`, `policy_xml`, `result_json`.
+    /// A file for download: `hoa`, `dot`, `product`, `policy_json`, `policy_xml`, `result_json`,
+    /// and after `certify` or `evaluate` `controller_fsc` and `controller_dot`.
     Export {
         /// Which file.
         what: String,
@@ -413,4 +429,88 @@ pub struct ExportReply {
     pub mime: String,
     /// The contents.
     pub text: String,
+}
+
+/// The drawing of a controller: Graphviz DOT of its reachable part and what was cut.
+#[derive(Clone, Debug, Serialize)]
+pub struct ControllerReply {
+    /// DOT text ([`crate::controller::view::to_dot`]).
+    pub dot: String,
+    /// Nodes drawn.
+    pub drawn_nodes: usize,
+    /// Nodes reachable from the initial one along the moves that occur (all moves of played
+    /// actions when no chain was built).
+    pub reachable_nodes: usize,
+    /// Reachable nodes not drawn (beyond the drawing's limit).
+    pub hidden_nodes: usize,
+    /// Nodes of the controller as a whole.
+    pub total_nodes: usize,
+    /// Whether the drawn edges are the moves the exact evaluation saw with positive probability
+    /// (`false`: every move of a played action).
+    pub exact_edges: bool,
+}
+
+/// One controller the certification evaluated.
+#[derive(Clone, Debug, Serialize)]
+pub struct CandidateReply {
+    /// Its name (`plan`, `plan+supports`, `uniform`, `always a`, `support plan`).
+    pub name: String,
+    /// Its certified probability interval, when evaluated.
+    pub value: Option<(f64, f64)>,
+    /// States of its Markov chain.
+    pub chain_states: usize,
+    /// Its nodes.
+    pub nodes: usize,
+    /// Why it was not evaluated.
+    pub error: Option<String>,
+}
+
+/// A certified lower bound on `Pr^max(b0 ⊨ φ)` and where it comes from.
+#[derive(Clone, Debug, Serialize)]
+pub struct CertifyReply {
+    /// The certified lower bound on φ.
+    pub lower: f64,
+    /// The check's certified upper bound.
+    pub upper: f64,
+    /// The controller that achieved `lower` (`proxy plan` when the proxy is exact, `none`).
+    pub source: String,
+    /// The reachability proxy's own lower bound.
+    pub proxy_lower: f64,
+    /// Whether the proxy's lower bound is a lower bound on φ.
+    pub proxy_exact: bool,
+    /// Whether the proxy overstates φ: its lower bound is above the certified one.
+    pub overstated: bool,
+    /// States of the winning controller's chain (0 when none was built).
+    pub chain_states: usize,
+    /// Seconds spent certifying.
+    pub seconds: f64,
+    /// Every controller evaluated.
+    pub candidates: Vec<CandidateReply>,
+    /// The controller behind `lower`, drawn; `None` when nothing was certified.
+    pub controller: Option<ControllerReply>,
+}
+
+/// An evaluated policy file.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvaluateReply {
+    /// A certified lower bound on the policy's probability of satisfying φ.
+    pub lower: f64,
+    /// A certified upper bound on it.
+    pub upper: f64,
+    /// The file's kind: `fsc`, `plan` or `greedy`.
+    pub kind: String,
+    /// Reachable controller nodes.
+    pub nodes: usize,
+    /// States of the induced Markov chain.
+    pub chain_states: usize,
+    /// Its transitions.
+    pub chain_transitions: usize,
+    /// Automaton states.
+    pub automaton_states: usize,
+    /// Whether the interval iteration reached its precision.
+    pub converged: bool,
+    /// Seconds, reading and translating included.
+    pub seconds: f64,
+    /// The controller, drawn.
+    pub controller: ControllerReply,
 }

@@ -12,14 +12,19 @@
 
 use super::check::{Check, Product, ProductReply, Settings};
 use super::protocol::{
-    CatalogEntry, CheckTimings, ErrorReply, GridView, LabelledCell, LoadTimings, ModelInfo,
-    ModelSource, NamedFormula, Names, ParsedFormula, PropertyReply, PropsReply, Request,
+    CandidateReply, CatalogEntry, CertifyReply, CheckTimings, ControllerReply, ErrorReply,
+    EvaluateReply, ExportReply, GridView, LabelledCell, LoadTimings, ModelInfo, ModelSource,
+    NamedFormula, Names, ParsedFormula, PropertyReply, PropsReply, Request,
 };
 use super::rollout;
 use crate::automaton::{self, view::AutomatonView, Dra};
+use crate::chain::ChainConfig;
+use crate::controller::{self, fsc, Controller};
 use crate::ltl::{self, Formula};
 use crate::model::{self, domains::GridLayout, prism::PrismModel, Pomdp};
+use crate::pipeline::{self, Certificate, CertifyConfig, EvaluateConfig};
 use crate::props::{self, Variables};
+use crate::solver::SolverConfig;
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 use web_time::Instant;
@@ -32,6 +37,41 @@ pub struct Session {
     /// The automaton and product of the last check on `model`.
     product: Option<(AutomatonReply, Product)>,
     check: Option<Check>,
+    /// The last controller shown: the certified one of the last check, or an evaluated file's.
+    controller: Option<Shown>,
+}
+
+/// A controller the page shows, with what its drawing and export need.
+struct Shown {
+    controller: Controller,
+    /// The moves its exact evaluation saw (empty: none was built).
+    used: Vec<(u32, u32, u32)>,
+}
+
+/// The most controller nodes drawn (the CLI's `--controller-dot` draws 500; a browser lays out
+/// fewer at interactive speed).
+const MAX_DRAWN_NODES: usize = 300;
+
+/// The page's chain limits: the core's states limit, half its memory (a tab has less room).
+fn chain_config() -> ChainConfig {
+    ChainConfig {
+        max_bytes: 1 << 29,
+        ..ChainConfig::default()
+    }
+}
+
+/// A controller's drawing.
+fn controller_reply(shown: &Shown, model: &Pomdp) -> ControllerReply {
+    let used = (!shown.used.is_empty()).then_some(shown.used.as_slice());
+    let v = controller::view(&shown.controller, model, used, MAX_DRAWN_NODES);
+    ControllerReply {
+        dot: controller::view::to_dot(&v, None),
+        drawn_nodes: v.nodes.len(),
+        reachable_nodes: v.reachable_nodes,
+        hidden_nodes: v.hidden_nodes,
+        total_nodes: shown.controller.nodes.len(),
+        exact_edges: used.is_some(),
+    }
 }
 
 /// A loaded model and what the page needs to draw it.
@@ -123,6 +163,7 @@ impl Session {
             Request::Catalog => Ok(to_js(&catalog())),
             Request::LoadModel { source } => {
                 self.check = None;
+                self.controller = None;
                 let same = |m: &LoadedModel| match &source {
                     ModelSource::Builtin { spec } => m.spec.as_deref() == Some(spec.as_str()),
                     _ => false,
@@ -187,6 +228,7 @@ impl Session {
                 timeout_ms,
             } => {
                 self.check = None;
+                self.controller = None;
                 let model = self.model.as_ref().ok_or_else(no_model)?;
                 let settings = Settings::new(&solver, precision, timeout_ms)?;
                 let asked = formula;
@@ -262,10 +304,160 @@ impl Session {
                 seed,
                 max_steps.min(10_000),
             ))),
+            Request::Certify => self.certify(),
+            Request::Evaluate {
+                formula,
+                policy,
+                name,
+            } => self.evaluate(&formula, &policy, name.as_deref()),
             Request::Export { what } => {
                 let name = self.model.as_ref().map_or("", |m| m.name.as_str());
+                if what.starts_with("controller_") {
+                    return Ok(to_js(&self.export_controller(&what)?));
+                }
                 Ok(to_js(&self.check_ref()?.export(&what, name)?))
             }
+        }
+    }
+}
+
+impl Session {
+    /// The certified lower bound of the last check (see [`Request::Certify`]).
+    fn certify(&mut self) -> Result<JsValue, ErrorReply> {
+        let check = self.check.as_ref().ok_or_else(no_check)?;
+        let model = self.model.as_ref().ok_or_else(no_model)?;
+        let p = check.progress();
+        if p.stop.is_none() {
+            return Err(ErrorReply::new("certify", "the check has not finished"));
+        }
+        let (proxy_lower, upper) = (p.lower.max(0.0), p.upper.min(1.0));
+        let config = CertifyConfig {
+            chain: chain_config(),
+            // Planning towards winning supports, capped: the worker is busy meanwhile.
+            planner: Some(SolverConfig {
+                precision: check.precision,
+                timeout: Some(10.0),
+                ..SolverConfig::default()
+            }),
+            ..CertifyConfig::default()
+        };
+        let policy = check.policy();
+        let cert: Certificate = pipeline::certify(
+            &model.pomdp,
+            Some(&check.dra),
+            &check.problem,
+            &policy,
+            proxy_lower,
+            &config,
+        );
+        self.controller = cert.controller.clone().map(|controller| Shown {
+            controller,
+            used: cert.used.clone(),
+        });
+        let reply = CertifyReply {
+            lower: cert.lower.min(upper),
+            upper,
+            overstated: proxy_lower > cert.lower + 1e-9,
+            source: cert.source,
+            proxy_lower,
+            proxy_exact: cert.proxy_exact,
+            chain_states: cert.chain_states,
+            seconds: cert.seconds,
+            candidates: cert
+                .candidates
+                .into_iter()
+                .map(|c| CandidateReply {
+                    name: c.name,
+                    value: c.value,
+                    chain_states: c.chain_states,
+                    nodes: c.nodes,
+                    error: c.error,
+                })
+                .collect(),
+            controller: self
+                .controller
+                .as_ref()
+                .map(|s| controller_reply(s, &model.pomdp)),
+        };
+        Ok(to_js(&reply))
+    }
+
+    /// Evaluates a policy file on the loaded model (see [`Request::Evaluate`]).
+    fn evaluate(
+        &mut self,
+        formula: &str,
+        policy: &str,
+        name: Option<&str>,
+    ) -> Result<JsValue, ErrorReply> {
+        let model = self.model.as_ref().ok_or_else(no_model)?;
+        let formula = props::formula_query(formula, &model.pomdp).ltl;
+        let config = EvaluateConfig {
+            chain: chain_config(),
+            ..EvaluateConfig::default()
+        };
+        let e = pipeline::evaluate(&model.pomdp, &formula, policy, &config).map_err(|e| {
+            let prefix = name.map_or(String::new(), |n| format!("{n}: "));
+            match &e {
+                pipeline::PipelineError::Formula { error, rendered } => ErrorReply {
+                    column: Some(error.column()),
+                    caret: Some(rendered.clone()),
+                    ..ErrorReply::new("formula", e.to_string())
+                },
+                _ => ErrorReply::new("evaluate", format!("{prefix}{e}")),
+            }
+        })?;
+        // Every move of the controller that the chain visits is drawn (no `used` list here).
+        let shown = Shown {
+            controller: e.controller,
+            used: Vec::new(),
+        };
+        let r = e.report;
+        let reply = EvaluateReply {
+            lower: r.lower,
+            upper: r.upper,
+            kind: r.kind.name().to_string(),
+            nodes: r.nodes,
+            chain_states: r.chain_states,
+            chain_transitions: r.chain_transitions,
+            automaton_states: r.automaton_states,
+            converged: r.converged,
+            seconds: r.seconds,
+            controller: controller_reply(&shown, &model.pomdp),
+        };
+        self.controller = Some(shown);
+        Ok(to_js(&reply))
+    }
+
+    /// `controller_fsc` (pomcheck-fsc/1 JSON, as `pomcheck check --controller-out` writes it) or
+    /// `controller_dot` of the controller shown.
+    fn export_controller(&self, what: &str) -> Result<ExportReply, ErrorReply> {
+        let model = self.model.as_ref().ok_or_else(no_model)?;
+        let shown = self.controller.as_ref().ok_or_else(|| {
+            ErrorReply::new(
+                "export",
+                "no controller yet: check a formula (and wait for its certificate) or evaluate a policy",
+            )
+        })?;
+        let file = |filename: &str, mime: &str, text: String| ExportReply {
+            filename: filename.to_string(),
+            mime: mime.to_string(),
+            text,
+        };
+        match what {
+            "controller_fsc" => Ok(file(
+                "controller.fsc.json",
+                "application/json",
+                fsc::write(&shown.controller, &model.pomdp),
+            )),
+            "controller_dot" => Ok(file(
+                "controller.dot",
+                "text/vnd.graphviz",
+                controller_reply(shown, &model.pomdp).dot,
+            )),
+            other => Err(ErrorReply::new(
+                "export",
+                format!("unknown export `{other}` (expected controller_fsc or controller_dot)"),
+            )),
         }
     }
 }

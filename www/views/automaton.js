@@ -9,6 +9,9 @@ export function warmUp() {
   return draw('digraph { }').catch(() => {});
 }
 
+/** Lays out DOT text in the draw worker: resolves with the SVG text (shared with other views). */
+export function layoutDot(dot) { return draw(dot); }
+
 function draw(dot) {
   if (!drawWorker) {
     drawWorker = new Worker(new URL('../draw-worker.js', import.meta.url), { type: 'module' });
