@@ -1,0 +1,110 @@
+// The controller behind the lower bound, end to end in headless Chromium: after a check the page
+// says which controller certifies the lower bound on φ and draws it with Graphviz (the drawn
+// nodes are the exported pomcheck-fsc/1 controller's reachable part); when the reachability
+// proxy overstates φ the page says so in words; "Evaluate a policy" runs the exact evaluation of
+// an uploaded controller in the worker and shows its certified probability and chain size.
+// Screenshots go to target/screenshots/controller-*.png. Outcomes only: no wall-time assertion.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { readFile, writeFile, mkdtemp } from 'node:fs/promises';
+import { startSession, openPage, screenshot } from './harness.mjs';
+
+let session;
+before(async () => { session = await startSession(); });
+after(async () => { await session?.close(); });
+
+async function freshPage(path = '') {
+  const page = await openPage(session, path);
+  await page.getByTestId('core-status').filter({ hasText: 'pomcheck' }).waitFor({ timeout: 30000 });
+  await page.getByTestId('model-info').filter({ hasText: 'states' }).waitFor({ timeout: 30000 });
+  return page;
+}
+
+async function waitIdle(page, ms = 180000) {
+  await page.waitForFunction(() => !document.getElementById('check-button').disabled
+    && !/solving|loading|certifying/.test(document.getElementById('run-state').textContent), null, { timeout: ms });
+}
+
+/** The nodes of a pomcheck-fsc/1 controller reachable from its initial node along played actions. */
+function reachableNodes(fsc) {
+  const seen = new Set([fsc.initial]);
+  const queue = [fsc.initial];
+  while (queue.length) {
+    const node = fsc.nodes[queue.shift()];
+    for (const action of Object.keys(node.act)) {
+      for (const next of Object.values(node.next?.[action] ?? {})) {
+        if (!seen.has(next)) { seen.add(next); queue.push(next); }
+      }
+    }
+  }
+  return seen;
+}
+
+async function saved(page, locator) {
+  const [download] = await Promise.all([page.waitForEvent('download'), locator.click()]);
+  return readFile(await download.path(), 'utf8');
+}
+
+test('RockSample [4,4] φ3: the drawn controller has as many nodes as the exported one reaches', async () => {
+  const page = await freshPage();
+  await page.getByTestId('model-select').selectOption('rocksample:4:2');
+  await page.getByTestId('model-info').filter({ hasText: 'rocksample:4:2' }).waitFor({ timeout: 20000 });
+  await page.getByTestId('formula-input').fill('F good & F exit & G !bad');
+  await page.getByTestId('check-button').click();
+  await waitIdle(page);
+  await page.getByTestId('controller-svg').waitFor({ timeout: 30000 });
+  const certificate = await page.getByTestId('certificate').textContent();
+  assert.match(certificate, /certified on φ/);
+  assert.equal(await page.getByTestId('certificate').getAttribute('data-source'), 'proxy plan');
+  const drawn = await page.locator('[data-testid="controller-svg"] g.node').count();
+  const fscText = await saved(page, page.locator('[data-cexport="controller_fsc"]'));
+  const fsc = JSON.parse(fscText);
+  assert.equal(fsc.format, 'pomcheck-fsc/1');
+  const reachable = reachableNodes(fsc);
+  assert.ok(drawn >= 2, `drawn ${drawn}`);
+  assert.equal(drawn, reachable.size, `drawn ${drawn}, reachable in the export ${reachable.size} of ${fsc.nodes.length}`);
+  assert.match(await page.getByTestId('controller-caption').textContent(), new RegExp(`${reachable.size} reachable node`));
+  // Every drawn node shows its action; edges carry observation labels.
+  const labels = await page.locator('[data-testid="controller-svg"] g.node text').allTextContents();
+  assert.ok(labels.some((l) => /east|north|sample|check/.test(l)), labels.join('|'));
+  assert.ok(await page.locator('[data-testid="controller-svg"] g.edge text').count() >= 1);
+  const dot = await saved(page, page.locator('[data-cexport="controller_dot"]'));
+  assert.match(dot, /^digraph controller/);
+  assert.match(await saved(page, page.locator('[data-cexport="svg"]')), /<svg/);
+
+  // The exported controller, evaluated: its certified probability is at least the lower bound.
+  const dir = await mkdtemp('/tmp/pomcheck-e2e-');
+  await writeFile(`${dir}/plan.fsc.json`, fscText);
+  await page.getByTestId('policy-file').setInputFiles(`${dir}/plan.fsc.json`);
+  await page.getByTestId('policy-evaluate').click();
+  await page.getByTestId('policy-result').filter({ hasText: 'certified' }).waitFor({ timeout: 60000 });
+  const value = Number(await page.getByTestId('policy-result').getAttribute('data-lower'));
+  const lower = Number(await page.getByTestId('lower-bound').textContent());
+  const upper = Number(await page.getByTestId('upper-bound').textContent());
+  assert.ok(value >= lower - 1e-6 && value <= upper + 1e-6, `evaluated ${value}, bounds [${lower}, ${upper}]`);
+  assert.ok(Number(await page.getByTestId('policy-result').getAttribute('data-chain-states')) > 0);
+  await page.getByTestId('controller-panel').scrollIntoViewIfNeeded();
+  await screenshot(page, 'controller-rocksample');
+  assert.deepEqual(page.errors, []);
+  await page.close();
+});
+
+test('when the reachability proxy overstates φ the page says so, and the certified bound is lower', async () => {
+  const page = await freshPage();
+  await page.getByTestId('model-select').selectOption('custom');
+  await page.getByTestId('own-text').fill(await readFile('tests/data/ltl/guess.json', 'utf8'));
+  await page.getByTestId('own-load').click();
+  await page.getByTestId('model-info').filter({ hasText: '4 states' }).waitFor({ timeout: 20000 });
+  await page.getByTestId('formula-input').fill('G p');
+  await page.getByTestId('check-button').click();
+  await waitIdle(page);
+  const el = page.getByTestId('certificate');
+  await el.filter({ hasText: 'overstates' }).waitFor({ timeout: 30000 });
+  assert.equal(await el.getAttribute('data-overstated'), 'true');
+  const lower = Number(await page.getByTestId('lower-bound').textContent());
+  assert.ok(Math.abs(lower - 0.5) <= 1e-6, `certified lower ${lower}, expected 1/2`);
+  assert.match(await el.textContent(), /proxy overstates φ: its lower bound is (0\.99999\d|1\.0)/);
+  await screenshot(page, 'controller-overstated');
+  assert.deepEqual(page.errors, []);
+  await page.close();
+});
