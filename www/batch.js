@@ -147,7 +147,7 @@ export class Batch {
       if (result.progress) bounds(result.progress);
       if (result.stopped) {
         r.status = 'stopped';
-        r.error = 'stopped';
+        r.error = 'stopped (its lower bound is the reachability proxy\'s, not certified on φ)';
       } else {
         // `lower` is certified on φ itself, as bench's is (pipeline::certify).
         const cert = await request('certify', BATCH);

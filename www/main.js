@@ -39,7 +39,7 @@ const state = {
   automatonSvg: null, parseSerial: 0, loadSerial: 0,
   // An uploaded model file too large to show in the text area (the worker reads it), its name,
   // and the properties of the loaded model.
-  ownFile: null, ownName: '', properties: [], batch: null, batchFiles: [],
+  ownFile: null, ownName: '', properties: [], batch: null, batchFiles: [], controllerSerial: 0,
 };
 const plots = new BoundPlots($('bound-plot'), $('gap-plot'));
 const mcPlot = new MonteCarloPlot($('mc-plot'));
@@ -531,6 +531,7 @@ async function check() {
 // ---- certificate and controller -------------------------------------------------------------
 
 function clearController(text) {
+  state.controllerSerial += 1;
   state.controllerSvg = null;
   ui.controller.innerHTML = `<p class="muted">${text}</p>`;
   ui.controllerCaption.textContent = '';
@@ -570,14 +571,27 @@ async function certify(progress) {
     ui.certificate.dataset.source = cert.source;
     ui.certificate.dataset.overstated = String(cert.overstated);
     ui.runState.textContent = progress.reason || 'done';
-    if (cert.controller) {
-      state.controllerSvg = await renderController(ui.controller, ui.controllerCaption, cert.controller, `The controller “${cert.source}”`);
-    } else clearController('no controller is behind the lower bound (nothing was certified)');
+    // Drawn in the background: the result is usable before Graphviz is done.
+    if (cert.controller) drawController(cert.controller, `The controller “${cert.source}”`);
+    else clearController('no controller is behind the lower bound (nothing was certified)');
   } catch (e) {
     ui.certificate.textContent = '';
     ui.runState.textContent = progress.reason || 'done';
     showError(e);
   }
+}
+
+async function drawController(reply, what) {
+  const serial = ++state.controllerSerial;
+  ui.controllerCaption.textContent = 'drawing the controller…';
+  try {
+    const svg = await renderController(ui.controller, ui.controllerCaption, reply, what);
+    if (serial !== state.controllerSerial) return;
+    state.controllerSvg = svg;
+  } catch (e) {
+    if (serial === state.controllerSerial) ui.controllerCaption.textContent = `could not draw the controller: ${e.message}`;
+  }
+  setRunning(state.running);
 }
 
 ui.controllerExports.addEventListener('click', async (event) => {
@@ -604,7 +618,7 @@ ui.policyEvaluate.addEventListener('click', async () => {
       + `(${r.chain_states} states, ${r.chain_transitions} transitions${r.converged ? '' : '; the iteration did not reach its precision'}).`;
     ui.policyResult.dataset.lower = String(r.lower);
     ui.policyResult.dataset.chainStates = String(r.chain_states);
-    state.controllerSvg = await renderController(ui.controller, ui.controllerCaption, r.controller, `Your policy ${file.name}`);
+    drawController(r.controller, `Your policy ${file.name}`);
   } catch (e) {
     ui.policyResult.textContent = '';
     showError(e);

@@ -63,7 +63,7 @@ pub enum Request {
         /// The time budget of this slice.
         budget_ms: f64,
     },
-    /// Certifies the last finished check's lower bound on `Pr^max(b0 ⊨ φ)` itself
+    /// Certifies the last check's (finished or stopped) lower bound on `Pr^max(b0 ⊨ φ)` itself
     /// ([`crate::pipeline::certify`]): which controller achieves it, its drawing, and whether the
     /// reachability proxy overstates φ.
     Certify,

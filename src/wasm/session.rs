@@ -48,9 +48,13 @@ struct Shown {
     used: Vec<(u32, u32, u32)>,
 }
 
-/// The most controller nodes drawn (the CLI's `--controller-dot` draws 500; a browser lays out
-/// fewer at interactive speed).
-const MAX_DRAWN_NODES: usize = 300;
+/// The most controller nodes drawn on the page: Graphviz lays out a hundred boxes in about a
+/// second in the browser (a 300-node plan took tens of seconds on a loaded machine), and a larger
+/// picture is not read anyway. The page says how many were cut; the DOT export draws up to
+/// [`MAX_EXPORTED_NODES`] (the CLI's `--controller-dot` limit), the pomcheck-fsc/1 export has all.
+const MAX_DRAWN_NODES: usize = 100;
+/// The most controller nodes in the DOT export.
+const MAX_EXPORTED_NODES: usize = 500;
 
 /// The page's chain limits: the core's states limit, half its memory (a tab has less room).
 fn chain_config() -> ChainConfig {
@@ -60,10 +64,10 @@ fn chain_config() -> ChainConfig {
     }
 }
 
-/// A controller's drawing.
-fn controller_reply(shown: &Shown, model: &Pomdp) -> ControllerReply {
+/// A controller's drawing, of at most `max_nodes` nodes.
+fn controller_reply(shown: &Shown, model: &Pomdp, max_nodes: usize) -> ControllerReply {
     let used = (!shown.used.is_empty()).then_some(shown.used.as_slice());
-    let v = controller::view(&shown.controller, model, used, MAX_DRAWN_NODES);
+    let v = controller::view(&shown.controller, model, used, max_nodes);
     ControllerReply {
         dot: controller::view::to_dot(&v, None),
         drawn_nodes: v.nodes.len(),
@@ -326,10 +330,8 @@ impl Session {
     fn certify(&mut self) -> Result<JsValue, ErrorReply> {
         let check = self.check.as_ref().ok_or_else(no_check)?;
         let model = self.model.as_ref().ok_or_else(no_model)?;
+        // A stopped check has a plan too: its value is certified like a finished one's.
         let p = check.progress();
-        if p.stop.is_none() {
-            return Err(ErrorReply::new("certify", "the check has not finished"));
-        }
         let (proxy_lower, upper) = (p.lower.max(0.0), p.upper.min(1.0));
         let config = CertifyConfig {
             chain: chain_config(),
@@ -377,7 +379,7 @@ impl Session {
             controller: self
                 .controller
                 .as_ref()
-                .map(|s| controller_reply(s, &model.pomdp)),
+                .map(|s| controller_reply(s, &model.pomdp, MAX_DRAWN_NODES)),
         };
         Ok(to_js(&reply))
     }
@@ -422,7 +424,7 @@ impl Session {
             automaton_states: r.automaton_states,
             converged: r.converged,
             seconds: r.seconds,
-            controller: controller_reply(&shown, &model.pomdp),
+            controller: controller_reply(&shown, &model.pomdp, MAX_DRAWN_NODES),
         };
         self.controller = Some(shown);
         Ok(to_js(&reply))
@@ -452,7 +454,7 @@ impl Session {
             "controller_dot" => Ok(file(
                 "controller.dot",
                 "text/vnd.graphviz",
-                controller_reply(shown, &model.pomdp).dot,
+                controller_reply(shown, &model.pomdp, MAX_EXPORTED_NODES).dot,
             )),
             other => Err(ErrorReply::new(
                 "export",

@@ -13,7 +13,7 @@ import { execFileSync } from 'node:child_process';
 import os from 'node:os';
 import { existsSync } from 'node:fs';
 import { readFile } from 'node:fs/promises';
-import { startSession, openPage, screenshot, within, traceMainThread } from './harness.mjs';
+import { startSession, openPage, screenshot, within, traceMainThread, cliBinary } from './harness.mjs';
 
 let session;
 before(async () => { session = await startSession(); });
@@ -63,9 +63,9 @@ async function checkVia(page, spec, formula, precision) {
   return bounds(page);
 }
 
-/** The native CLI's bounds for the same check (`make test` builds target/release/pomcheck first). */
+/** The native CLI's bounds for the same check (`make test` builds the release binary first). */
 function cliBounds(spec, formula, precision) {
-  const bin = 'target/release/pomcheck';
+  const bin = cliBinary();
   assert.ok(existsSync(bin), `${bin} is missing: run cargo build --release (scripts/test.sh does)`);
   const out = execFileSync(bin, ['check', spec, formula, '--precision', String(precision), '--json'], { encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'], timeout: 120000 });
   const j = JSON.parse(out);

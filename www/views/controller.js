@@ -16,7 +16,7 @@ export async function renderController(container, caption, reply, what) {
   el.setAttribute('data-testid', 'controller-svg');
   el.dataset.nodes = String(reply.drawn_nodes);
   const cut = reply.hidden_nodes > 0
-    ? ` Only ${reply.drawn_nodes} of its ${reply.reachable_nodes} reachable nodes are drawn (breadth first from the initial one); export the DOT or the controller for all of them.`
+    ? ` Only ${reply.drawn_nodes} of its ${reply.reachable_nodes} reachable nodes are drawn (breadth first from the initial one); the DOT export has up to 500, the pomcheck-fsc/1 export all of them.`
     : '';
   const edges = reply.exact_edges
     ? 'edges are the moves that occur with positive probability on the model'
