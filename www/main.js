@@ -543,6 +543,7 @@ function clearController(text) {
  * words when the proxy overstates φ, and draws that controller.
  */
 async function certify(progress) {
+  const badge = ui.runState.textContent;
   ui.runState.textContent = 'certifying';
   ui.certificate.textContent = 'certifying the lower bound on φ…';
   try {
@@ -570,13 +571,13 @@ async function certify(progress) {
     ui.certificate.textContent = text;
     ui.certificate.dataset.source = cert.source;
     ui.certificate.dataset.overstated = String(cert.overstated);
-    ui.runState.textContent = progress.reason || 'done';
+    ui.runState.textContent = badge;
     // Drawn in the background: the result is usable before Graphviz is done.
     if (cert.controller) drawController(cert.controller, `The controller “${cert.source}”`);
     else clearController('no controller is behind the lower bound (nothing was certified)');
   } catch (e) {
     ui.certificate.textContent = '';
-    ui.runState.textContent = progress.reason || 'done';
+    ui.runState.textContent = badge;
     showError(e);
   }
 }
