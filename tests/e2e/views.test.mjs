@@ -52,6 +52,32 @@ test('the bound plots take live points, the gap on a log scale', async () => {
   assert.equal(await page.locator('#gap-plot canvas').count(), 1);
 });
 
+test('a long run is thinned but keeps its last point; gap ticks read at every magnitude', async () => {
+  const out = await page.evaluate(async () => {
+    const { BoundPlots, MAX_POINTS, fmtGapValue } = await import('/www/views/plots.js');
+    const plots = new BoundPlots(document.getElementById('bound-plot'), document.getElementById('gap-plot'));
+    const n = 15000; // a 10-minute run at 25 progress messages a second
+    for (let i = 1; i <= n; i++) plots.update({ elapsed: i * 0.04, lower: 0.5 - 0.5 / i, upper: 0.5 + 1e-13 + 0.5 / i });
+    plots.redraw();
+    await new Promise((ok) => requestAnimationFrame(() => requestAnimationFrame(ok)));
+    const el = document.getElementById('bound-plot');
+    return {
+      kept: plots.t.length, max: MAX_POINTS, lastT: plots.t.at(-1), lastLower: plots.lb.at(-1), received: Number(el.dataset.received),
+      ticks: [1, 0.5, 0.01, 1e-3, 2e-5, 1e-13, 3e-13].map(fmtGapValue),
+      drawn: JSON.parse(document.getElementById('gap-plot').dataset.ticks ?? '[[],[]]')[1],
+    };
+  });
+  assert.ok(out.kept <= out.max && out.kept >= out.max / 2, JSON.stringify(out));
+  assert.equal(out.lastT, 15000 * 0.04);
+  assert.equal(out.lastLower, 0.5 - 0.5 / 15000);
+  assert.equal(out.received, 15000);
+  assert.deepEqual(out.ticks, ['1', '0.5', '0.01', '1e-3', '2e-5', '1e-13', '3e-13']);
+  const labelled = out.drawn.filter(Boolean);
+  assert.ok(labelled.length >= 2 && labelled.every((t) => /^(\d+(\.\d+)?|\de-\d+)$/.test(t) && t !== '0'), JSON.stringify(out.drawn));
+  assert.ok(labelled.includes('1e-3') || labelled.includes('1e-4'), JSON.stringify(out.drawn));
+  assert.ok(!labelled.includes('10'), `the gap axis goes above 1: ${JSON.stringify(out.drawn)}`);
+});
+
 test('the rollout view draws a grid heat map, two agents, and a bar chart', async () => {
   const steps = await page.evaluate(async () => {
     const { drawStep } = await import('/www/views/rollout.js');

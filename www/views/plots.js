@@ -79,6 +79,17 @@ function lastValuePlugin(el) {
   };
 }
 
+/** Whole decades around the gaps, never above 1 (a gap is a difference of probabilities). */
+function gapRange(_u, min, max) {
+  const lo0 = Math.floor(Math.log10(min > 0 ? min : GAP_FLOOR));
+  let hi = Math.min(0, Math.ceil(Math.log10(max > 0 ? max : 1)));
+  if (hi < 0 && 10 ** hi <= max) hi += 1; // a gap of exactly 1e-12 is not drawn on the edge
+  let lo = lo0;
+  if (hi <= lo) { lo = hi - 1; if (lo0 < lo) lo = lo0; }
+  if (hi <= lo) hi = lo + 1;
+  return [10 ** lo, 10 ** hi];
+}
+
 const fewPoints = (u) => u.data[0].length <= FEW_POINTS;
 /** The x range: from 0 to a little past the last time (a one-point run is not on the edge). */
 const timeRange = (_u, _min, max) => [0, max > 0 ? max * 1.05 : 0.001];
@@ -106,7 +117,7 @@ export class BoundPlots {
       ...common,
       title: 'Gap UB − LB (log scale)',
       width: widthOf(gapEl),
-      scales: { x: { time: false, range: timeRange }, y: { distr: 3, log: 10 } },
+      scales: { x: { time: false, range: timeRange }, y: { distr: 3, log: 10, range: gapRange } },
       axes: [{ label: 'time', values: fmtSeconds }, { label: 'gap', values: fmtGap, size: 56 }],
       series: [{ label: 'time (s)' }, { label: 'gap', stroke: '#6f42c1', width: 2, points: { show: fewPoints, size: 8, fill: '#6f42c1' } }],
       plugins: [lastValuePlugin(gapEl)],
