@@ -311,19 +311,28 @@ fn prism_files_and_properties_load_with_line_column_errors() {
     let list = props["properties"].as_array().unwrap();
     assert_eq!(list.len(), 2, "{props}");
     assert_eq!(list[0]["name"], "r");
-    assert!(list[1]["ltl"].as_str().unwrap().contains("\"s=1\""), "{props}");
-    assert!(props["aps"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .any(|a| a == "s=1"));
+    assert!(
+        list[1]["ltl"].as_str().unwrap().contains("\"s=1\""),
+        "{props}"
+    );
+    assert!(props["aps"].as_array().unwrap().iter().any(|a| a == "s=1"));
     let bad = ask(
         &mut s,
         json!({"kind": "load_props", "name": "x.props", "text": "\n  Pmax=? [ F \"nowhere\" ]"}),
     )
     .unwrap_err();
-    assert_eq!((bad["line"].as_u64(), bad["column"].as_u64()), (Some(2), Some(14)), "{bad}");
-    assert!(bad["message"].as_str().unwrap().starts_with("x.props: line 2, column 14"), "{bad}");
+    assert_eq!(
+        (bad["line"].as_u64(), bad["column"].as_u64()),
+        (Some(2), Some(14)),
+        "{bad}"
+    );
+    assert!(
+        bad["message"]
+            .as_str()
+            .unwrap()
+            .starts_with("x.props: line 2, column 14"),
+        "{bad}"
+    );
     assert!(bad["caret"].as_str().unwrap().ends_with('^'), "{bad}");
     let broken = ask(
         &mut s,
@@ -331,7 +340,10 @@ fn prism_files_and_properties_load_with_line_column_errors() {
     )
     .unwrap_err();
     assert_eq!(broken["line"].as_u64(), Some(3), "{broken}");
-    assert!(broken["caret"].as_str().unwrap().contains("x : bool"), "{broken}");
+    assert!(
+        broken["caret"].as_str().unwrap().contains("x : bool"),
+        "{broken}"
+    );
 }
 
 #[wasm_bindgen_test]
@@ -347,7 +359,10 @@ fn a_check_on_a_prism_model_avoids_the_sink_then_certifies_and_evaluates() {
         json!({"kind": "check", "formula": "F goal", "precision": 1e-6, "timeout_ms": 10000}),
     )
     .unwrap();
-    assert_eq!(started["formula"], "(F goal) & G !\"__disabled\"", "{started}");
+    assert_eq!(
+        started["formula"], "(F goal) & G !\"__disabled\"",
+        "{started}"
+    );
     for _ in 0..200 {
         if ask(&mut s, json!({"kind": "step", "budget_ms": 20})).unwrap()["done"] == true {
             break;
@@ -355,8 +370,17 @@ fn a_check_on_a_prism_model_avoids_the_sink_then_certifies_and_evaluates() {
     }
     let cert = ask(&mut s, json!({"kind": "certify"})).unwrap();
     let lower = cert["lower"].as_f64().unwrap();
-    assert!(lower > 1.0 - 1e-6 && lower <= cert["upper"].as_f64().unwrap() + 1e-9, "{cert}");
-    assert!(cert["controller"]["dot"].as_str().unwrap().starts_with("digraph controller"), "{cert}");
+    assert!(
+        lower > 1.0 - 1e-6 && lower <= cert["upper"].as_f64().unwrap() + 1e-9,
+        "{cert}"
+    );
+    assert!(
+        cert["controller"]["dot"]
+            .as_str()
+            .unwrap()
+            .starts_with("digraph controller"),
+        "{cert}"
+    );
     let fsc = ask(&mut s, json!({"kind": "export", "what": "controller_fsc"})).unwrap();
     let text = fsc["text"].as_str().unwrap().to_string();
     assert!(text.contains("pomcheck-fsc/1"), "{text}");
@@ -365,6 +389,12 @@ fn a_check_on_a_prism_model_avoids_the_sink_then_certifies_and_evaluates() {
         json!({"kind": "evaluate", "formula": "F goal", "policy": text}),
     )
     .unwrap();
-    assert!(evaluated["lower"].as_f64().unwrap() > 1.0 - 1e-6, "{evaluated}");
-    assert!(evaluated["chain_states"].as_u64().unwrap() > 0, "{evaluated}");
+    assert!(
+        evaluated["lower"].as_f64().unwrap() > 1.0 - 1e-6,
+        "{evaluated}"
+    );
+    assert!(
+        evaluated["chain_states"].as_u64().unwrap() > 0,
+        "{evaluated}"
+    );
 }
