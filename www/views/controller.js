@@ -21,7 +21,9 @@ export async function renderController(container, caption, reply, what) {
   const edges = reply.exact_edges
     ? 'edges are the moves that occur with positive probability on the model'
     : 'edges are every move of a played action';
+  container.classList.remove('zoomed');
+  container.onclick = () => container.classList.toggle('zoomed');
   caption.textContent = `${what}: ${reply.reachable_nodes} reachable node${reply.reachable_nodes === 1 ? '' : 's'}`
-    + ` of ${reply.total_nodes} (bold: the initial node; ${edges}).${cut}`;
+    + ` of ${reply.total_nodes} (bold: the initial node; ${edges}).${cut} Click the drawing to zoom.`;
   return svg;
 }
