@@ -111,6 +111,17 @@ test('a PRISM construct the reader refuses shows the CLI error with line, column
   const props = page.getByTestId('props-error');
   await props.filter({ hasText: 'line' }).waitFor({ timeout: 20000 });
   assert.match(await props.textContent(), /line 2, column 17: unknown label "nowhere"[\s\S]*\^/);
+  // Several properties: a picker, whose choice goes into the formula field.
+  await page.getByTestId('own-props').fill('"fair": Pmax=? [ F "unfair" ]\n"two": Pmax=? [ G !"unfair" ]\n');
+  await page.getByTestId('own-load').click();
+  const picker = page.getByTestId('property-select');
+  await picker.waitFor({ state: 'visible', timeout: 20000 });
+  assert.deepEqual(await picker.locator('option').allTextContents(),
+    ['fair: (F("unfair")) & G !"__disabled"', 'two: (G(!("unfair"))) & G !"__disabled"']);
+  assert.equal(await page.getByTestId('formula-input').inputValue(), '(F("unfair")) & G !"__disabled"');
+  await picker.selectOption('1');
+  assert.equal(await page.getByTestId('formula-input').inputValue(), '(G(!("unfair"))) & G !"__disabled"');
+  assert.equal(await props.isHidden(), true);
   assert.deepEqual(page.errors, []);
   await page.close();
 });
