@@ -24,6 +24,15 @@ pub enum Request {
         /// Where the model comes from.
         source: ModelSource,
     },
+    /// Reads a PRISM/Storm property file (`Pmax=? [ φ ]`, one a line) against the loaded model:
+    /// each property as an LTL formula (the labels its comparisons need are added to the model).
+    LoadProps {
+        /// The `.props` text.
+        text: String,
+        /// The file's name, for messages.
+        #[serde(default)]
+        name: Option<String>,
+    },
     /// Parses a formula: its normal form and atomic propositions, or an error with a column.
     ParseFormula {
         /// The formula, Spot syntax.
@@ -54,6 +63,21 @@ pub enum Request {
         /// The time budget of this slice.
         budget_ms: f64,
     },
+    /// Certifies the last check's (finished or stopped) lower bound on `Pr^max(b0 ⊨ φ)` itself
+    /// ([`crate::pipeline::certify`]): which controller achieves it, its drawing, and whether the
+    /// reachability proxy overstates φ.
+    Certify,
+    /// Evaluates a policy file (`pomcheck-fsc/1`, Pomcheck's policy JSON or a SARSOP `.policy`)
+    /// on the loaded model for a formula, exactly ([`crate::pipeline::evaluate()`]).
+    Evaluate {
+        /// The formula, Spot syntax.
+        formula: String,
+        /// The policy file's text.
+        policy: String,
+        /// The file's name, for messages.
+        #[serde(default)]
+        name: Option<String>,
+    },
     /// The policy's action at a belief over product states.
     PolicyAction {
         /// Sparse belief: `(product state, probability)` pairs.
@@ -77,7 +101,8 @@ pub enum Request {
         #[serde(default = "default_max_steps")]
         max_steps: usize,
     },
-    /// A file for download: `hoa`, `dot`, `product`, `policy_json`, `policy_xml`, `result_json`.
+    /// A file for download: `hoa`, `dot`, `product`, `policy_json`, `policy_xml`, `result_json`,
+    /// and after `certify` or `evaluate` `controller_fsc` and `controller_dot`.
     Export {
         /// Which file.
         what: String,
@@ -122,6 +147,19 @@ pub enum ModelSource {
         /// The model text.
         text: String,
     },
+    /// A model file of any format the CLI reads: `.pomdp` (with an optional label sidecar),
+    /// `.json`, explicit PRISM (`.prism`, `.pm`) or Storm's DRN (`.drn`), told apart by the
+    /// name's extension, or by the text itself when the name has none of these (pasted text).
+    File {
+        /// The file name (`refuel-06.prism`), or empty for pasted text.
+        #[serde(default)]
+        name: String,
+        /// The model text.
+        text: String,
+        /// The label sidecar (JSON text) of a `.pomdp` model, if any.
+        #[serde(default)]
+        labels: Option<String>,
+    },
 }
 
 /// A failed request, as the page shows it.
@@ -131,10 +169,13 @@ pub struct ErrorReply {
     pub stage: String,
     /// The message (lower case, no final period).
     pub message: String,
-    /// For a formula error: the 1-based column.
+    /// For an error in a model or property file: the 1-based line.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<usize>,
+    /// For an error in a formula or a file: the 1-based column.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub column: Option<usize>,
-    /// For a formula error: the source with a caret under the column.
+    /// The offending source line with a caret under the column.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub caret: Option<String>,
 }
@@ -145,10 +186,61 @@ impl ErrorReply {
         ErrorReply {
             stage: stage.to_string(),
             message: message.to_string(),
+            line: None,
             column: None,
             caret: None,
         }
     }
+
+    /// An error of `stage` at `line` and `column` of `text` (both from 1), with the message
+    /// `prefix` + `message` and the line with a caret under the column.
+    pub fn at(
+        stage: &str,
+        message: impl ToString,
+        text: &str,
+        line: usize,
+        column: usize,
+    ) -> ErrorReply {
+        ErrorReply {
+            line: Some(line),
+            column: Some(column),
+            caret: Some(caret(text, line, column)),
+            ..ErrorReply::new(stage, message)
+        }
+    }
+}
+
+/// Line `line` of `text` (from 1) and a caret under byte column `column` (from 1), as the page
+/// shows it under the text: `"  12 | [a] s=0 -> x;\n     |            ^"`. Tabs before the
+/// column are kept, so the caret lines up; a line longer than 160 characters is cut around the
+/// column.
+pub fn caret(text: &str, line: usize, column: usize) -> String {
+    let source = text.lines().nth(line.saturating_sub(1)).unwrap_or("");
+    let mut at = column.saturating_sub(1).min(source.len());
+    while !source.is_char_boundary(at) {
+        at -= 1;
+    }
+    let (mut before, mut after) = (&source[..at], &source[at..]);
+    let mut cut = "";
+    if before.chars().count() > 100 {
+        let skip = before.char_indices().rev().nth(60).map_or(0, |(i, _)| i);
+        before = &before[skip..];
+        cut = "…";
+    }
+    if let Some((end, _)) = after.char_indices().nth(60) {
+        after = &after[..end];
+    }
+    let gutter = format!("{line:>4} | ");
+    let pad: String = cut
+        .chars()
+        .chain(before.chars())
+        .map(|c| if c == '\t' { '\t' } else { ' ' })
+        .collect();
+    format!(
+        "{gutter}{cut}{before}{after}\n{:>w$} | {pad}^",
+        "",
+        w = gutter.len() - 3
+    )
 }
 
 /// One entry of the model catalog.
@@ -184,6 +276,11 @@ pub struct NamedFormula {
 pub struct ModelInfo {
     /// A display name.
     pub name: String,
+    /// The format it was read from: `builtin`, `pomdp`, `json`, `prism` or `drn`.
+    pub format: String,
+    /// Whether actions disabled in some state lead to the sink (PRISM/DRN models): every
+    /// formula is then checked with `G !"__disabled"` conjoined.
+    pub disabled_sink: bool,
     /// |S|.
     pub states: usize,
     /// |A|.
@@ -273,6 +370,26 @@ pub struct LabelledCell {
     pub label: String,
 }
 
+/// The properties of a `.props` file, as formulas.
+#[derive(Clone, Debug, Serialize)]
+pub struct PropsReply {
+    /// One entry per property, in file order.
+    pub properties: Vec<PropertyReply>,
+    /// The model's propositions after the properties' labels were added.
+    pub aps: Vec<String>,
+}
+
+/// One property of a `.props` file.
+#[derive(Clone, Debug, Serialize)]
+pub struct PropertyReply {
+    /// Its `"name"`, else its 1-based index.
+    pub name: String,
+    /// The formula to check (Spot syntax).
+    pub ltl: String,
+    /// Its line in the file.
+    pub line: usize,
+}
+
 /// A parsed formula.
 #[derive(Clone, Debug, Serialize)]
 pub struct ParsedFormula {
@@ -312,4 +429,88 @@ pub struct ExportReply {
     pub mime: String,
     /// The contents.
     pub text: String,
+}
+
+/// The drawing of a controller: Graphviz DOT of its reachable part and what was cut.
+#[derive(Clone, Debug, Serialize)]
+pub struct ControllerReply {
+    /// DOT text ([`crate::controller::view::to_dot`]).
+    pub dot: String,
+    /// Nodes drawn.
+    pub drawn_nodes: usize,
+    /// Nodes reachable from the initial one along the moves that occur (all moves of played
+    /// actions when no chain was built).
+    pub reachable_nodes: usize,
+    /// Reachable nodes not drawn (beyond the drawing's limit).
+    pub hidden_nodes: usize,
+    /// Nodes of the controller as a whole.
+    pub total_nodes: usize,
+    /// Whether the drawn edges are the moves the exact evaluation saw with positive probability
+    /// (`false`: every move of a played action).
+    pub exact_edges: bool,
+}
+
+/// One controller the certification evaluated.
+#[derive(Clone, Debug, Serialize)]
+pub struct CandidateReply {
+    /// Its name (`plan`, `plan+supports`, `uniform`, `always a`, `support plan`).
+    pub name: String,
+    /// Its certified probability interval, when evaluated.
+    pub value: Option<(f64, f64)>,
+    /// States of its Markov chain.
+    pub chain_states: usize,
+    /// Its nodes.
+    pub nodes: usize,
+    /// Why it was not evaluated.
+    pub error: Option<String>,
+}
+
+/// A certified lower bound on `Pr^max(b0 ⊨ φ)` and where it comes from.
+#[derive(Clone, Debug, Serialize)]
+pub struct CertifyReply {
+    /// The certified lower bound on φ.
+    pub lower: f64,
+    /// The check's certified upper bound.
+    pub upper: f64,
+    /// The controller that achieved `lower` (`proxy plan` when the proxy is exact, `none`).
+    pub source: String,
+    /// The reachability proxy's own lower bound.
+    pub proxy_lower: f64,
+    /// Whether the proxy's lower bound is a lower bound on φ.
+    pub proxy_exact: bool,
+    /// Whether the proxy overstates φ: its lower bound is above the certified one.
+    pub overstated: bool,
+    /// States of the winning controller's chain (0 when none was built).
+    pub chain_states: usize,
+    /// Seconds spent certifying.
+    pub seconds: f64,
+    /// Every controller evaluated.
+    pub candidates: Vec<CandidateReply>,
+    /// The controller behind `lower`, drawn; `None` when nothing was certified.
+    pub controller: Option<ControllerReply>,
+}
+
+/// An evaluated policy file.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvaluateReply {
+    /// A certified lower bound on the policy's probability of satisfying φ.
+    pub lower: f64,
+    /// A certified upper bound on it.
+    pub upper: f64,
+    /// The file's kind: `fsc`, `plan` or `greedy`.
+    pub kind: String,
+    /// Reachable controller nodes.
+    pub nodes: usize,
+    /// States of the induced Markov chain.
+    pub chain_states: usize,
+    /// Its transitions.
+    pub chain_transitions: usize,
+    /// Automaton states.
+    pub automaton_states: usize,
+    /// Whether the interval iteration reached its precision.
+    pub converged: bool,
+    /// Seconds, reading and translating included.
+    pub seconds: f64,
+    /// The controller, drawn.
+    pub controller: ControllerReply,
 }

@@ -12,13 +12,19 @@
 
 use super::check::{Check, Product, ProductReply, Settings};
 use super::protocol::{
-    CatalogEntry, CheckTimings, ErrorReply, GridView, LabelledCell, LoadTimings, ModelInfo,
-    ModelSource, NamedFormula, Names, ParsedFormula, Request,
+    CandidateReply, CatalogEntry, CertifyReply, CheckTimings, ControllerReply, ErrorReply,
+    EvaluateReply, ExportReply, GridView, LabelledCell, LoadTimings, ModelInfo, ModelSource,
+    NamedFormula, Names, ParsedFormula, PropertyReply, PropsReply, Request,
 };
 use super::rollout;
 use crate::automaton::{self, view::AutomatonView, Dra};
+use crate::chain::ChainConfig;
+use crate::controller::{self, fsc, Controller};
 use crate::ltl::{self, Formula};
-use crate::model::{self, domains::GridLayout, Pomdp};
+use crate::model::{self, domains::GridLayout, prism::PrismModel, Pomdp};
+use crate::pipeline::{self, Certificate, CertifyConfig, EvaluateConfig};
+use crate::props::{self, Variables};
+use crate::solver::SolverConfig;
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 use web_time::Instant;
@@ -31,15 +37,75 @@ pub struct Session {
     /// The automaton and product of the last check on `model`.
     product: Option<(AutomatonReply, Product)>,
     check: Option<Check>,
+    /// The last controller shown: the certified one of the last check, or an evaluated file's.
+    controller: Option<Shown>,
+}
+
+/// A controller the page shows, with what its drawing and export need.
+struct Shown {
+    controller: Controller,
+    /// The moves its exact evaluation saw (empty: none was built).
+    used: Vec<(u32, u32, u32)>,
+}
+
+/// The most controller nodes drawn on the page: Graphviz lays out a hundred boxes in about a
+/// second in the browser (a 300-node plan took tens of seconds on a loaded machine), and a larger
+/// picture is not read anyway. The page says how many were cut; the DOT export draws up to
+/// [`MAX_EXPORTED_NODES`] (the CLI's `--controller-dot` limit), the pomcheck-fsc/1 export has all.
+const MAX_DRAWN_NODES: usize = 100;
+/// The most controller nodes in the DOT export.
+const MAX_EXPORTED_NODES: usize = 500;
+
+/// The page's chain limits: the core's states limit, half its memory (a tab has less room).
+fn chain_config() -> ChainConfig {
+    ChainConfig {
+        max_bytes: 1 << 29,
+        ..ChainConfig::default()
+    }
+}
+
+/// A controller's drawing, of at most `max_nodes` nodes.
+fn controller_reply(shown: &Shown, model: &Pomdp, max_nodes: usize) -> ControllerReply {
+    let used = (!shown.used.is_empty()).then_some(shown.used.as_slice());
+    let v = controller::view(&shown.controller, model, used, max_nodes);
+    ControllerReply {
+        dot: controller::view::to_dot(&v, None),
+        drawn_nodes: v.nodes.len(),
+        reachable_nodes: v.reachable_nodes,
+        hidden_nodes: v.hidden_nodes,
+        total_nodes: shown.controller.nodes.len(),
+        exact_edges: used.is_some(),
+    }
 }
 
 /// A loaded model and what the page needs to draw it.
 struct LoadedModel {
     name: String,
+    /// `builtin`, `pomdp`, `json`, `prism` or `drn`.
+    format: &'static str,
     /// The built-in spec it was generated from, if any.
     spec: Option<String>,
     pomdp: Pomdp,
+    /// A PRISM or DRN model's variables, their values and its deadlocks (for properties).
+    vars: Option<OwnedVariables>,
     layout: Option<GridLayout>,
+}
+
+/// [`Variables`], owned: what a PRISM or DRN file adds to its POMDP.
+struct OwnedVariables {
+    names: Vec<String>,
+    valuations: Vec<Vec<i64>>,
+    deadlocks: Vec<u32>,
+}
+
+impl OwnedVariables {
+    fn view(&self) -> Variables<'_> {
+        Variables {
+            names: &self.names,
+            valuations: &self.valuations,
+            deadlocks: &self.deadlocks,
+        }
+    }
 }
 
 #[wasm_bindgen]
@@ -65,6 +131,9 @@ impl Session {
 /// What `check` answers before the solver runs.
 #[derive(Serialize)]
 struct Started<'a> {
+    /// The formula checked: the one asked for, with `G !"__disabled"` conjoined when the model
+    /// has the sink for disabled actions (as `pomcheck check` does).
+    formula: &'a str,
     automaton: &'a AutomatonReply,
     product: ProductReply,
     timings: CheckTimings,
@@ -98,6 +167,7 @@ impl Session {
             Request::Catalog => Ok(to_js(&catalog())),
             Request::LoadModel { source } => {
                 self.check = None;
+                self.controller = None;
                 let same = |m: &LoadedModel| match &source {
                     ModelSource::Builtin { spec } => m.spec.as_deref() == Some(spec.as_str()),
                     _ => false,
@@ -115,6 +185,30 @@ impl Session {
                 let info = model_info(&loaded, timings);
                 self.model = Some(loaded);
                 Ok(to_js(&info))
+            }
+            Request::LoadProps { text, name } => {
+                let model = self.model.as_mut().ok_or_else(no_model)?;
+                let vars = model.vars.as_ref().map(OwnedVariables::view);
+                let queries =
+                    props::queries(&text, &mut model.pomdp, vars.unwrap_or_default(), None)
+                        .map_err(|e| {
+                            let prefix =
+                                name.as_deref().map_or(String::new(), |n| format!("{n}: "));
+                            ErrorReply::at("props", format!("{prefix}{e}"), &text, e.line, e.column)
+                        })?;
+                // The model's labels changed: a cached product of an older formula stays valid
+                // (it used none of the new labels), so the cache is kept.
+                Ok(to_js(&PropsReply {
+                    properties: queries
+                        .into_iter()
+                        .map(|q| PropertyReply {
+                            name: q.name,
+                            ltl: q.ltl,
+                            line: q.line.unwrap_or(0),
+                        })
+                        .collect(),
+                    aps: aps_of(&model.pomdp),
+                }))
             }
             Request::ParseFormula { text } => {
                 let f = parse_formula(&text)?;
@@ -138,8 +232,15 @@ impl Session {
                 timeout_ms,
             } => {
                 self.check = None;
+                self.controller = None;
                 let model = self.model.as_ref().ok_or_else(no_model)?;
                 let settings = Settings::new(&solver, precision, timeout_ms)?;
+                let asked = formula;
+                let formula = props::formula_query(&asked, &model.pomdp).ltl;
+                if formula != asked {
+                    // Errors are shown under the text as typed, not the conjunction.
+                    parse_formula(&asked)?;
+                }
                 let mut timings = CheckTimings::default();
                 let reuse = self
                     .product
@@ -168,6 +269,7 @@ impl Session {
                 let check = Check::new(product, &settings)?;
                 timings.solver_init_ms = ms_since(t);
                 let started = Started {
+                    formula: &formula,
                     automaton,
                     product: check.product_reply(),
                     timings,
@@ -206,10 +308,158 @@ impl Session {
                 seed,
                 max_steps.min(10_000),
             ))),
+            Request::Certify => self.certify(),
+            Request::Evaluate {
+                formula,
+                policy,
+                name,
+            } => self.evaluate(&formula, &policy, name.as_deref()),
             Request::Export { what } => {
                 let name = self.model.as_ref().map_or("", |m| m.name.as_str());
+                if what.starts_with("controller_") {
+                    return Ok(to_js(&self.export_controller(&what)?));
+                }
                 Ok(to_js(&self.check_ref()?.export(&what, name)?))
             }
+        }
+    }
+}
+
+impl Session {
+    /// The certified lower bound of the last check (see [`Request::Certify`]).
+    fn certify(&mut self) -> Result<JsValue, ErrorReply> {
+        let check = self.check.as_ref().ok_or_else(no_check)?;
+        let model = self.model.as_ref().ok_or_else(no_model)?;
+        // A stopped check has a plan too: its value is certified like a finished one's.
+        let p = check.progress();
+        let (proxy_lower, upper) = (p.lower.max(0.0), p.upper.min(1.0));
+        let config = CertifyConfig {
+            chain: chain_config(),
+            // Planning towards winning supports, capped: the worker is busy meanwhile.
+            planner: Some(SolverConfig {
+                precision: check.precision,
+                timeout: Some(10.0),
+                ..SolverConfig::default()
+            }),
+            ..CertifyConfig::default()
+        };
+        let policy = check.policy();
+        let cert: Certificate = pipeline::certify(
+            &model.pomdp,
+            Some(&check.dra),
+            &check.problem,
+            &policy,
+            proxy_lower,
+            &config,
+        );
+        self.controller = cert.controller.clone().map(|controller| Shown {
+            controller,
+            used: cert.used.clone(),
+        });
+        let reply = CertifyReply {
+            lower: cert.lower.min(upper),
+            upper,
+            overstated: proxy_lower > cert.lower + 1e-9,
+            source: cert.source,
+            proxy_lower,
+            proxy_exact: cert.proxy_exact,
+            chain_states: cert.chain_states,
+            seconds: cert.seconds,
+            candidates: cert
+                .candidates
+                .into_iter()
+                .map(|c| CandidateReply {
+                    name: c.name,
+                    value: c.value,
+                    chain_states: c.chain_states,
+                    nodes: c.nodes,
+                    error: c.error,
+                })
+                .collect(),
+            controller: self
+                .controller
+                .as_ref()
+                .map(|s| controller_reply(s, &model.pomdp, MAX_DRAWN_NODES)),
+        };
+        Ok(to_js(&reply))
+    }
+
+    /// Evaluates a policy file on the loaded model (see [`Request::Evaluate`]).
+    fn evaluate(
+        &mut self,
+        formula: &str,
+        policy: &str,
+        name: Option<&str>,
+    ) -> Result<JsValue, ErrorReply> {
+        let model = self.model.as_ref().ok_or_else(no_model)?;
+        let formula = props::formula_query(formula, &model.pomdp).ltl;
+        let config = EvaluateConfig {
+            chain: chain_config(),
+            ..EvaluateConfig::default()
+        };
+        let e = pipeline::evaluate(&model.pomdp, &formula, policy, &config).map_err(|e| {
+            let prefix = name.map_or(String::new(), |n| format!("{n}: "));
+            match &e {
+                pipeline::PipelineError::Formula { error, rendered } => ErrorReply {
+                    column: Some(error.column()),
+                    caret: Some(rendered.clone()),
+                    ..ErrorReply::new("formula", e.to_string())
+                },
+                _ => ErrorReply::new("evaluate", format!("{prefix}{e}")),
+            }
+        })?;
+        // Every move of the controller that the chain visits is drawn (no `used` list here).
+        let shown = Shown {
+            controller: e.controller,
+            used: Vec::new(),
+        };
+        let r = e.report;
+        let reply = EvaluateReply {
+            lower: r.lower,
+            upper: r.upper,
+            kind: r.kind.name().to_string(),
+            nodes: r.nodes,
+            chain_states: r.chain_states,
+            chain_transitions: r.chain_transitions,
+            automaton_states: r.automaton_states,
+            converged: r.converged,
+            seconds: r.seconds,
+            controller: controller_reply(&shown, &model.pomdp, MAX_DRAWN_NODES),
+        };
+        self.controller = Some(shown);
+        Ok(to_js(&reply))
+    }
+
+    /// `controller_fsc` (pomcheck-fsc/1 JSON, as `pomcheck check --controller-out` writes it) or
+    /// `controller_dot` of the controller shown.
+    fn export_controller(&self, what: &str) -> Result<ExportReply, ErrorReply> {
+        let model = self.model.as_ref().ok_or_else(no_model)?;
+        let shown = self.controller.as_ref().ok_or_else(|| {
+            ErrorReply::new(
+                "export",
+                "no controller yet: check a formula (and wait for its certificate) or evaluate a policy",
+            )
+        })?;
+        let file = |filename: &str, mime: &str, text: String| ExportReply {
+            filename: filename.to_string(),
+            mime: mime.to_string(),
+            text,
+        };
+        match what {
+            "controller_fsc" => Ok(file(
+                "controller.fsc.json",
+                "application/json",
+                fsc::write(&shown.controller, &model.pomdp),
+            )),
+            "controller_dot" => Ok(file(
+                "controller.dot",
+                "text/vnd.graphviz",
+                controller_reply(shown, &model.pomdp, MAX_EXPORTED_NODES).dot,
+            )),
+            other => Err(ErrorReply::new(
+                "export",
+                format!("unknown export `{other}` (expected controller_fsc or controller_dot)"),
+            )),
         }
     }
 }
@@ -258,7 +508,15 @@ fn catalog() -> Vec<CatalogEntry> {
 fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> {
     let err = |e: &dyn std::fmt::Display| ErrorReply::new("model", e);
     let t = Instant::now();
-    let (pomdp, layout) = match source {
+    let plain = |format, name: &str, pomdp| LoadedModel {
+        name: name.to_string(),
+        format,
+        spec: None,
+        pomdp,
+        vars: None,
+        layout: None,
+    };
+    let loaded = match source {
         ModelSource::Builtin { spec } => {
             if !model::load::is_spec(spec) {
                 return Err(ErrorReply::new(
@@ -266,59 +524,175 @@ fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> 
                     format!("unknown model spec `{spec}`"),
                 ));
             }
-            (
-                model::load::generate(spec).map_err(|e| err(&e))?,
-                model::domains::layout(spec),
-            )
-        }
-        ModelSource::Cassandra { text, labels } => {
-            let mut m = model::cassandra::parse(text).map_err(|e| err(&e))?;
-            model::load::renormalise(
-                &mut m,
-                model::load::LoadConfig::default().renormalise_tolerance,
-            );
-            if let Some(labels) = labels.as_deref().filter(|l| !l.trim().is_empty()) {
-                let spec = model::labels::parse_sidecar(labels).map_err(|e| err(&e))?;
-                model::labels::apply(&mut m, &spec).map_err(|e| err(&e))?;
+            LoadedModel {
+                spec: Some(spec.clone()),
+                layout: model::domains::layout(spec),
+                ..plain(
+                    "builtin",
+                    spec,
+                    model::load::generate(spec).map_err(|e| err(&e))?,
+                )
             }
-            (m, None)
         }
-        ModelSource::Json { text } => (model::json::parse(text).map_err(|e| err(&e))?, None),
+        ModelSource::Cassandra { text, labels } => plain(
+            "pomdp",
+            "your .pomdp model",
+            read_cassandra("", text, labels.as_deref())?,
+        ),
+        ModelSource::Json { text } => plain(
+            "json",
+            "your JSON model",
+            model::json::parse(text).map_err(|e| err(&e))?,
+        ),
+        ModelSource::File { name, text, labels } => {
+            let shown = if name.is_empty() {
+                "your model"
+            } else {
+                name.as_str()
+            };
+            match format_of(name, text) {
+                "pomdp" => plain(
+                    "pomdp",
+                    shown,
+                    read_cassandra(name, text, labels.as_deref())?,
+                ),
+                "json" => plain(
+                    "json",
+                    shown,
+                    model::json::parse(text).map_err(|e| err(&format!("{}{e}", prefix(name))))?,
+                ),
+                format => {
+                    let parsed = if format == "drn" {
+                        model::drn::parse(text).map_err(|e| (e.line, e.column, e.to_string()))
+                    } else {
+                        model::prism::parse(text).map_err(|e| (e.line, e.column, e.to_string()))
+                    };
+                    let m = parsed.map_err(|(line, column, message)| {
+                        ErrorReply::at(
+                            "model",
+                            format!("{}{message}", prefix(name)),
+                            text,
+                            line,
+                            column,
+                        )
+                    })?;
+                    with_variables(format, shown, m)
+                }
+            }
+        }
     };
     let build_ms = ms_since(t);
     let t = Instant::now();
-    model::validate(&pomdp).map_err(|e| err(&e))?;
+    model::validate(&loaded.pomdp).map_err(|e| err(&format!("invalid model: {e}")))?;
     let timings = LoadTimings {
         build_ms,
         validate_ms: ms_since(t),
         reused: false,
     };
-    let name = match source {
-        ModelSource::Builtin { spec } => spec.clone(),
-        ModelSource::Cassandra { .. } => "your .pomdp model".to_string(),
-        ModelSource::Json { .. } => "your JSON model".to_string(),
-    };
-    let spec = match source {
-        ModelSource::Builtin { spec } => Some(spec.clone()),
-        _ => None,
-    };
-    let loaded = LoadedModel {
-        name,
-        spec,
-        pomdp,
-        layout,
-    };
     Ok((loaded, timings))
+}
+
+/// `name: ` for messages about a named file, nothing for pasted text.
+fn prefix(name: &str) -> String {
+    if name.is_empty() {
+        String::new()
+    } else {
+        format!("{name}: ")
+    }
+}
+
+/// A `.pomdp` text with its rows renormalised as the CLI's loader does and its label sidecar
+/// applied; errors at a line and column carry the caret.
+fn read_cassandra(name: &str, text: &str, labels: Option<&str>) -> Result<Pomdp, ErrorReply> {
+    let mut m = model::cassandra::parse(text).map_err(|e| {
+        ErrorReply::at(
+            "model",
+            format!("{}{e}", prefix(name)),
+            text,
+            e.line,
+            e.column,
+        )
+    })?;
+    model::load::renormalise(
+        &mut m,
+        model::load::LoadConfig::default().renormalise_tolerance,
+    );
+    if let Some(labels) = labels.filter(|l| !l.trim().is_empty()) {
+        let err = |e: &dyn std::fmt::Display| ErrorReply::new("model", format!("labels: {e}"));
+        let spec = model::labels::parse_sidecar(labels).map_err(|e| err(&e))?;
+        model::labels::apply(&mut m, &spec).map_err(|e| err(&e))?;
+    }
+    Ok(m)
+}
+
+fn with_variables(format: &'static str, name: &str, m: PrismModel) -> LoadedModel {
+    LoadedModel {
+        name: name.to_string(),
+        format,
+        spec: None,
+        pomdp: m.pomdp,
+        vars: Some(OwnedVariables {
+            names: m.variables,
+            valuations: m.valuations,
+            deadlocks: m.deadlocks,
+        }),
+        layout: None,
+    }
+}
+
+/// The format of a model file: by the extension of `name` as `pomcheck`'s loader decides
+/// (`.pomdp`, `.json`, `.prism`/`.pm`, `.drn`), else by the text (pasted models): JSON starts
+/// with `{`, DRN's first directive is `@type:`, a PRISM file's first word (after `//` comments)
+/// is a model type or `module`/`const`; anything else is read as `.pomdp`.
+fn format_of(name: &str, text: &str) -> &'static str {
+    let ext = name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("pomdp") => return "pomdp",
+        Some("json") => return "json",
+        Some("prism") | Some("pm") => return "prism",
+        Some("drn") => return "drn",
+        _ => {}
+    }
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with("//") && !l.starts_with('#'))
+        .unwrap_or("");
+    let word = first
+        .split(|c: char| !c.is_ascii_alphanumeric() && c != '@' && c != '{')
+        .next()
+        .unwrap_or("");
+    if first.starts_with('{') {
+        "json"
+    } else if first.starts_with('@') {
+        "drn"
+    } else if matches!(
+        word,
+        "pomdp" | "mdp" | "dtmc" | "ctmc" | "smg" | "module" | "const" | "formula" | "label"
+    ) {
+        "prism"
+    } else {
+        "pomdp"
+    }
+}
+
+fn aps_of(m: &Pomdp) -> Vec<String> {
+    m.labels.names().into_iter().map(str::to_string).collect()
 }
 
 fn model_info(loaded: &LoadedModel, timings: LoadTimings) -> ModelInfo {
     let m = &loaded.pomdp;
     ModelInfo {
         name: loaded.name.clone(),
+        format: loaded.format.to_string(),
+        disabled_sink: m
+            .labels
+            .state
+            .contains_key(crate::model::prism::DISABLED_LABEL),
         states: m.states.len(),
         actions: m.actions.len(),
         observations: m.observations.len(),
-        aps: m.labels.names().into_iter().map(str::to_string).collect(),
+        aps: aps_of(m),
         names: Names {
             states: m.states.clone(),
             actions: m.actions.clone(),
@@ -368,10 +742,9 @@ fn rock_mask(bits: &[bool]) -> Option<u32> {
 
 fn parse_formula(text: &str) -> Result<Formula, ErrorReply> {
     ltl::parse(text).map_err(|e| ErrorReply {
-        stage: "formula".to_string(),
-        message: format!("column {}: {}", e.column(), e.message()),
         column: Some(e.column()),
         caret: Some(e.render(text)),
+        ..ErrorReply::new("formula", format!("column {}: {}", e.column(), e.message()))
     })
 }
 
