@@ -17,15 +17,13 @@
 
 use std::collections::VecDeque;
 use std::sync::Arc;
-use std::time::Duration;
-
-use web_time::Instant;
 
 use super::belief::{BeliefId, BeliefStore, Splitter};
 use super::lower::LowerBound;
 use super::problem::{self, InitConfig, Prepared};
+use super::run::{Counters, Method, Work};
 use super::upper::action_values_at;
-use super::{AlphaPolicy, Progress, Solver, SolverConfig, SolverError, StateBounds, StopReason};
+use super::{AlphaPolicy, SolverConfig, SolverError, StateBounds};
 use crate::model::Pomdp;
 
 /// Which bound a [`Fixed`] solver computes.
@@ -45,9 +43,6 @@ pub struct Fixed {
     bound: Bound,
     upper_vectors: Vec<Vec<f64>>,
     lower: LowerBound,
-    best_lower: f64,
-    best_upper: f64,
-    stop: Option<StopReason>,
     backups: u64,
     pbvi: Option<Pbvi>,
 }
@@ -61,6 +56,8 @@ struct Pbvi {
     scratch: Vec<f64>,
     choice: Vec<usize>,
     last_root: f64,
+    /// The next belief of the sweep in progress.
+    cursor: usize,
 }
 
 impl Fixed {
@@ -90,6 +87,7 @@ impl Fixed {
                 scratch: vec![0.0; prep.pomdp.n_states()],
                 choice: vec![0; prep.pomdp.n_observations()],
                 last_root: f64::NEG_INFINITY,
+                cursor: 0,
             }
         });
         let mut s = Fixed {
@@ -97,16 +95,12 @@ impl Fixed {
             bound,
             upper_vectors,
             lower,
-            best_lower: f64::NEG_INFINITY,
-            best_upper: f64::INFINITY,
-            stop: None,
             backups: 0,
             pbvi,
         };
         if let Some(p) = &mut s.pbvi {
             grow(p, &s.prep.pomdp, 16);
         }
-        s.update_root();
         Ok(s)
     }
 
@@ -115,7 +109,7 @@ impl Fixed {
         self.bound
     }
 
-    fn update_root(&mut self) {
+    fn root_bounds(&self) -> (f64, f64) {
         let b0 = &self.prep.pomdp.initial;
         let l = self
             .lower
@@ -123,24 +117,18 @@ impl Fixed {
             .iter()
             .map(|v| self.lower.certified(v.id, b0))
             .fold(f64::NEG_INFINITY, f64::max);
-        self.best_lower = self.best_lower.max(l);
-        self.best_upper = self.best_upper.min(self.upper_at(b0));
-        debug_assert!(
-            self.best_lower <= self.best_upper,
-            "lower {} above upper {}",
-            self.best_lower,
-            self.best_upper
-        );
+        (l, action_values_at(&self.upper_vectors, b0))
     }
 
-    /// One PBVI sweep over the belief set; returns the root's new value.
-    fn sweep(&mut self, until: Instant) {
+    /// Continues the PBVI sweep over the belief set for at most
+    /// [`SWEEP_CHUNK`] beliefs (a count, so where a unit of work ends never
+    /// depends on the clock); at the end of a sweep that did not raise the
+    /// root, the set grows.
+    fn sweep(&mut self) {
         let Some(p) = &mut self.pbvi else { return };
         let pomdp = self.prep.pomdp.clone();
-        for i in 0..p.size {
-            if i % 8 == 7 && Instant::now() >= until {
-                break;
-            }
+        let end = p.size.min(p.cursor + SWEEP_CHUNK);
+        for i in p.cursor..end {
             let b = p.store.get(BeliefId(i as u32)).to_vec();
             let own = best(&self.lower, &b).0;
             let (mut best_a, mut best_q, mut best_choice) = (0u32, f64::NEG_INFINITY, Vec::new());
@@ -176,6 +164,11 @@ impl Fixed {
                 self.lower.push_backup(best_a, values, err, &best_choice);
             }
         }
+        p.cursor = end;
+        if end < p.size {
+            return;
+        }
+        p.cursor = 0;
         let root = best(&self.lower, &pomdp.initial).1;
         if root <= p.last_root + 1e-9 * (1.0 + root.abs()) {
             let target = (p.size * 2).max(16);
@@ -217,55 +210,40 @@ fn best(lower: &LowerBound, b: &[(u32, f64)]) -> (usize, f64) {
     out
 }
 
-impl Solver for Fixed {
-    fn step(&mut self, budget: Duration) -> Progress {
-        let until = Instant::now() + budget;
-        loop {
-            self.update_root();
-            if self.stop.is_some() {
-                break;
-            }
-            if let Some(reason) = self.prep.finished(self.best_lower, self.best_upper) {
-                self.stop = Some(reason);
-                break;
-            }
-            let Some(p) = &self.pbvi else {
-                self.stop = Some(StopReason::Stalled);
-                break;
-            };
-            if p.frontier.is_empty() && p.last_root.is_finite() && {
-                let root = best(&self.lower, &self.prep.pomdp.initial).1;
-                root <= p.last_root
-            } {
-                self.stop = Some(StopReason::Stalled);
-                break;
-            }
-            if Instant::now() >= until {
-                break;
-            }
-            self.sweep(until);
-        }
-        self.progress()
+/// Beliefs one unit of PBVI work backs up.
+const SWEEP_CHUNK: usize = 64;
+
+impl Method for Fixed {
+    fn prepared(&self) -> &Prepared {
+        &self.prep
     }
 
-    fn progress(&self) -> Progress {
-        Progress {
-            lower: self.best_lower,
-            upper: self.best_upper,
+    fn root(&mut self) -> (f64, f64) {
+        self.root_bounds()
+    }
+
+    fn work(&mut self) -> Work {
+        let Some(p) = &self.pbvi else {
+            return Work::Stalled;
+        };
+        if p.cursor == 0 && p.frontier.is_empty() && p.last_root.is_finite() && {
+            let root = best(&self.lower, &self.prep.pomdp.initial).1;
+            root <= p.last_root
+        } {
+            return Work::Stalled;
+        }
+        self.sweep();
+        Work::Continue
+    }
+
+    fn counters(&self) -> Counters {
+        Counters {
             alpha_vectors: self.lower.len(),
             belief_points: match &self.pbvi {
                 Some(p) => p.size,
                 None => self.prep.pomdp.n_states(),
             },
-            elapsed: self.prep.elapsed(),
             backups: self.backups,
-            stop: self.stop,
-        }
-    }
-
-    fn stop(&mut self) {
-        if self.stop.is_none() {
-            self.stop = Some(StopReason::Stopped);
         }
     }
 

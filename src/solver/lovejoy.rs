@@ -63,8 +63,9 @@ use super::belief::Splitter;
 use super::lower::LowerBound;
 use super::problem::{self, InitConfig, Prepared};
 use super::rounding::{dot_with_error, l1_up, up, UNIT};
+use super::run::{Counters, Method, Run, Work};
 use super::upper::action_values_at;
-use super::{AlphaPolicy, Progress, Solver, SolverConfig, SolverError, StateBounds, StopReason};
+use super::{AlphaPolicy, Progress, Solver, SolverConfig, SolverError, StateBounds};
 use crate::model::Pomdp;
 
 /// Scratch memory of [`freudenthal`].
@@ -304,8 +305,14 @@ pub struct RootParts {
     pub build_seconds: f64,
 }
 
-/// The Lovejoy grid solver; see the module doc.
+/// The Lovejoy grid solver; see the module doc. The [`Grid`] in the
+/// shared step loop, with the grid's own queries.
 pub struct Lovejoy {
+    run: Run<Grid>,
+}
+
+/// The grid and its values: the [`Method`] behind [`Lovejoy`].
+pub struct Grid {
     prep: Prepared,
     resolution: u32,
     points: Points,
@@ -323,8 +330,6 @@ pub struct Lovejoy {
     root_interp: Interp,
     root_margin: f64,
     lower: LowerBound,
-    best_lower: f64,
-    best_upper: f64,
     sweeps: u64,
     /// The next point of the current sweep, and the sweep's largest decrease
     /// so far.
@@ -332,7 +337,6 @@ pub struct Lovejoy {
     sweep_change: f64,
     /// Seconds spent building the grid.
     build_seconds: f64,
-    stop: Option<StopReason>,
 }
 
 /// Builds interpolations, creating grid points and their initial values.
@@ -443,13 +447,85 @@ impl Lovejoy {
     /// values, or refuses when it exceeds the configured size. Construction
     /// stops at the timeout: the points not yet expanded keep their
     /// (sound) initial values and the first [`Solver::step`] reports
-    /// [`StopReason::Timeout`].
+    /// [`super::StopReason::Timeout`].
     pub fn new(
         pomdp: Arc<Pomdp>,
         bounds: StateBounds,
         config: SolverConfig,
         resolution: u32,
     ) -> Result<Lovejoy, SolverError> {
+        Ok(Lovejoy {
+            run: Run::new(Grid::new(pomdp, bounds, config, resolution)?),
+        })
+    }
+
+    fn grid(&self) -> &Grid {
+        self.run.method()
+    }
+
+    /// The grid resolution.
+    pub fn resolution(&self) -> u32 {
+        self.grid().resolution
+    }
+
+    /// The number of grid points built.
+    pub fn n_points(&self) -> usize {
+        self.grid().points.len()
+    }
+
+    /// Whether every grid point was expanded (the construction was not cut
+    /// by the timeout).
+    pub fn complete(&self) -> bool {
+        self.grid().expanded == self.grid().points.len()
+    }
+
+    /// The candidates for the bound at `b0`, to tell a coarse grid from a
+    /// defect: see [`RootParts`].
+    pub fn parts(&self) -> RootParts {
+        self.grid().parts()
+    }
+
+    /// The grid's value at `b` (interpolated, with margin) when every
+    /// vertex of `b`'s simplex is a grid point.
+    pub fn grid_value_at(&self, b: &[(u32, f64)]) -> Option<f64> {
+        self.grid().grid_value_at(b)
+    }
+}
+
+impl Solver for Lovejoy {
+    fn step(&mut self, budget: Duration) -> Progress {
+        self.run.step(budget)
+    }
+
+    fn progress(&self) -> Progress {
+        self.run.progress()
+    }
+
+    fn stop(&mut self) {
+        self.run.stop()
+    }
+
+    fn policy(&self) -> AlphaPolicy {
+        self.run.policy()
+    }
+
+    fn upper_at(&self, b: &[(u32, f64)]) -> f64 {
+        self.run.upper_at(b)
+    }
+
+    fn lower_at(&self, b: &[(u32, f64)]) -> f64 {
+        self.run.lower_at(b)
+    }
+}
+
+impl Grid {
+    /// See [`Lovejoy::new`].
+    pub(crate) fn new(
+        pomdp: Arc<Pomdp>,
+        bounds: StateBounds,
+        config: SolverConfig,
+        resolution: u32,
+    ) -> Result<Grid, SolverError> {
         if resolution == 0 {
             return Err(SolverError::BadResolution { resolution });
         }
@@ -499,7 +575,7 @@ impl Lovejoy {
         let build_seconds = build_start.elapsed().as_secs_f64();
         let root_margin = prep.mags.upper_margin(l1_up(&pomdp.initial));
         let lower = prep.lower.clone();
-        let mut s = Lovejoy {
+        Ok(Grid {
             resolution,
             initial: values.clone(),
             values,
@@ -511,38 +587,15 @@ impl Lovejoy {
             root_interp,
             root_margin,
             lower,
-            best_lower: f64::NEG_INFINITY,
-            best_upper: f64::INFINITY,
             sweeps: 0,
             cursor: 0,
             sweep_change: 0.0,
             build_seconds,
-            stop: None,
             prep,
-        };
-        s.update_root();
-        Ok(s)
+        })
     }
 
-    /// The grid resolution.
-    pub fn resolution(&self) -> u32 {
-        self.resolution
-    }
-
-    /// The number of grid points built.
-    pub fn n_points(&self) -> usize {
-        self.points.len()
-    }
-
-    /// Whether every grid point was expanded (the construction was not cut
-    /// by the timeout).
-    pub fn complete(&self) -> bool {
-        self.expanded == self.points.len()
-    }
-
-    /// The candidates for the bound at `b0`, to tell a coarse grid from a
-    /// defect: see [`RootParts`].
-    pub fn parts(&self) -> RootParts {
+    fn parts(&self) -> RootParts {
         let b0 = &self.prep.pomdp.initial;
         RootParts {
             interpolation: self.interp_value(&self.root_interp),
@@ -556,9 +609,7 @@ impl Lovejoy {
         }
     }
 
-    /// The grid's value at `b` (interpolated, with margin) when every
-    /// vertex of `b`'s simplex is a grid point.
-    pub fn grid_value_at(&self, b: &[(u32, f64)]) -> Option<f64> {
+    fn grid_value_at(&self, b: &[(u32, f64)]) -> Option<f64> {
         if b.is_empty() {
             return None;
         }
@@ -603,37 +654,32 @@ impl Lovejoy {
         best + margin
     }
 
-    fn update_root(&mut self) {
+    fn root_bounds(&self) -> (f64, f64) {
         let b0 = &self.prep.pomdp.initial;
         let u = self
             .interp_value(&self.root_interp)
             .min(self.backup_value(&self.root, 0, self.root_margin))
             .min(action_values_at(&self.prep.fib, b0));
-        self.best_upper = self.best_upper.min(u);
         let l = self
             .lower
             .vectors()
             .iter()
             .map(|v| self.lower.certified(v.id, b0))
             .fold(f64::NEG_INFINITY, f64::max);
-        self.best_lower = self.best_lower.max(l);
-        debug_assert!(
-            self.best_lower <= self.best_upper,
-            "lower {} above upper {}",
-            self.best_lower,
-            self.best_upper
-        );
+        (l, u)
     }
 
-    /// Continues the Gauss–Seidel sweep over the expanded points until it
-    /// ends (returns its largest decrease) or `until` passes (returns `None`;
-    /// the next call resumes where this one stopped, so a sweep longer than
-    /// a step's budget still completes).
-    fn sweep(&mut self, until: Instant) -> Option<f64> {
+    /// Continues the Gauss–Seidel sweep over the expanded points for at
+    /// most [`SWEEP_CHUNK`] points: returns the sweep's largest decrease when
+    /// it ends, else `None` (the next call resumes where this one stopped,
+    /// so a long sweep still completes, and a count, not the clock, decides
+    /// where each unit of work ends).
+    fn sweep(&mut self) -> Option<f64> {
         let n_a = self.prep.pomdp.n_actions();
+        let end = self.expanded.min(self.cursor + SWEEP_CHUNK);
         while self.cursor < self.expanded {
             let i = self.cursor;
-            if i % 256 == 255 && Instant::now() >= until {
+            if i == end {
                 return None;
             }
             let v = self.backup_value(&self.rows, i * n_a, self.point_margin[i]);
@@ -651,48 +697,30 @@ impl Lovejoy {
     }
 }
 
-impl Solver for Lovejoy {
-    fn step(&mut self, budget: Duration) -> Progress {
-        let until = Instant::now() + budget;
-        loop {
-            self.update_root();
-            if self.stop.is_some() {
-                break;
-            }
-            if let Some(reason) = self.prep.finished(self.best_lower, self.best_upper) {
-                self.stop = Some(reason);
-                break;
-            }
-            if Instant::now() >= until {
-                break;
-            }
-            let Some(change) = self.sweep(until) else {
-                continue;
-            };
-            if change <= 1e-12 * (1.0 + self.prep.mags.value) {
-                self.update_root();
-                self.stop = Some(StopReason::Stalled);
-                break;
-            }
-        }
-        self.progress()
+/// Grid points one unit of work backs up.
+const SWEEP_CHUNK: usize = 4096;
+
+impl Method for Grid {
+    fn prepared(&self) -> &Prepared {
+        &self.prep
     }
 
-    fn progress(&self) -> Progress {
-        Progress {
-            lower: self.best_lower,
-            upper: self.best_upper,
+    fn root(&mut self) -> (f64, f64) {
+        self.root_bounds()
+    }
+
+    fn work(&mut self) -> Work {
+        match self.sweep() {
+            Some(change) if change <= 1e-12 * (1.0 + self.prep.mags.value) => Work::Stalled,
+            _ => Work::Continue,
+        }
+    }
+
+    fn counters(&self) -> Counters {
+        Counters {
             alpha_vectors: self.lower.len(),
             belief_points: self.points.len(),
-            elapsed: self.prep.elapsed(),
-            backups: self.sweeps * self.expanded as u64,
-            stop: self.stop,
-        }
-    }
-
-    fn stop(&mut self) {
-        if self.stop.is_none() {
-            self.stop = Some(StopReason::Stopped);
+            backups: self.sweeps * self.expanded as u64 + self.cursor as u64,
         }
     }
 

@@ -42,13 +42,16 @@ use crate::model::Pomdp;
 
 pub mod alpha;
 pub mod belief;
+mod dyadic;
 pub mod fixed;
+mod fixpoint;
 mod guide;
 pub mod lovejoy;
 pub mod lower;
 pub mod policy_xml;
 mod problem;
 pub mod rounding;
+mod run;
 pub mod sarsop;
 pub mod upper;
 
@@ -79,16 +82,21 @@ pub enum StopReason {
     Stalled,
     /// [`Solver::stop`] was called.
     Stopped,
+    /// [`SolverConfig::max_backups`] backups were done (at the first unit
+    /// of work that reached it).
+    MaxBackups,
 }
 
 impl StopReason {
-    /// A lower-case name (`converged`, `timeout`, `stalled`, `stopped`).
+    /// A lower-case name (`converged`, `timeout`, `stalled`, `stopped`,
+    /// `max-backups`).
     pub fn name(self) -> &'static str {
         match self {
             StopReason::Converged => "converged",
             StopReason::Timeout => "timeout",
             StopReason::Stalled => "stalled",
             StopReason::Stopped => "stopped",
+            StopReason::MaxBackups => "max-backups",
         }
     }
 }
@@ -197,6 +205,11 @@ pub struct SolverConfig {
     /// Seed for the solvers' random choices (default 0; SARSOP uses it only at
     /// discount 1, for its exploring trials).
     pub seed: u64,
+    /// Stop once this many backups are done (default none): a budget of
+    /// work, not time, so a run stopped by it is the same on every machine
+    /// (checked between units of work, so the count may overshoot by one
+    /// trial's path).
+    pub max_backups: Option<u64>,
 }
 
 /// The default of [`SolverConfig::max_grid_points`].
@@ -210,6 +223,7 @@ impl Default for SolverConfig {
             belief_tolerance: 1e-12,
             max_grid_points: DEFAULT_MAX_GRID_POINTS,
             seed: 0,
+            max_backups: None,
         }
     }
 }
@@ -300,9 +314,14 @@ pub enum SolverError {
 }
 
 /// A solver that runs in slices.
+///
+/// Every kind is a [`run::Run`] around its method: a slice ends at the
+/// first boundary between units of work (SARSOP trials, sweeps) after its
+/// budget, so what is computed never depends on how the work was sliced.
 pub trait Solver: Send {
-    /// Works for about `budget` (checking the clock every few backups), then
-    /// returns the current progress. Once `stop` is set, returns at once.
+    /// Works in whole units until `budget` has passed (the clock is read
+    /// only between units), then returns the current progress. Once `stop`
+    /// is set, returns at once.
     fn step(&mut self, budget: Duration) -> Progress;
     /// The current progress, without working.
     fn progress(&self) -> Progress;
@@ -326,25 +345,21 @@ pub fn create(
     bounds: StateBounds,
     config: SolverConfig,
 ) -> Result<Box<dyn Solver>, SolverError> {
+    let fixed = |bound| fixed::Fixed::new(pomdp.clone(), bounds.clone(), config.clone(), bound);
     Ok(match kind {
-        SolverKind::Sarsop => Box::new(sarsop::Sarsop::new(pomdp, bounds, config)?),
-        SolverKind::Qmdp => Box::new(fixed::Fixed::new(
-            pomdp,
-            bounds,
-            config,
-            fixed::Bound::Qmdp,
-        )?),
-        SolverKind::Fib => Box::new(fixed::Fixed::new(pomdp, bounds, config, fixed::Bound::Fib)?),
-        SolverKind::Pbvi => Box::new(fixed::Fixed::new(
-            pomdp,
-            bounds,
-            config,
-            fixed::Bound::Pbvi,
-        )?),
+        SolverKind::Sarsop => wrap(sarsop::Sarsop::new(pomdp, bounds, config)?),
+        SolverKind::Qmdp => wrap(fixed(fixed::Bound::Qmdp)?),
+        SolverKind::Fib => wrap(fixed(fixed::Bound::Fib)?),
+        SolverKind::Pbvi => wrap(fixed(fixed::Bound::Pbvi)?),
         SolverKind::Lovejoy { resolution } => {
             Box::new(lovejoy::Lovejoy::new(pomdp, bounds, config, resolution)?)
         }
     })
+}
+
+/// A method in the shared step loop, started at its own creation time.
+fn wrap<M: run::Method + 'static>(method: M) -> Box<dyn Solver> {
+    Box::new(run::Run::new(method))
 }
 
 /// What [`solve`] returns.

@@ -11,7 +11,7 @@ use web_time::{Duration, Instant};
 use super::lower::{self, LowerBound};
 use super::rounding::Magnitudes;
 use super::upper;
-use super::{SolverConfig, SolverError, StateBounds, StopReason};
+use super::{SolverConfig, SolverError, StateBounds};
 use crate::model::Pomdp;
 
 /// A checked problem with its initial bounds.
@@ -200,23 +200,16 @@ pub(crate) fn prepare(
     let deadline = config
         .timeout
         .map(|t| start + Duration::from_secs_f64(t.min(1e9)));
-    // Initialisation gets at most a quarter of the timeout, and ten seconds.
-    let init_deadline = Some(
-        start
-            + Duration::from_secs_f64(
-                config
-                    .timeout
-                    .map_or(10.0, |t| (0.25 * t).min(10.0))
-                    .min(1e9),
-            ),
-    );
+    // Initialisation is capped by work, never by the clock, so that it
+    // computes the same bounds on every machine (see `super::run`).
+    let caps = WorkCaps::of(&pomdp);
     let mut mags = Magnitudes::of(&pomdp);
     let g = pomdp.discount;
     let tol = (config.precision * 1e-3).max(1e-12);
     let mut corners = if g < 1.0 {
         let scale = (mags.reward / (1.0 - g)).max(1.0);
         let vi_tol = (config.precision * 1e-2 * (1.0 - g)).max(1e-13 * scale);
-        upper::mdp_values(&pomdp, &mags, vi_tol, 100_000, init_deadline)
+        upper::mdp_values(&pomdp, &mags, vi_tol, caps.mdp_sweeps, None)
     } else {
         bounds
             .upper
@@ -235,7 +228,7 @@ pub(crate) fn prepare(
         .max(corners.iter().fold(0.0f64, |m, x| m.max(x.abs())));
     let qmdp = upper::qmdp(&pomdp, &mags, &corners);
     let fib = if init.fib {
-        upper::fib(&pomdp, &mags, qmdp.clone(), tol, 1000, init_deadline)
+        upper::fib(&pomdp, &mags, qmdp.clone(), tol, caps.fib_sweeps, None)
     } else {
         qmdp.clone()
     };
@@ -243,7 +236,7 @@ pub(crate) fn prepare(
         let best = fib.iter().map(|q| q[s]).fold(f64::NEG_INFINITY, f64::max);
         *c = c.min(best);
     }
-    let lower = lower::blind(&pomdp, &mags, tol, 100_000, init_deadline);
+    let lower = lower::blind(&pomdp, &mags, tol, caps.blind_sweeps, None);
     let qmax = fib
         .iter()
         .chain(&qmdp)
@@ -275,26 +268,48 @@ pub(crate) fn prepare(
 }
 
 impl Prepared {
-    /// Seconds since creation.
-    pub fn elapsed(&self) -> f64 {
-        self.start.elapsed().as_secs_f64()
-    }
-
-    /// Whether the timeout has passed.
+    /// Whether the timeout has passed (for work that must stop early, such
+    /// as Lovejoy's grid construction; the step loop has its own check).
     pub fn timed_out(&self) -> bool {
         self.deadline.is_some_and(|d| Instant::now() >= d)
     }
+}
 
-    /// Why a run with root bounds `[lower, upper]` must stop now: the gap
-    /// is within the precision, or the timeout has passed (the test every
-    /// solver's `step` loop makes first).
-    pub fn finished(&self, lower: f64, upper: f64) -> Option<StopReason> {
-        if upper - lower <= self.config.precision {
-            Some(StopReason::Converged)
-        } else if self.timed_out() {
-            Some(StopReason::Timeout)
-        } else {
-            None
+/// Iteration caps of the initial bounds, from the model's size: about
+/// 2·10⁹ elementary operations per bound at most, whatever the machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct WorkCaps {
+    /// MDP value iteration sweeps (γ < 1).
+    pub mdp_sweeps: usize,
+    /// FIB sweeps.
+    pub fib_sweeps: usize,
+    /// Blind-policy sweeps.
+    pub blind_sweeps: usize,
+    /// Sweeps of the discount-1 guidance.
+    pub guide_sweeps: usize,
+}
+
+impl WorkCaps {
+    /// The caps for `pomdp`.
+    pub fn of(pomdp: &Pomdp) -> WorkCaps {
+        const WORK: f64 = 2e9;
+        let nnz_t: usize = pomdp.transitions.iter().map(|t| t.nnz()).sum();
+        let mut fib_work = 0usize;
+        for (t, o) in pomdp.transitions.iter().zip(&pomdp.observation_probs) {
+            for row in t.rows() {
+                for (s2, _) in row.iter() {
+                    fib_work += o.row(s2 as usize).len() * pomdp.n_actions();
+                }
+            }
+        }
+        let cap = |work: usize, most: usize| -> usize {
+            ((WORK / work.max(1) as f64) as usize).clamp(10, most)
+        };
+        WorkCaps {
+            mdp_sweeps: cap(nnz_t, 100_000),
+            fib_sweeps: cap(fib_work, 1000),
+            blind_sweeps: cap(nnz_t, 100_000),
+            guide_sweeps: cap(nnz_t, 20_000),
         }
     }
 }

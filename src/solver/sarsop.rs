@@ -64,39 +64,20 @@
 //! (splitter, backup scratch) are allocated once per solver.
 
 use std::sync::Arc;
-use std::time::Duration;
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use web_time::Instant;
 
 use super::belief::{BeliefId, BeliefStore, Splitter};
+use super::fixpoint::{Child, Edge, Fixpoint, View};
 use super::guide::{Guide, GuideConfig};
 use super::lower::LowerBound;
-use super::problem::{self, InitConfig, Prepared};
+use super::problem::{self, InitConfig, Prepared, WorkCaps};
 use super::rounding::{dot_with_error, l1_up};
+use super::run::{Counters, Method, Work};
 use super::upper::UpperBound;
-use super::{AlphaPolicy, Progress, Solver, SolverConfig, SolverError, StateBounds, StopReason};
+use super::{AlphaPolicy, SolverConfig, SolverError, StateBounds};
 use crate::model::Pomdp;
-
-/// A child of a node under one action.
-#[derive(Clone, Copy, Debug)]
-struct Child {
-    observation: u32,
-    probability: f64,
-    node: u32,
-    /// L1 distance between the computed posterior and the stored belief it
-    /// was merged with (0 for a fresh belief): the upper bound at the stored
-    /// belief covers the posterior only up to `value · slack`.
-    slack: f64,
-}
-
-#[derive(Clone, Debug)]
-struct Edge {
-    /// `R(·, a) · b`.
-    reward: f64,
-    children: Vec<Child>,
-}
 
 #[derive(Clone, Debug)]
 struct Node {
@@ -142,8 +123,6 @@ pub struct Sarsop {
     /// Active beliefs that have been expanded (sampled): what the original
     /// SARSOP reports as its belief count.
     n_expanded: usize,
-    best_lower: f64,
-    best_upper: f64,
     backups: u64,
     trials: u64,
     depth_cap: usize,
@@ -165,10 +144,14 @@ pub struct Sarsop {
     explore: bool,
     /// The α pruning pass in progress, if any.
     prune_pass: Option<PrunePass>,
-    stop: Option<StopReason>,
+    /// The certified fixpoint upper bound over the explored graph (γ = 1).
+    fixpoint: Fixpoint,
 }
 
 const PSEUDO_DISCOUNT: f64 = 0.999_999;
+
+/// Nodes one call of the α pruning pass takes witnesses from.
+const PRUNE_CHUNK: u32 = 4096;
 
 /// The heuristic discount of the discount-1 guidance: distance counts (a
 /// step costs 1%), yet values 100 steps away remain visible.
@@ -186,6 +169,10 @@ const TIE: f64 = 1e-9;
 /// one takes a random tied action with the first probability, a random
 /// action with the second, and a random observation (by probability).
 const EXPLORE: (f64, f64) = (0.25, 0.05);
+
+/// A trial whose root bounds moved by at most this share of the root gap,
+/// without a new belief, counts as idle for exploration (γ = 1).
+const CREEP: f64 = 1e-3;
 
 /// Trials in a row that change nothing before the solver reports
 /// [`StopReason::Stalled`] (γ < 1, γ = 1).
@@ -208,10 +195,11 @@ impl Sarsop {
         let n_o = pomdp.n_observations();
         let n_a = pomdp.n_actions();
         let guide = (pomdp.discount >= 1.0).then(|| {
-            // A tenth of the timeout at most, and five seconds.
-            let budget = prep.config.timeout.map_or(5.0, |t| (0.1 * t).min(5.0));
-            let deadline = Instant::now() + Duration::from_secs_f64(budget.min(1e9));
-            Guide::new(&pomdp, GUIDE, Some(deadline))
+            let config = GuideConfig {
+                max_sweeps: GUIDE.max_sweeps.min(WorkCaps::of(&pomdp).guide_sweeps),
+                ..GUIDE
+            };
+            Guide::new(&pomdp, config, None)
         });
         let mut s = Sarsop {
             store,
@@ -231,8 +219,6 @@ impl Sarsop {
             active: vec![true],
             n_active: 1,
             n_expanded: 0,
-            best_lower: f64::NEG_INFINITY,
-            best_upper: f64::INFINITY,
             backups: 0,
             trials: 0,
             depth_cap: if pomdp.discount < 1.0 { 100_000 } else { 64 },
@@ -244,11 +230,10 @@ impl Sarsop {
             rng: StdRng::seed_from_u64(prep.config.seed),
             explore: false,
             prune_pass: None,
-            stop: None,
+            fixpoint: Fixpoint::new(&pomdp),
             prep,
         };
         s.refresh(0);
-        s.update_root();
         Ok(s)
     }
 
@@ -450,25 +435,18 @@ impl Sarsop {
             .expect("cached α-vectors are refreshed before use")
     }
 
-    /// Updates the certified root bounds (best seen, so monotone).
-    fn update_root(&mut self) {
+    /// The certified root bounds now.
+    fn root_bounds(&mut self) -> (f64, f64) {
         self.refresh(0);
         let root = &self.nodes[0];
-        if let Some((id, _)) = root.alpha {
-            let l = self.lower.certified(id, self.store.get(BeliefId(0)));
-            self.best_lower = self.best_lower.max(l);
-        }
-        self.best_upper = self.best_upper.min(root.upper);
-        debug_assert!(
-            self.best_lower <= self.best_upper,
-            "lower bound {} above upper bound {}",
-            self.best_lower,
-            self.best_upper
-        );
+        let l = root.alpha.map_or(f64::NEG_INFINITY, |(id, _)| {
+            self.lower.certified(id, self.store.get(BeliefId(0)))
+        });
+        (l, root.upper)
     }
 
     /// One trial from the root, then backups along its path.
-    fn trial(&mut self, until: Instant) {
+    fn trial(&mut self) {
         self.trials += 1;
         let gamma = self.gamma();
         let test_gamma = if gamma < 1.0 { gamma } else { PSEUDO_DISCOUNT };
@@ -488,10 +466,7 @@ impl Sarsop {
             }
             self.refresh(n);
             let node = &self.nodes[n as usize];
-            if node.upper <= ut.max(node.lower + eps * scale)
-                || self.path.len() > self.depth_cap
-                || (self.path.len() % 4 == 0 && Instant::now() >= until)
-            {
+            if node.upper <= ut.max(node.lower + eps * scale) || self.path.len() > self.depth_cap {
                 break;
             }
             self.q_values(n);
@@ -540,19 +515,21 @@ impl Sarsop {
         }
         let (l0, u0) = (self.nodes[0].lower, self.nodes[0].upper);
         let path = std::mem::take(&mut self.path);
-        for (i, &m) in path.iter().rev().enumerate() {
-            if i > 0 && Instant::now() >= until {
-                break;
-            }
+        for &m in path.iter().rev() {
             self.backup(m);
         }
         self.path = path;
         self.refresh(0);
-        let changed = self.nodes.len() > nodes_before
-            || self.nodes[0].lower != l0
-            || self.nodes[0].upper != u0;
+        let (l1, u1) = (self.nodes[0].lower, self.nodes[0].upper);
+        let changed = self.nodes.len() > nodes_before || l1 != l0 || u1 != u0;
         self.idle_trials = if changed { 0 } else { self.idle_trials + 1 };
-        self.explore = self.guide.is_some() && !changed;
+        // At γ = 1 a trial that only crept along a loop of the graph (the
+        // root moved by less than a thousandth of its gap, no new belief)
+        // makes the next one explore: otherwise trials repeat the same
+        // path, each backup adding a sliver of value (refuel-06).
+        let crept = self.nodes.len() == nodes_before
+            && (l1 - l0).abs() + (u0 - u1).abs() <= CREEP * (u0 - l0).abs();
+        self.explore = self.guide.is_some() && (!changed || crept);
     }
 
     /// The action a trial takes at `n` (after [`Sarsop::q_values`]): the
@@ -629,9 +606,11 @@ impl Sarsop {
             .map(|(a, _, _)| a)
     }
 
-    /// At discount 1: deepen trials when the root gap stalls, and sweep
-    /// upper-bound backups over the graph every 10 trials.
-    fn discount_one_upkeep(&mut self, until: Instant) {
+    /// At discount 1: deepen trials when the root gap stalls, run the
+    /// certified fixpoint pass over the graph when it is due
+    /// ([`super::fixpoint`]), and sweep upper-bound backups over the graph
+    /// every 10 trials.
+    fn discount_one_upkeep(&mut self) {
         let gap = self.nodes[0].upper - self.nodes[0].lower;
         if self.trials >= self.stall_check.0 + 16 {
             if gap > 0.99 * self.stall_check.1 {
@@ -639,14 +618,30 @@ impl Sarsop {
             }
             self.stall_check = (self.trials, gap);
         }
+        if self.fixpoint.due(self.trials, self.backups) {
+            self.fixpoint_pass();
+        }
         if self.trials % 10 == 0 {
             for n in (0..self.nodes.len() as u32).rev() {
-                if n % 2 == 0 && Instant::now() >= until {
-                    break;
-                }
                 if self.active[n as usize] && self.nodes[n as usize].edges.is_some() {
                     self.upper_backup(n);
                 }
+            }
+        }
+    }
+
+    /// Runs one fixpoint pass and lowers the sawtooth where it certified a
+    /// smaller value.
+    fn fixpoint_pass(&mut self) {
+        let mut fixpoint = std::mem::take(&mut self.fixpoint);
+        let pomdp = self.prep.pomdp.clone();
+        let result = fixpoint.pass(&pomdp, &self.prep.mags, &*self);
+        fixpoint.record(self.trials, self.backups, &result);
+        self.fixpoint = fixpoint;
+        for &(n, v) in &result.improved {
+            if v < self.nodes[n as usize].upper {
+                self.upper.set(&self.store, BeliefId(n), v);
+                self.nodes[n as usize].upper = v;
             }
         }
     }
@@ -666,9 +661,10 @@ impl Sarsop {
     /// Marks the beliefs reachable from the root through actions the bounds
     /// do not rule out; when the α set grew by 10%, keeps only the vectors
     /// that are best at some active belief (or newer than the pass). The
-    /// witness pass is resumable: it stops at `until` and goes on at the
-    /// next call, so a step keeps to its budget on large graphs.
-    fn prune(&mut self, until: Instant) {
+    /// witness pass is resumable: it takes at most [`PRUNE_CHUNK`] nodes per
+    /// call (a count, not a time, so the result never depends on the
+    /// machine) and goes on at the next call.
+    fn prune(&mut self) {
         if self.prune_pass.is_none() {
             let grow_alpha = self.lower.len() as f64 > 1.1 * self.alpha_after_prune as f64 + 8.0;
             let nodes_due = self.backups >= self.backups_at_node_prune + 50;
@@ -687,11 +683,13 @@ impl Sarsop {
             });
         }
         let mut pass = self.prune_pass.take().expect("a pass");
+        let mut taken = 0;
         while (pass.next as usize) < self.nodes.len() {
-            if pass.next % 32 == 31 && Instant::now() >= until {
+            if taken == PRUNE_CHUNK {
                 self.prune_pass = Some(pass);
                 return;
             }
+            taken += 1;
             let n = pass.next;
             pass.next += 1;
             if self.active[n as usize] {
@@ -802,54 +800,61 @@ fn l1_distance(x: &[(u32, f64)], y: &[(u32, f64)]) -> f64 {
     super::rounding::up(d * (1.0 + super::rounding::gamma(x.len() + 1)))
 }
 
-impl Solver for Sarsop {
-    fn step(&mut self, budget: Duration) -> Progress {
-        let until = Instant::now() + budget;
-        loop {
-            self.update_root();
-            if self.stop.is_some() {
-                break;
-            }
-            if let Some(reason) = self.prep.finished(self.best_lower, self.best_upper) {
-                self.stop = Some(reason);
-                break;
-            }
-            let idle_limit = if self.gamma() < 1.0 {
-                IDLE_LIMIT.0
-            } else {
-                IDLE_LIMIT.1
-            };
-            if self.idle_trials >= idle_limit {
-                self.stop = Some(StopReason::Stalled);
-                break;
-            }
-            if Instant::now() >= until {
-                break;
-            }
-            self.trial(until);
-            if self.gamma() >= 1.0 {
-                self.discount_one_upkeep(until);
-            }
-            self.prune(until);
-        }
-        self.progress()
+impl View for Sarsop {
+    fn n_nodes(&self) -> usize {
+        self.nodes.len()
     }
 
-    fn progress(&self) -> Progress {
-        Progress {
-            lower: self.best_lower,
-            upper: self.best_upper,
+    fn edges(&self, n: u32) -> Option<&[Edge]> {
+        self.nodes[n as usize].edges.as_deref()
+    }
+
+    fn upper(&self, n: u32) -> f64 {
+        self.nodes[n as usize].upper
+    }
+
+    fn lower(&self, n: u32) -> f64 {
+        self.nodes[n as usize].lower
+    }
+
+    fn belief(&self, n: u32) -> &[(u32, f64)] {
+        self.store.get(BeliefId(n))
+    }
+}
+
+impl Method for Sarsop {
+    fn prepared(&self) -> &Prepared {
+        &self.prep
+    }
+
+    fn root(&mut self) -> (f64, f64) {
+        self.root_bounds()
+    }
+
+    /// One trial with its backups, then the upkeep (deeper trials, the
+    /// fixpoint pass and the upper sweep at γ = 1; pruning).
+    fn work(&mut self) -> Work {
+        let idle_limit = if self.gamma() < 1.0 {
+            IDLE_LIMIT.0
+        } else {
+            IDLE_LIMIT.1
+        };
+        if self.idle_trials >= idle_limit {
+            return Work::Stalled;
+        }
+        self.trial();
+        if self.gamma() >= 1.0 {
+            self.discount_one_upkeep();
+        }
+        self.prune();
+        Work::Continue
+    }
+
+    fn counters(&self) -> Counters {
+        Counters {
             alpha_vectors: self.lower.len(),
             belief_points: self.n_expanded,
-            elapsed: self.prep.elapsed(),
             backups: self.backups,
-            stop: self.stop,
-        }
-    }
-
-    fn stop(&mut self) {
-        if self.stop.is_none() {
-            self.stop = Some(StopReason::Stopped);
         }
     }
 

@@ -1,0 +1,228 @@
+//! Exact arithmetic on non-negative dyadic rationals `m · 2^e`: every finite
+//! `f64` is one, and so is every sum and product of them.
+//!
+//! **Where it fits.** [`super::fixpoint`] must know whether a belief update
+//! stored in the belief graph is *exact* (the true posterior is exactly
+//! proportional to the stored child belief) before it may treat a loop of
+//! the graph as a loop of the true belief MDP; floating point cannot tell.
+//! The check needs sums of products of two or three doubles and equality of
+//! two such numbers: this module, and nothing more (no division, no sign).
+//!
+//! **Cost.** A number is a little-endian vector of 64-bit limbs and a binary
+//! exponent; a sum aligns exponents by shifting, so it costs the spread of
+//! the exponents in bits over 64 plus the lengths. Beliefs of the
+//! benchmarks give numbers of a few limbs.
+//!
+//! *Alternative rejected*: a big-rational crate. It would add a dependency
+//! for three operations, and rationals (with gcds) are slower than dyadics,
+//! which never need a division here.
+
+use std::cmp::Ordering;
+
+/// A non-negative dyadic rational `Σ limbs[i] · 2^(64 i) · 2^exp`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Dyadic {
+    limbs: Vec<u64>,
+    exp: i64,
+}
+
+/// `x = m · 2^e` with an integer `m < 2^53`, for a finite `x ≥ 0`.
+fn split(x: f64) -> (u64, i64) {
+    debug_assert!(x >= 0.0 && x.is_finite());
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i64;
+    let frac = bits & ((1u64 << 52) - 1);
+    if biased == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), biased - 1075)
+    }
+}
+
+impl Dyadic {
+    /// Zero.
+    pub fn zero() -> Dyadic {
+        Dyadic::default()
+    }
+
+    /// The exact value of a finite `x ≥ 0`.
+    pub fn of(x: f64) -> Dyadic {
+        let (m, e) = split(x);
+        let mut d = Dyadic {
+            limbs: vec![m],
+            exp: e,
+        };
+        d.trim();
+        d
+    }
+
+    /// Whether the value is 0.
+    pub fn is_zero(&self) -> bool {
+        self.limbs.is_empty()
+    }
+
+    fn trim(&mut self) {
+        while self.limbs.last() == Some(&0) {
+            self.limbs.pop();
+        }
+        if self.limbs.is_empty() {
+            self.exp = 0;
+        }
+    }
+
+    /// The limbs of `self` shifted left by `bits` (the same value at an
+    /// exponent `bits` lower).
+    fn shifted(&self, bits: u64) -> Vec<u64> {
+        let (words, rem) = ((bits / 64) as usize, (bits % 64) as u32);
+        let mut out = vec![0u64; words + self.limbs.len() + 1];
+        for (i, &l) in self.limbs.iter().enumerate() {
+            out[words + i] |= l << rem;
+            if rem > 0 {
+                out[words + i + 1] |= l >> (64 - rem);
+            }
+        }
+        out
+    }
+
+    /// `self · x` for a finite `x ≥ 0`.
+    pub fn times(&self, x: f64) -> Dyadic {
+        let (m, e) = split(x);
+        if m == 0 || self.is_zero() {
+            return Dyadic::zero();
+        }
+        let mut limbs = Vec::with_capacity(self.limbs.len() + 1);
+        let mut carry = 0u128;
+        for &l in &self.limbs {
+            let p = l as u128 * m as u128 + carry;
+            limbs.push(p as u64);
+            carry = p >> 64;
+        }
+        limbs.push(carry as u64);
+        let mut d = Dyadic {
+            limbs,
+            exp: self.exp + e,
+        };
+        d.trim();
+        d
+    }
+
+    /// `self · other`.
+    pub fn mul(&self, other: &Dyadic) -> Dyadic {
+        if self.is_zero() || other.is_zero() {
+            return Dyadic::zero();
+        }
+        let mut limbs = vec![0u64; self.limbs.len() + other.limbs.len()];
+        for (i, &x) in self.limbs.iter().enumerate() {
+            let mut carry = 0u128;
+            for (j, &y) in other.limbs.iter().enumerate() {
+                let t = limbs[i + j] as u128 + x as u128 * y as u128 + carry;
+                limbs[i + j] = t as u64;
+                carry = t >> 64;
+            }
+            let mut k = i + other.limbs.len();
+            while carry > 0 {
+                let t = limbs[k] as u128 + carry;
+                limbs[k] = t as u64;
+                carry = t >> 64;
+                k += 1;
+            }
+        }
+        let mut d = Dyadic {
+            limbs,
+            exp: self.exp + other.exp,
+        };
+        d.trim();
+        d
+    }
+
+    /// `self += other`.
+    pub fn add(&mut self, other: &Dyadic) {
+        if other.is_zero() {
+            return;
+        }
+        if self.is_zero() {
+            *self = other.clone();
+            return;
+        }
+        let exp = self.exp.min(other.exp);
+        let mut a = self.shifted((self.exp - exp) as u64);
+        let b = other.shifted((other.exp - exp) as u64);
+        if a.len() < b.len() {
+            a.resize(b.len(), 0);
+        }
+        let mut carry = 0u64;
+        for (i, x) in a.iter_mut().enumerate() {
+            let y = b.get(i).copied().unwrap_or(0);
+            let (s1, c1) = x.overflowing_add(y);
+            let (s2, c2) = s1.overflowing_add(carry);
+            *x = s2;
+            carry = (c1 as u64) + (c2 as u64);
+        }
+        if carry > 0 {
+            a.push(carry);
+        }
+        self.limbs = a;
+        self.exp = exp;
+        self.trim();
+    }
+
+    /// Compares two values exactly.
+    pub fn compare(&self, other: &Dyadic) -> Ordering {
+        match (self.is_zero(), other.is_zero()) {
+            (true, true) => return Ordering::Equal,
+            (true, false) => return Ordering::Less,
+            (false, true) => return Ordering::Greater,
+            _ => {}
+        }
+        let exp = self.exp.min(other.exp);
+        let mut a = self.shifted((self.exp - exp) as u64);
+        let mut b = other.shifted((other.exp - exp) as u64);
+        for v in [&mut a, &mut b] {
+            while v.last() == Some(&0) {
+                v.pop();
+            }
+        }
+        a.len()
+            .cmp(&b.len())
+            .then_with(|| a.iter().rev().cmp(b.iter().rev()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sums_and_products_are_exact() {
+        // 0.1 + 0.9 is not 1 in binary: the exact sum exceeds 1 by 2^-55.
+        let mut s = Dyadic::of(0.1);
+        s.add(&Dyadic::of(0.9));
+        assert_eq!(s.compare(&Dyadic::of(1.0)), Ordering::Greater);
+        // 0.5 + 0.25 + 0.25 is exactly 1.
+        let mut t = Dyadic::of(0.5);
+        t.add(&Dyadic::of(0.25));
+        t.add(&Dyadic::of(0.25));
+        assert_eq!(t.compare(&Dyadic::of(1.0)), Ordering::Equal);
+        // 3 · 2^-1074 · 2^60 = 3 · 2^-1014, far apart exponents.
+        let tiny = Dyadic::of(f64::from_bits(3));
+        assert_eq!(
+            tiny.times(2f64.powi(60))
+                .compare(&Dyadic::of(3.0 * 2f64.powi(-1014))),
+            Ordering::Equal
+        );
+        let p = Dyadic::of(0.1)
+            .mul(&Dyadic::of(3.0))
+            .mul(&Dyadic::of(2f64.powi(-900)));
+        assert_eq!(
+            p.compare(&Dyadic::of(0.1).times(3.0).times(2f64.powi(-900))),
+            Ordering::Equal
+        );
+        let mut big = Dyadic::of(1e300);
+        big.add(&tiny);
+        assert_eq!(big.compare(&Dyadic::of(1e300)), Ordering::Greater);
+        // (1/3 in f64) · 3 is not 1 exactly, though it rounds to 1.
+        let third = Dyadic::of(1.0 / 3.0).times(3.0);
+        assert_ne!(third.compare(&Dyadic::of(1.0)), Ordering::Equal);
+        assert_eq!(Dyadic::zero().compare(&Dyadic::of(0.0)), Ordering::Equal);
+    }
+}

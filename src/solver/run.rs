@@ -1,0 +1,210 @@
+//! What every solver shares: the step loop, the stop rules, the best
+//! certified root bounds and the progress snapshot.
+//!
+//! **Where it fits.** Each method ([`super::sarsop`], [`super::fixed`],
+//! [`super::lovejoy`]) implements the small [`Method`] trait: a
+//! deterministic unit of work (one SARSOP trial with its backups and
+//! upkeep, one PBVI sweep, a fixed chunk of a Lovejoy sweep), its current
+//! certified root bounds and its counters. [`Run`] wraps a method and is the
+//! [`Solver`] the front ends step; nothing else implements [`Solver`].
+//!
+//! **Runs that reproduce.** The clock is read only here, and only *between*
+//! units of work: a slice (a CLI step of 250 ms, the browser's 1 ms then
+//! 40 ms slices) ends at a unit boundary, and a method never looks at the
+//! time. So the sequence of units, hence the bounds, the policy and the
+//! number of backups after `k` units, does not depend on how the work was
+//! sliced nor on the machine's speed; a deadline decides only *when* the run
+//! stops. [`SolverConfig::max_backups`] is a stop rule on work instead of
+//! time: a run stopped by it is the same on every machine.
+//!
+//! **Soundness.** The bounds printed are the best certified root bounds the
+//! method reported (so they only tighten); `lower ≤ upper` is asserted in
+//! debug builds, never clamped.
+//!
+//! **Cost.** One `Instant::now()` and one root refresh per unit of work.
+//!
+//! *Alternative rejected*: checking the clock inside trials and sweeps (what
+//! each solver did before): it keeps a step closer to its budget, but where
+//! the check fires changes what is computed, so the same link gave different
+//! bounds in the browser.
+
+use std::time::Duration;
+
+use web_time::Instant;
+
+use super::problem::Prepared;
+use super::{AlphaPolicy, Progress, Solver, StopReason};
+
+/// What one unit of work reported.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Work {
+    /// More work can tighten the bounds.
+    Continue,
+    /// The method cannot tighten its bounds any further.
+    Stalled,
+}
+
+/// Counters of a method, for [`Progress`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Counters {
+    /// α-vectors of the lower-bound policy.
+    pub alpha_vectors: usize,
+    /// Belief points the bounds rest on.
+    pub belief_points: usize,
+    /// Backups so far.
+    pub backups: u64,
+}
+
+/// A solving method stepped by [`Run`]; see the module doc.
+pub(crate) trait Method: Send {
+    /// The checked problem (its creation time, deadline and settings).
+    fn prepared(&self) -> &Prepared;
+    /// The certified root bounds `(lower, upper)` now (may refresh caches).
+    fn root(&mut self) -> (f64, f64);
+    /// One deterministic unit of work; never reads the clock.
+    fn work(&mut self) -> Work;
+    /// The counters now.
+    fn counters(&self) -> Counters;
+    /// The lower-bound policy (never empty).
+    fn policy(&self) -> AlphaPolicy;
+    /// A certified upper bound at `b`.
+    fn upper_at(&self, b: &[(u32, f64)]) -> f64;
+    /// A certified lower bound at `b`.
+    fn lower_at(&self, b: &[(u32, f64)]) -> f64;
+}
+
+/// The stop rules of a run, from [`SolverConfig`].
+#[derive(Clone, Copy, Debug)]
+struct Limits {
+    precision: f64,
+    deadline: Option<Instant>,
+    max_backups: Option<u64>,
+}
+
+/// A method with the shared step loop; the [`Solver`] of every kind.
+pub(crate) struct Run<M> {
+    method: M,
+    start: Instant,
+    limits: Limits,
+    best_lower: f64,
+    best_upper: f64,
+    stalled: bool,
+    stop: Option<StopReason>,
+}
+
+impl<M: Method> Run<M> {
+    /// Wraps `method` with the stop rules of its settings.
+    pub fn new(method: M) -> Self {
+        let prep = method.prepared();
+        let (start, limits) = (
+            prep.start,
+            Limits {
+                precision: prep.config.precision,
+                deadline: prep.deadline,
+                max_backups: prep.config.max_backups,
+            },
+        );
+        let mut run = Run {
+            method,
+            start,
+            limits,
+            best_lower: f64::NEG_INFINITY,
+            best_upper: f64::INFINITY,
+            stalled: false,
+            stop: None,
+        };
+        run.update_root();
+        run
+    }
+
+    /// The wrapped method.
+    pub fn method(&self) -> &M {
+        &self.method
+    }
+
+    fn update_root(&mut self) {
+        let (l, u) = self.method.root();
+        self.best_lower = self.best_lower.max(l);
+        self.best_upper = self.best_upper.min(u);
+        debug_assert!(
+            self.best_lower <= self.best_upper,
+            "lower bound {} above upper bound {}",
+            self.best_lower,
+            self.best_upper
+        );
+    }
+
+    /// Why the run must stop now, if it must: precision first, then the
+    /// work budget, a stall, the deadline.
+    fn must_stop(&self) -> Option<StopReason> {
+        if self.best_upper - self.best_lower <= self.limits.precision {
+            Some(StopReason::Converged)
+        } else if self
+            .limits
+            .max_backups
+            .is_some_and(|n| self.method.counters().backups >= n)
+        {
+            Some(StopReason::MaxBackups)
+        } else if self.stalled {
+            Some(StopReason::Stalled)
+        } else if self.limits.deadline.is_some_and(|d| Instant::now() >= d) {
+            Some(StopReason::Timeout)
+        } else {
+            None
+        }
+    }
+}
+
+impl<M: Method> Solver for Run<M> {
+    fn step(&mut self, budget: Duration) -> Progress {
+        let until = Instant::now() + budget;
+        loop {
+            self.update_root();
+            if self.stop.is_some() {
+                break;
+            }
+            if let Some(reason) = self.must_stop() {
+                self.stop = Some(reason);
+                break;
+            }
+            if Instant::now() >= until {
+                break;
+            }
+            if self.method.work() == Work::Stalled {
+                self.stalled = true;
+            }
+        }
+        self.progress()
+    }
+
+    fn progress(&self) -> Progress {
+        let c = self.method.counters();
+        Progress {
+            lower: self.best_lower,
+            upper: self.best_upper,
+            alpha_vectors: c.alpha_vectors,
+            belief_points: c.belief_points,
+            elapsed: self.start.elapsed().as_secs_f64(),
+            backups: c.backups,
+            stop: self.stop,
+        }
+    }
+
+    fn stop(&mut self) {
+        if self.stop.is_none() {
+            self.stop = Some(StopReason::Stopped);
+        }
+    }
+
+    fn policy(&self) -> AlphaPolicy {
+        self.method.policy()
+    }
+
+    fn upper_at(&self, b: &[(u32, f64)]) -> f64 {
+        self.method.upper_at(b)
+    }
+
+    fn lower_at(&self, b: &[(u32, f64)]) -> f64 {
+        self.method.lower_at(b)
+    }
+}
