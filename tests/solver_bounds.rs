@@ -208,6 +208,16 @@ fn config(precision: f64, timeout: f64) -> SolverConfig {
     }
 }
 
+/// Settings that stop on a budget of work, never on the clock: what a test
+/// asserting convergence uses, so that it passes on a loaded machine too.
+fn budget(precision: f64, max_backups: u64) -> SolverConfig {
+    SolverConfig {
+        precision,
+        max_backups: Some(max_backups),
+        ..SolverConfig::default()
+    }
+}
+
 /// Steps a solver in short slices, checking at every step that the bounds
 /// bracket `truth` and only tighten; returns the last progress.
 fn run_checked(
@@ -253,7 +263,7 @@ fn tiger_brackets_its_optimum() {
         SolverKind::Sarsop,
         tiger(),
         StateBounds::default(),
-        config(1e-2, 20.0),
+        budget(1e-2, 200_000),
         19.3716,
         6e-4,
     );
@@ -263,7 +273,6 @@ fn tiger_brackets_its_optimum() {
         p.lower <= 19.3711 + 1e-9 && p.upper >= 19.3721 - 1e-2,
         "{p:?}"
     );
-    assert!(p.elapsed < 10.0, "{p:?}");
 }
 
 #[test]
@@ -384,13 +393,12 @@ fn no_path_to_success_is_zero_at_once() {
             kind,
             pomdp.clone(),
             bounds.clone(),
-            config(1e-6, 5.0),
+            budget(1e-6, 100_000),
             0.0,
             1e-12,
         );
         assert_eq!(p.stop, Some(StopReason::Converged), "{kind}: {p:?}");
         assert!(p.upper <= 1e-9 && p.lower <= 0.0, "{kind}: {p:?}");
-        assert!(p.elapsed < 1.0);
     }
 }
 
@@ -525,20 +533,20 @@ fn bad_input_is_an_error_or_an_honest_answer() {
         6e-4,
     );
     assert_eq!(p.stop, Some(StopReason::Timeout));
-    assert!(p.elapsed < 0.5 && p.backups == 0, "{p:?}");
-    // Precision 0 with a timeout runs to the timeout.
+    assert_eq!(p.backups, 0, "{p:?}");
+    // Precision 0 with a backup budget runs to the budget.
     let p = run_checked(
         SolverKind::Sarsop,
         tiger(),
         StateBounds::default(),
-        config(0.0, 0.5),
+        budget(0.0, 20_000),
         19.3716,
         6e-4,
     );
-    // It either runs to the timeout or stops when rounding margins are all
+    // It either runs to the budget or stops when rounding margins are all
     // that is left of the gap (about 2e-9 on Tiger: margin / (1 − γ)).
     assert!(
-        matches!(p.stop, Some(StopReason::Timeout | StopReason::Stalled)),
+        matches!(p.stop, Some(StopReason::MaxBackups | StopReason::Stalled)),
         "{p:?}"
     );
     assert!(p.gap() < 1e-8, "{p:?}");
@@ -554,26 +562,25 @@ fn stop_is_honoured() {
     )
     .unwrap();
     s.stop();
-    let t = std::time::Instant::now();
     let p = s.step(Duration::from_secs(10));
     assert_eq!(p.stop, Some(StopReason::Stopped));
-    assert!(t.elapsed() < Duration::from_millis(100));
+    assert_eq!(p.backups, 0, "a stopped solver does no work: {p:?}");
 }
 
 #[test]
-fn step_respects_its_budget() {
+fn a_zero_budget_step_does_one_unit_of_work() {
+    // The clock is read only between units of work (SARSOP trials), so a
+    // step with no budget does exactly one: it advances, and never stops
+    // by itself before its budget says so.
     let (pomdp, _) = grid();
     let bounds = reach_upper(&pomdp, &[10, 11]);
     for (p, b) in [(tiger(), StateBounds::default()), (pomdp, bounds)] {
         let mut s = solver::create(SolverKind::Sarsop, Arc::new(p), b, config(0.0, 60.0)).unwrap();
+        let mut last = s.progress().backups;
         for _ in 0..5 {
-            let t = std::time::Instant::now();
-            s.step(Duration::from_millis(50));
-            assert!(
-                t.elapsed() < Duration::from_millis(150),
-                "{:?}",
-                t.elapsed()
-            );
+            let p = s.step(Duration::ZERO);
+            assert!(p.backups > last && p.stop.is_none(), "{p:?}");
+            last = p.backups;
         }
     }
 }

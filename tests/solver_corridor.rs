@@ -86,7 +86,7 @@ fn flat_upper_bound_and_a_no_op_first_action_still_converge() {
     };
     let config = SolverConfig {
         precision: 1e-3,
-        timeout: Some(10.0),
+        max_backups: Some(1_000_000),
         ..SolverConfig::default()
     };
     // Blind policies are worth 0 at b0: the search must find the plan.
@@ -107,5 +107,4 @@ fn flat_upper_bound_and_a_no_op_first_action_still_converge() {
         p.lower >= 1.0 - 1e-3 - 1e-12 && p.upper >= 1.0 - 1e-12,
         "{p:?}"
     );
-    assert!(p.elapsed < 5.0, "{p:?}");
 }

@@ -584,7 +584,9 @@ fn construction_honours_the_timeout_and_the_cap() {
     let mut s = Lovejoy::new(pomdp.clone(), bounds.clone(), cfg, 8).expect("builds a partial grid");
     let p = s.step(Duration::from_millis(100));
     let took = start.elapsed().as_secs_f64();
-    assert!(took < timeout + 1.5, "construction took {took} s");
+    // Generous: the construction checks the clock every 256 points, and the
+    // machine may be loaded; what matters is that it stops, soundly.
+    assert!(took < timeout + 10.0, "construction took {took} s");
     assert!(
         !s.complete(),
         "the full grid at m = 8 cannot be built in {timeout} s"

@@ -37,6 +37,10 @@ pub struct SolveOptions {
     /// beyond; about 2.8 KB each).
     #[arg(long, value_name = "N", default_value_t = crate::solver::DEFAULT_MAX_GRID_POINTS)]
     pub max_grid_points: usize,
+    /// Stop the solver after N backups: a budget of work, so the run (its
+    /// bounds, policy and backups) is the same on every machine.
+    #[arg(long, value_name = "N")]
+    pub max_backups: Option<u64>,
 }
 
 impl SolveOptions {
@@ -49,6 +53,7 @@ impl SolveOptions {
             timeout: self.timeout,
             discount: self.discount,
             max_grid_points: self.max_grid_points,
+            max_backups: self.max_backups,
             ..CheckConfig::default()
         })
     }

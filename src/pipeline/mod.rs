@@ -53,6 +53,8 @@ pub struct CheckConfig {
     /// The most grid points Lovejoy's solver may build (see
     /// [`SolverConfig::max_grid_points`]).
     pub max_grid_points: usize,
+    /// Stop the solver after this many backups (see [`SolverConfig::max_backups`]).
+    pub max_backups: Option<u64>,
 }
 
 impl Default for CheckConfig {
@@ -65,6 +67,7 @@ impl Default for CheckConfig {
             product: ProductConfig::default(),
             seed: 0,
             max_grid_points: SolverConfig::default().max_grid_points,
+            max_backups: None,
         }
     }
 }
@@ -190,7 +193,7 @@ fn validate(config: &CheckConfig) -> Result<(), PipelineError> {
             return Err(SolverError::BadTimeout { timeout: t }.into());
         }
     }
-    if config.precision == 0.0 && config.timeout.is_none() {
+    if config.precision == 0.0 && config.timeout.is_none() && config.max_backups.is_none() {
         return Err(SolverError::ZeroPrecisionNeedsTimeout.into());
     }
     if let Some(g) = config.discount {
@@ -222,6 +225,7 @@ pub fn solve_prepared(
         timeout: config.timeout,
         seed: config.seed,
         max_grid_points: config.max_grid_points,
+        max_backups: config.max_backups,
         ..SolverConfig::default()
     };
     let start = Instant::now();

@@ -192,7 +192,8 @@ impl FromStr for SolverKind {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverConfig {
     /// Stop when `upper − lower ≤ precision` at `b0` (default `1e-3`). Zero
-    /// means "run until the timeout", which then must be set.
+    /// means "run until the timeout or the backup budget", one of which
+    /// must then be set.
     pub precision: f64,
     /// Seconds from creation (initialisation included) after which the
     /// solver stops (default none).
@@ -276,8 +277,8 @@ pub enum SolverError {
         /// The precision given.
         precision: f64,
     },
-    /// Precision 0 without a timeout would never stop.
-    #[error("precision 0 needs a timeout")]
+    /// Precision 0 without a timeout or a backup budget would never stop.
+    #[error("precision 0 needs a timeout (or a backup budget)")]
     ZeroPrecisionNeedsTimeout,
     /// A timeout that is negative or not a number.
     #[error("timeout {timeout} is not a non-negative number of seconds")]
@@ -320,8 +321,8 @@ pub enum SolverError {
 /// budget, so what is computed never depends on how the work was sliced.
 pub trait Solver: Send {
     /// Works in whole units until `budget` has passed (the clock is read
-    /// only between units), then returns the current progress. Once `stop`
-    /// is set, returns at once.
+    /// only between units, so a step does at least one), then returns the
+    /// current progress. Once `stop` is set, returns at once.
     fn step(&mut self, budget: Duration) -> Progress;
     /// The current progress, without working.
     fn progress(&self) -> Progress;

@@ -63,7 +63,7 @@ pub(crate) fn check(
             return Err(SolverError::BadTimeout { timeout: t });
         }
     }
-    if config.precision == 0.0 && config.timeout.is_none() {
+    if config.precision == 0.0 && config.timeout.is_none() && config.max_backups.is_none() {
         return Err(SolverError::ZeroPrecisionNeedsTimeout);
     }
     if n == 0 || n_a == 0 || n_o == 0 {

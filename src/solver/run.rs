@@ -167,11 +167,15 @@ impl<M: Method> Solver for Run<M> {
                 self.stop = Some(reason);
                 break;
             }
-            if Instant::now() >= until {
-                break;
-            }
             if self.method.work() == Work::Stalled {
                 self.stalled = true;
+            }
+            if Instant::now() >= until {
+                self.update_root();
+                if self.stop.is_none() {
+                    self.stop = self.must_stop();
+                }
+                break;
             }
         }
         self.progress()

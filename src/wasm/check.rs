@@ -89,6 +89,7 @@ pub struct Settings {
     kind: SolverKind,
     precision: f64,
     timeout_ms: u64,
+    max_backups: Option<u64>,
 }
 
 impl Settings {
@@ -107,7 +108,16 @@ impl Settings {
             kind,
             precision,
             timeout_ms,
+            max_backups: None,
         })
+    }
+
+    /// The same settings with a budget of backups (see [`SolverConfig::max_backups`]).
+    pub fn with_max_backups(self, max_backups: Option<u64>) -> Settings {
+        Settings {
+            max_backups,
+            ..self
+        }
     }
 }
 
@@ -122,6 +132,7 @@ impl Check {
         let config = SolverConfig {
             precision: settings.precision,
             timeout: Some(settings.timeout_ms as f64 / 1000.0),
+            max_backups: settings.max_backups,
             ..SolverConfig::default()
         };
         let solver = solver::create(settings.kind, product.pomdp.clone(), bounds, config)

@@ -48,6 +48,9 @@ pub enum Request {
         /// Wall-clock limit of the solve, in milliseconds.
         #[serde(default = "default_timeout_ms")]
         timeout_ms: u64,
+        /// Stop after this many backups (a budget of work: the same run on every machine).
+        #[serde(default)]
+        max_backups: Option<u64>,
     },
     /// Runs the prepared solver for about `budget_ms` milliseconds.
     Step {

@@ -136,10 +136,12 @@ impl Session {
                 solver,
                 precision,
                 timeout_ms,
+                max_backups,
             } => {
                 self.check = None;
                 let model = self.model.as_ref().ok_or_else(no_model)?;
-                let settings = Settings::new(&solver, precision, timeout_ms)?;
+                let settings =
+                    Settings::new(&solver, precision, timeout_ms)?.with_max_backups(max_backups);
                 let mut timings = CheckTimings::default();
                 let reuse = self
                     .product

@@ -275,8 +275,15 @@ test('a shared URL reproduces its run; rollout, Monte Carlo and exports work', a
   const second = await bounds(again);
   assert.equal(await again.getByTestId('formula-input').inputValue(), fields.formula);
   assert.equal(await again.getByTestId('model-select').inputValue(), fields.model);
-  assert.ok(Math.abs(second.lower - first.lower) <= Number(fields.precision) && Math.abs(second.upper - first.upper) <= Number(fields.precision),
-    `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
+  // What a run computes does not depend on where its slices end (src/solver/run.rs): a run that
+  // converged gives the very same bounds again; one cut by its timeout stays within the precision.
+  if (/converged/.test(first.state) && /converged/.test(second.state)) {
+    assert.deepEqual([second.lower, second.upper], [first.lower, first.upper],
+      `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
+  } else {
+    assert.ok(Math.abs(second.lower - first.lower) <= Number(fields.precision) && Math.abs(second.upper - first.upper) <= Number(fields.precision),
+      `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
+  }
   assert.deepEqual(again.errors, []);
   await again.close();
 });
