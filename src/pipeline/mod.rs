@@ -60,6 +60,8 @@ pub struct CheckConfig {
     /// The most grid points Lovejoy's solver may build (see
     /// [`SolverConfig::max_grid_points`]).
     pub max_grid_points: usize,
+    /// Stop the solver after this many backups (see [`SolverConfig::max_backups`]).
+    pub max_backups: Option<u64>,
     /// Limits of the certified lower bound on φ ([`certify`]).
     pub certify: CertifyConfig,
 }
@@ -74,6 +76,7 @@ impl Default for CheckConfig {
             product: ProductConfig::default(),
             seed: 0,
             max_grid_points: SolverConfig::default().max_grid_points,
+            max_backups: None,
             certify: CertifyConfig::default(),
         }
     }
@@ -227,7 +230,7 @@ fn validate(config: &CheckConfig) -> Result<(), PipelineError> {
             return Err(SolverError::BadTimeout { timeout: t }.into());
         }
     }
-    if config.precision == 0.0 && config.timeout.is_none() {
+    if config.precision == 0.0 && config.timeout.is_none() && config.max_backups.is_none() {
         return Err(SolverError::ZeroPrecisionNeedsTimeout.into());
     }
     if let Some(g) = config.discount {
@@ -259,6 +262,7 @@ pub fn solve_prepared(
         timeout: config.timeout,
         seed: config.seed,
         max_grid_points: config.max_grid_points,
+        max_backups: config.max_backups,
         ..SolverConfig::default()
     };
     let start = Instant::now();
@@ -298,8 +302,14 @@ pub fn solve_prepared(
         if certify_config.planner.is_none() {
             // Plan towards winning supports with the check's own settings,
             // capped so that a check with no timeout still ends.
+            // With a work budget the planner gets the same budget and no
+            // clock, so the run reproduces.
+            let timeout = match config.max_backups {
+                Some(_) => config.timeout,
+                None => Some(config.timeout.unwrap_or(10.0).min(30.0)),
+            };
             certify_config.planner = Some(SolverConfig {
-                timeout: Some(config.timeout.unwrap_or(10.0).min(30.0)),
+                timeout,
                 ..solver_config.clone()
             });
         }

@@ -230,11 +230,13 @@ impl Session {
                 solver,
                 precision,
                 timeout_ms,
+                max_backups,
             } => {
                 self.check = None;
                 self.controller = None;
                 let model = self.model.as_ref().ok_or_else(no_model)?;
-                let settings = Settings::new(&solver, precision, timeout_ms)?;
+                let settings =
+                    Settings::new(&solver, precision, timeout_ms)?.with_max_backups(max_backups);
                 let asked = formula;
                 let formula = props::formula_query(&asked, &model.pomdp).ltl;
                 if formula != asked {
