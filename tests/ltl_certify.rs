@@ -303,7 +303,8 @@ fn random_models_and_formulas_keep_every_controller_below_the_upper_bound() {
     let aps = vec!["p".to_string(), "q".to_string()];
     let config = CheckConfig {
         precision: 1e-3,
-        timeout: Some(2.0),
+        timeout: None,
+        max_backups: Some(5_000),
         ..CheckConfig::default()
     };
     let mut checked = 0;
