@@ -3,6 +3,8 @@
 // screenshots under target/screenshots/, and a timeout race so a dead worker cannot hang CI.
 import { chromium } from 'playwright-core';
 import { mkdir } from 'node:fs/promises';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
 import { startServer } from '../../scripts/serve.mjs';
 
 export const CHROMIUM_ARGS = [
@@ -82,7 +84,9 @@ export async function traceMainThread(session, page, fn) {
  * $CARGO_TARGET_DIR (or `target/`), which `make test` builds first.
  */
 export function cliBinary() {
-  return process.env.POMCHECK_BIN ?? `${process.env.CARGO_TARGET_DIR ?? 'target'}/release/pomcheck`;
+  // Absolute, so that callers may run it with another working directory.
+  const root = fileURLToPath(new URL('../..', import.meta.url));
+  return path.resolve(root, process.env.POMCHECK_BIN ?? `${process.env.CARGO_TARGET_DIR ?? 'target'}/release/pomcheck`);
 }
 
 /**
