@@ -475,6 +475,7 @@ async function check() {
   ui.upper.textContent = '…';
   ui.runState.textContent = 'solving';
   ui.runState.className = 'badge';
+  ui.runState.title = '';
   clearFacts();
   setRunning(true);
   let started = null;
@@ -572,6 +573,16 @@ async function certify(progress) {
     ui.certificate.dataset.source = cert.source;
     ui.certificate.dataset.overstated = String(cert.overstated);
     ui.runState.textContent = badge;
+    // The gap that counts is the one on φ: the solver may have closed the proxy's gap while the
+    // certified lower bound on φ stays below it.
+    const gap = Math.max(0, progress.upper - cert.lower);
+    setFact('ε = UB − LB', gap.toExponential(2));
+    if (cert.proxy_lower - cert.lower > 1e-9) setFact('proxy LB (not on φ)', floorTo(Math.max(0, cert.proxy_lower), 6));
+    if (badge === 'converged' && gap > Number(ui.precision.value)) {
+      ui.runState.textContent = 'open on φ';
+      ui.runState.className = 'badge stopped';
+      ui.runState.title = 'the solver closed the reachability proxy\'s gap, but the certified lower bound on φ is below it';
+    }
     // Drawn in the background: the result is usable before Graphviz is done.
     if (cert.controller) drawController(cert.controller, `The controller “${cert.source}”`);
     else clearController('no controller is behind the lower bound (nothing was certified)');

@@ -9,7 +9,11 @@
 use serde::Serialize;
 
 use super::check::Check;
-use crate::policy::{self, SimulationConfig, Z95};
+use crate::automaton::Dra;
+use crate::chain::{self, ChainConfig};
+use crate::controller::Controller;
+use crate::model::Pomdp;
+use crate::policy::{self, ControllerRunner, SimulationConfig, Z95};
 
 /// One step of an episode.
 #[derive(Clone, Debug, Serialize)]
@@ -122,6 +126,35 @@ pub fn monte_carlo(check: &Check, episodes: usize, seed: u64, max_steps: usize) 
     };
     let every = episodes.div_ceil(200).max(1);
     let mc = policy::monte_carlo(&check.problem, &check.policy(), episodes, every, &config);
+    shape(mc)
+}
+
+/// `episodes` episodes of `controller` on the model itself, each judged by the bottom SCC of the
+/// controller's chain it enters (what `pomcheck simulate` runs when the lower bound comes from a
+/// controller evaluated on φ: reaching the proxy's success does not mean satisfying φ then).
+pub fn monte_carlo_controller(
+    model: &Pomdp,
+    dra: &Dra,
+    controller: &Controller,
+    episodes: usize,
+    seed: u64,
+    max_steps: usize,
+) -> Result<MonteCarlo, String> {
+    let chain =
+        chain::build(model, dra, controller, &ChainConfig::default()).map_err(|e| e.to_string())?;
+    let runner = ControllerRunner::new(model, dra, controller, &chain)
+        .ok_or("the formula's propositions are not labels of the model")?;
+    let config = SimulationConfig {
+        max_steps,
+        seed,
+        record: false,
+    };
+    let every = episodes.div_ceil(200).max(1);
+    Ok(shape(runner.monte_carlo(episodes, every, &config)))
+}
+
+/// The page's shape of a Monte Carlo batch.
+fn shape(mc: policy::MonteCarlo) -> MonteCarlo {
     let points = mc
         .curve
         .iter()

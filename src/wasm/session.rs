@@ -46,6 +46,9 @@ struct Shown {
     controller: Controller,
     /// The moves its exact evaluation saw (empty: none was built).
     used: Vec<(u32, u32, u32)>,
+    /// Whether this controller certifies the last check's lower bound on a chain (the proxy is
+    /// not exact): the Monte Carlo estimate then runs it on the model.
+    on_model: bool,
 }
 
 /// The most controller nodes drawn on the page: Graphviz lays out a hundred boxes in about a
@@ -304,12 +307,27 @@ impl Session {
                 episodes,
                 seed,
                 max_steps,
-            } => Ok(to_js(&rollout::monte_carlo(
-                self.check_ref()?,
-                episodes.min(1_000_000),
-                seed,
-                max_steps.min(10_000),
-            ))),
+            } => {
+                let check = self.check_ref()?;
+                let (episodes, max_steps) = (episodes.min(1_000_000), max_steps.min(10_000));
+                match (&self.controller, &self.model) {
+                    (Some(shown), Some(model)) if shown.on_model => {
+                        let mc = rollout::monte_carlo_controller(
+                            &model.pomdp,
+                            &check.dra,
+                            &shown.controller,
+                            episodes,
+                            seed,
+                            max_steps,
+                        )
+                        .map_err(|e| ErrorReply::new("simulate", e))?;
+                        Ok(to_js(&mc))
+                    }
+                    _ => Ok(to_js(&rollout::monte_carlo(
+                        check, episodes, seed, max_steps,
+                    ))),
+                }
+            }
             Request::Certify => self.certify(),
             Request::Evaluate {
                 formula,
@@ -357,6 +375,7 @@ impl Session {
         self.controller = cert.controller.clone().map(|controller| Shown {
             controller,
             used: cert.used.clone(),
+            on_model: !cert.proxy_exact && cert.chain_states > 0,
         });
         let reply = CertifyReply {
             lower: cert.lower.min(upper),
@@ -410,10 +429,11 @@ impl Session {
                 _ => ErrorReply::new("evaluate", format!("{prefix}{e}")),
             }
         })?;
-        // Every move of the controller that the chain visits is drawn (no `used` list here).
+        // The moves the chain visits are drawn.
         let shown = Shown {
+            used: e.chain.used.clone(),
             controller: e.controller,
-            used: Vec::new(),
+            on_model: false,
         };
         let r = e.report;
         let reply = EvaluateReply {
