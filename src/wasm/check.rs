@@ -19,6 +19,8 @@ pub struct Check {
     pub solver_name: String,
     /// The precision asked for.
     pub precision: f64,
+    /// The work budget asked for (backups), if any.
+    pub max_backups: Option<u64>,
     /// The automaton.
     pub dra: Dra,
     /// The product reachability problem.
@@ -141,6 +143,7 @@ impl Check {
             formula: product.formula.clone(),
             solver_name: settings.kind.to_string(),
             precision: settings.precision,
+            max_backups: settings.max_backups,
             dra: product.dra.clone(),
             problem: problem.clone(),
             pomdp: product.pomdp.clone(),

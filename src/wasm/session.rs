@@ -356,9 +356,15 @@ impl Session {
         let config = CertifyConfig {
             chain: chain_config(),
             // Planning towards winning supports, capped: the worker is busy meanwhile.
+            // With a work budget it gets the same budget and no clock, so a link reproduces.
             planner: Some(SolverConfig {
                 precision: check.precision,
-                timeout: Some(10.0),
+                timeout: if check.max_backups.is_some() {
+                    None
+                } else {
+                    Some(10.0)
+                },
+                max_backups: check.max_backups,
                 ..SolverConfig::default()
             }),
             ..CertifyConfig::default()
