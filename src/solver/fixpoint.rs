@@ -9,19 +9,22 @@
 //! the graph's finite MDP is its *least* fixpoint, which value iteration
 //! from below reaches; this module computes it and proves the result sound.
 //!
-//! **The finite MDP `M`.** Its nodes are the expanded beliefs `b_n` of the
-//! graph, as the normalised beliefs `b̂_n = b_n / |b_n|` (exact rationals).
-//! A child of `(n, a)` is an *exact edge* when the exact unnormalised
-//! posterior `j(s') = O(o|s') Σ_s b_n(s) T(s'|s, a)` is exactly proportional
-//! to the stored child `b_c`, the transition rows of `b_n`'s states and the
-//! observation rows of `b_c`'s states sum to exactly 1 (so the stored model
-//! and its normalisation agree there), and `c` is expanded: checked once per
-//! edge in exact dyadic arithmetic ([`super::dyadic`]) and cached. Then
-//! `b̂_n` moves to `b̂_c` with probability `w = |j| / |b_n|`, exactly, in the
-//! true belief MDP. Every other child is a *leaf* with a sound payoff: its
-//! sawtooth value plus the merge slack, as in a plain backup, with the
-//! backup's rounding margin. So `M` is an exact piece of the true belief MDP
-//! with sound payoffs where it ends.
+//! **The finite MDP `M`.** The model is read as its rows normalised to sum
+//! 1 (as [`crate::graph::interval`] reads the MDP): `T̂ = T / ρ`, `Ô = O / σ`
+//! with `ρ`, `σ` the exact row sums. A child `c` of `(n, a)` is an *exact
+//! edge* when `c` is expanded and the exact unnormalised posterior
+//! `ĵ(s') = Ô(o|s') Σ_s b_n(s) T̂(s'|s, a)` is exactly proportional to the
+//! stored child `b_c`: decided once per edge in exact dyadic arithmetic
+//! ([`super::dyadic`]; the states of `b_n` are grouped by `ρ` and the
+//! proportionality is cross-multiplied by the `σ`s, so no division is
+//! needed) and cached. Then the normalised belief `b̂_n = b_n / |b_n|`
+//! moves to `b̂_c` with probability `w = |ĵ| / |b_n|`, exactly, in the true
+//! belief MDP. `M`'s nodes are the expanded beliefs that exact edges touch
+//! (a node without any is a plain backup of its leaves, which SARSOP does
+//! anyway); every other child is a *leaf* with a sound payoff: its sawtooth
+//! value plus the merge slack, as in a plain backup, with the backup's
+//! rounding margin. So `M` is an exact piece of the true belief MDP with
+//! sound payoffs where it ends.
 //!
 //! **Why it is sound.** Let `B` be `M`'s Bellman operator (exact weights,
 //! payoffs as above). By induction on `k`, the `k`-step optimal value `V_k`
@@ -30,12 +33,13 @@
 //! `V_{k-1} ≤ V*`); rewards are ≥ 0, so `V* = sup_k V_k ≤ lfp(B)`. By
 //! Knaster–Tarski every `v ≥ 0` with `v ≥ B(v)` is above `lfp(B)`, hence
 //! above `V*`. The candidate `v` is accepted only when that inequality holds
-//! at every node, checked with outward rounding (weights rounded up, sums
-//! widened by `γₙ`, `|b_n|` rounded down), except for the *internal* actions
-//! of an end component, where it holds exactly: `v` is constant on each
-//! maximal end component of the exact, zero-reward edges, an internal
-//! action's reward is exactly 0 and its weights sum to at most 1 (exact row
-//! sums), so its backup is at most `v`. A node that fails the check becomes a
+//! at every node, checked with outward rounding (weights rounded up from the
+//! computed probability, its rounding and the row sums' lower bounds, sums
+//! widened by `γₙ`, `|b_n|` rounded down), except for the *internal*
+//! actions of an end component, where it holds exactly: `v` is constant on
+//! each maximal end component of the exact, zero-reward edges, an internal
+//! action's reward is exactly 0 and its exact weights sum to at most 1 (the
+//! normalised rows), so its backup is at most `v`. A node that fails the check becomes a
 //! leaf with its sawtooth value (a whole component at once), and the check is
 //! repeated on the rest; what survives is sound. The new value of a node is
 //! written back as a sawtooth point `|b_n|↑ · v(n)`, only where it is lower.
@@ -287,6 +291,21 @@ impl Fixpoint {
             }
         }
         let succ: Vec<(u32, Dyadic)> = succ.into_iter().collect();
+        // Every observation of positive exact probability must have its
+        // child (a computed probability could underflow to 0): else the
+        // children miss mass, and no edge of this action is called exact.
+        let seen: std::collections::BTreeSet<u32> =
+            edge.children.iter().map(|c| c.observation).collect();
+        let covered = succ.iter().all(|(s2, d)| {
+            d.is_zero()
+                || obs
+                    .row(*s2 as usize)
+                    .iter()
+                    .all(|(o, q)| q <= 0.0 || seen.contains(&o))
+        });
+        if !covered {
+            return out;
+        }
         // An exact posterior is within rounding of the stored child, so a
         // child merged from farther away cannot be exact.
         let near = 64.0 * gamma(2 * pomdp.n_states() + 8);

@@ -48,10 +48,20 @@
 //! (HSVI-RP's remedy for deterministic trials repeating): each step takes a
 //! random tied action with probability 1/4, a random action with 1/20, and
 //! draws the observation by probability, from the seeded
-//! [`SolverConfig::seed`]. "Stalled" needs 100,000 idle trials in a row at
-//! γ = 1 (1,000 at γ < 1). Every 10 trials the upper bound is also swept
-//! over all expanded active beliefs (backups only, so still sound), which
-//! lets values flow around loops of the belief graph.
+//! [`SolverConfig::seed`]; so does the trial after one that only crept (the
+//! root bounds moved by less than a thousandth of the gap and no belief was
+//! added), which otherwise repeats the same loop of beliefs, each backup
+//! adding a sliver of value (refuel-06). "Stalled" needs 100,000 idle trials
+//! in a row at γ = 1 (1,000 at γ < 1). Every 10 trials the upper bound is
+//! also swept over all expanded active beliefs (backups only, so still
+//! sound), and when its schedule says so the certified fixpoint pass of
+//! [`super::fixpoint`] lowers the sawtooth where the graph has exact end
+//! components that backups from above can never leave.
+//!
+//! **Runs reproduce.** A trial, its backups, the upkeep and a bounded chunk
+//! of the pruning pass form one unit of work ([`super::run`]); nothing here
+//! reads the clock, so the same seed gives the same run however it is
+//! sliced.
 //!
 //! **Soundness** is the bounds' business: see [`super::lower`] and
 //! [`super::upper`]. The root values printed are the best certified ones
