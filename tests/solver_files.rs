@@ -17,9 +17,11 @@ fn bench_path(name: &str) -> String {
 fn solve(name: &str, precision: f64) -> solver::Solution {
     let path = bench_path(name);
     let pomdp = load_model(&path).expect("benchmark loads");
+    // A budget of work, not time: the convergence asserted below must not
+    // depend on the machine's speed or load.
     let config = SolverConfig {
         precision,
-        timeout: Some(30.0),
+        max_backups: Some(200_000),
         ..SolverConfig::default()
     };
     solver::solve(
