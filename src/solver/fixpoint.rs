@@ -122,10 +122,15 @@ pub(crate) struct PassResult {
     pub improved: Vec<(u32, f64)>,
     /// Edge visits the pass made (its cost, for the schedule).
     pub work: u64,
-    /// Nodes of `M`, and children of its nodes.
+    /// Nodes of `M`.
     pub nodes: usize,
     /// Children of `M`'s nodes.
     pub children: usize,
+    /// Expanded nodes of the graph, and their children (a backup visits
+    /// all of a node's children: the schedule's unit).
+    pub graph_nodes: usize,
+    /// See `graph_nodes`.
+    pub graph_children: usize,
 }
 
 /// Cached row sums and edge exactness, and the schedule of the passes.
@@ -146,6 +151,8 @@ pub(crate) struct Fixpoint {
     mean_children: f64,
     /// Passes run.
     pub passes: u64,
+    /// Work of the exactness checks not yet charged to a pass.
+    exact_work: u64,
 }
 
 /// The exact sum of a model row and a float lower bound on it.
@@ -221,7 +228,7 @@ impl Fixpoint {
         self.last_trials = trials;
         self.last_backups = backups;
         self.last_work = result.work;
-        self.mean_children = result.children as f64 / result.nodes.max(1) as f64;
+        self.mean_children = result.graph_children as f64 / result.graph_nodes.max(1) as f64;
         self.passes += 1;
     }
 
@@ -394,6 +401,18 @@ impl Fixpoint {
                 .enumerate()
                 .any(|(k, &x)| x == Exact::Unknown && view.edges(e.children[k].node).is_some());
             if unknown {
+                // Exact arithmetic costs about this many edge visits per
+                // term (limb operations, tree lookups).
+                const EXACT_COST: u64 = 16;
+                let terms: usize = b
+                    .iter()
+                    .map(|&(s, _)| pomdp.transitions[a].row(s as usize).len())
+                    .sum::<usize>()
+                    + e.children
+                        .iter()
+                        .map(|c| view.belief(c.node).len())
+                        .sum::<usize>();
+                self.exact_work += EXACT_COST * terms as u64;
                 let fresh = self.exactness(pomdp, view, b, a, e);
                 for (k, x) in fresh.into_iter().enumerate() {
                     if cached[a][k] == Exact::Unknown {
@@ -414,6 +433,7 @@ impl Fixpoint {
     pub fn pass(&mut self, pomdp: &Pomdp, mags: &Magnitudes, view: &impl View) -> PassResult {
         let mut result = PassResult::default();
         let n_graph = view.n_nodes();
+        self.exact_work = 0;
         // `M` is the part of the graph that exact edges touch: a node with
         // none is a plain backup of its leaves, which SARSOP's own backups
         // already do.
@@ -422,7 +442,10 @@ impl Fixpoint {
         for n in 0..n_graph as u32 {
             if let Some(edges) = view.edges(n) {
                 let flags = self.flags(pomdp, view, n);
-                result.work += edges.iter().map(|e| e.children.len() as u64).sum::<u64>();
+                let children: usize = edges.iter().map(|e| e.children.len()).sum();
+                result.work += children as u64;
+                result.graph_children += children;
+                result.graph_nodes += 1;
                 for (a, e) in edges.iter().enumerate() {
                     for (k, c) in e.children.iter().enumerate() {
                         if flags[a][k] {
@@ -434,6 +457,7 @@ impl Fixpoint {
                 all_flags[n as usize] = Some(flags);
             }
         }
+        result.work += std::mem::take(&mut self.exact_work);
         let mut index = vec![u32::MAX; n_graph];
         let mut members: Vec<u32> = Vec::new();
         for n in 0..n_graph as u32 {

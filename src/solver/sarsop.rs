@@ -619,7 +619,8 @@ impl Sarsop {
     /// At discount 1: deepen trials when the root gap stalls, run the
     /// certified fixpoint pass over the graph when it is due
     /// ([`super::fixpoint`]), and sweep upper-bound backups over the graph
-    /// every 10 trials.
+    /// every 10 trials (the whole sweep: it used to be cut by the clock,
+    /// which made runs depend on the machine).
     fn discount_one_upkeep(&mut self) {
         let gap = self.nodes[0].upper - self.nodes[0].lower;
         if self.trials >= self.stall_check.0 + 16 {
