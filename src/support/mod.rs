@@ -54,9 +54,10 @@ use crate::product::ProductError;
 /// Caps of the support exploration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SupportConfig {
-    /// The most supports to build (default 20,000).
+    /// The most supports to build (default 5,000).
     pub max_supports: usize,
-    /// The most product states over all supports (default 4,000,000).
+    /// The most product states over all supports (default 250,000): each
+    /// fixpoint round walks every entry's moves, so this bounds its cost.
     pub max_entries: usize,
     /// The most nodes of a combined controller (default 200,000).
     pub max_nodes: usize,
@@ -65,8 +66,8 @@ pub struct SupportConfig {
 impl Default for SupportConfig {
     fn default() -> SupportConfig {
         SupportConfig {
-            max_supports: 20_000,
-            max_entries: 4_000_000,
+            max_supports: 5_000,
+            max_entries: 250_000,
             max_nodes: 200_000,
         }
     }
