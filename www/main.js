@@ -669,6 +669,8 @@ function showStep() {
   drawStep(ui.canvas, ep, state.t, state.model?.layout ?? null, names().states);
   ui.rolloutText.textContent = describeStep(ep, state.t, names());
   highlightState(ui.automaton, ep.steps[state.t].automaton_state);
+  // The controller's current node (the rollout runs the controller behind the lower bound).
+  highlightState(ui.controller, ep.steps[state.t].node ?? null);
 }
 
 function stopPlaying() {

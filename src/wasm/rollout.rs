@@ -30,6 +30,8 @@ pub struct EpisodeStep {
     pub observation: Option<u32>,
     /// The belief over model states (marginal of the product belief), sparse.
     pub belief: Vec<(u32, f64)>,
+    /// The controller node at this step, when the episode runs a controller.
+    pub node: Option<u32>,
 }
 
 /// A simulated episode.
@@ -108,6 +110,7 @@ pub fn simulate(check: &Check, seed: u64, max_steps: usize) -> Episode {
                     .checked_sub(1)
                     .and_then(|i| ep.observations.get(i).copied()),
                 belief: marginal(check, b),
+                node: None,
             }
         })
         .collect();
@@ -115,6 +118,51 @@ pub fn simulate(check: &Check, seed: u64, max_steps: usize) -> Episode {
         steps,
         satisfied: ep.satisfied,
     }
+}
+
+/// One episode of `controller` on the model itself (the controller behind the certified lower
+/// bound), with the Bayes belief over model states and the controller node at every step; it
+/// ends when the run enters a bottom SCC of `chain` (its verdict is then decided).
+pub fn simulate_controller(
+    model: &Pomdp,
+    dra: &Dra,
+    controller: &Controller,
+    chain: &chain::Chain,
+    seed: u64,
+    max_steps: usize,
+) -> Result<Episode, String> {
+    let runner = ControllerRunner::new(model, dra, controller, chain)
+        .ok_or("the formula's propositions are not labels of the model")?;
+    let config = SimulationConfig {
+        max_steps,
+        seed,
+        record: true,
+    };
+    let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(seed);
+    let ep = runner.episode(&mut rng, &config);
+    let mut belief = model.initial.clone();
+    let mut steps = Vec::with_capacity(ep.states.len());
+    for t in 0..ep.states.len() {
+        if t > 0 {
+            let (a, z) = (ep.actions[t - 1], ep.observations[t - 1]);
+            if let Some(b) = crate::solver::belief::update(model, &belief, a, z) {
+                belief = b;
+            }
+        }
+        steps.push(EpisodeStep {
+            state: ep.states[t],
+            model_state: Some(ep.states[t]),
+            automaton_state: Some(ep.automaton_states[t]),
+            action: ep.actions.get(t).copied(),
+            observation: t.checked_sub(1).and_then(|i| ep.observations.get(i).copied()),
+            belief: belief.iter().copied().filter(|&(_, p)| p > 1e-9).collect(),
+            node: Some(ep.nodes[t]),
+        });
+    }
+    Ok(Episode {
+        steps,
+        satisfied: ep.satisfied,
+    })
 }
 
 /// `episodes` episodes of `check`'s policy.

@@ -49,6 +49,8 @@ struct Shown {
     /// Whether this controller certifies the last check's lower bound on a chain (the proxy is
     /// not exact): the Monte Carlo estimate then runs it on the model.
     on_model: bool,
+    /// Its chain, built on the first rollout (it decides when an episode's verdict is known).
+    chain: Option<crate::chain::Chain>,
 }
 
 /// The most controller nodes drawn on the page: Graphviz lays out a hundred boxes in about a
@@ -298,11 +300,38 @@ impl Session {
                 let a = check.policy().action(&b);
                 Ok(to_js(&(a, check.pomdp.actions.get(a as usize))))
             }
-            Request::Simulate { seed, max_steps } => Ok(to_js(&rollout::simulate(
-                self.check_ref()?,
-                seed,
-                max_steps.min(10_000),
-            ))),
+            Request::Simulate { seed, max_steps } => {
+                let max_steps = max_steps.min(10_000);
+                let check = self.check.as_ref().ok_or_else(no_check)?;
+                // The controller behind the lower bound (or the evaluated one) runs on the model,
+                // so the page can show its current node; without one, the α-vector policy.
+                match (&mut self.controller, &self.model) {
+                    (Some(shown), Some(model)) => {
+                        if shown.chain.is_none() {
+                            let ch = crate::chain::build(
+                                &model.pomdp,
+                                &check.dra,
+                                &shown.controller,
+                                &chain_config(),
+                            )
+                            .map_err(|e| ErrorReply::new("simulate", e))?;
+                            shown.chain = Some(ch);
+                        }
+                        let ch = shown.chain.as_ref().expect("built above");
+                        let ep = rollout::simulate_controller(
+                            &model.pomdp,
+                            &check.dra,
+                            &shown.controller,
+                            ch,
+                            seed,
+                            max_steps,
+                        )
+                        .map_err(|e| ErrorReply::new("simulate", e))?;
+                        Ok(to_js(&ep))
+                    }
+                    _ => Ok(to_js(&rollout::simulate(check, seed, max_steps))),
+                }
+            }
             Request::MonteCarlo {
                 episodes,
                 seed,
@@ -382,6 +411,7 @@ impl Session {
             controller,
             used: cert.used.clone(),
             on_model: !cert.proxy_exact && cert.chain_states > 0,
+            chain: None,
         });
         let reply = CertifyReply {
             lower: cert.lower.min(upper),
@@ -440,6 +470,7 @@ impl Session {
             used: e.chain.used.clone(),
             controller: e.controller,
             on_model: false,
+            chain: None,
         };
         let r = e.report;
         let reply = EvaluateReply {

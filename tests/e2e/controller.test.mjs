@@ -72,6 +72,14 @@ test('RockSample [4,4] φ3: the drawn controller has as many nodes as the export
   assert.match(dot, /^digraph controller/);
   assert.match(await saved(page, page.locator('[data-cexport="svg"]')), /<svg/);
 
+  // A rollout runs that controller on the model: its current node is highlighted in the drawing.
+  await page.getByTestId('rollout-new').click();
+  await page.getByTestId('rollout-text').filter({ hasText: 'controller node' }).waitFor({ timeout: 60000 });
+  assert.equal(await page.locator('[data-testid="controller-svg"] g.node.current').count(), 1);
+  await page.getByTestId('rollout-step').click();
+  assert.match(await page.getByTestId('rollout-text').textContent(), /controller node \d+/);
+  assert.equal(await page.locator('[data-testid="controller-svg"] g.node.current').count(), 1);
+
   // The exported controller, evaluated: its certified probability is at least the lower bound.
   const dir = await mkdtemp('/tmp/pomcheck-e2e-');
   await writeFile(`${dir}/plan.fsc.json`, fscText);

@@ -154,5 +154,6 @@ export function describeStep(episode, t, names) {
   const n = (list, i) => (i === null || i === undefined ? '—' : (list?.[i] ?? String(i)));
   return `step ${t}/${episode.steps.length - 1}: state ${n(names.states, s.model_state)}, automaton ${s.automaton_state === null ? 'done' : `q${s.automaton_state}`}`
     + `, action ${n(names.actions, s.action)}, observation ${n(names.observations, s.observation)}`
+    + (s.node !== null && s.node !== undefined ? `, controller node ${s.node}` : '')
     + (t === episode.steps.length - 1 ? `\nepisode ${episode.satisfied ? 'satisfies' : 'does not satisfy'} φ` : '');
 }
