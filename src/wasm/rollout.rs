@@ -154,7 +154,9 @@ pub fn simulate_controller(
             model_state: Some(ep.states[t]),
             automaton_state: Some(ep.automaton_states[t]),
             action: ep.actions.get(t).copied(),
-            observation: t.checked_sub(1).and_then(|i| ep.observations.get(i).copied()),
+            observation: t
+                .checked_sub(1)
+                .and_then(|i| ep.observations.get(i).copied()),
             belief: belief.iter().copied().filter(|&(_, p)| p > 1e-9).collect(),
             node: Some(ep.nodes[t]),
         });
