@@ -367,6 +367,11 @@ struct Explored<'a> {
 /// The fixpoint of one pair (`fin` = `L_i`, `inf` = `K_i` as flags over
 /// automaton states): the allowed actions of every support (empty for
 /// supports not in `W`).
+///
+/// The pair graph is built once (edges labelled by their support's action);
+/// each round then only masks it. "An action stays allowed while all its
+/// successor supports live" is maintained by a worklist over the supports'
+/// predecessors, so a cascade of removals costs linear time in all.
 fn fixpoint(g: &Explored<'_>, fin: &[bool], inf: &[bool]) -> Vec<Vec<u32>> {
     let Explored {
         model,
@@ -391,88 +396,120 @@ fn fixpoint(g: &Explored<'_>, fin: &[bool], inf: &[bool]) -> Vec<Vec<u32>> {
         offset.push(offset.last().unwrap() + m.len());
     }
     let n_pairs = *offset.last().unwrap();
+    let mut support_of = vec![0u32; n_pairs];
+    for b in 0..n_b {
+        support_of[offset[b]..offset[b + 1]].fill(b as u32);
+    }
     let position = |b: usize, p: u32| -> usize {
         offset[b]
             + members[b]
                 .binary_search(&p)
                 .expect("successor in its support")
     };
-    let mut allow: Vec<Vec<u32>> = vec![Vec::new(); n_b];
-    loop {
-        // Allowed actions, to a fixpoint of "successors stay alive".
-        loop {
-            let mut changed = false;
-            for b in 0..n_b {
-                if !alive[b] {
+    // Support-level predecessors: preds[t] holds (b, a) with a successor t.
+    let mut preds: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n_b];
+    let mut allowed = vec![true; n_b * n_a];
+    for b in 0..n_b {
+        for a in 0..n_a {
+            for &t in &succ[b][a * n_o..(a + 1) * n_o] {
+                if t == EMPTY {
                     continue;
                 }
-                allow[b] = (0..n_a as u32)
-                    .filter(|&a| {
-                        succ[b][a as usize * n_o..(a as usize + 1) * n_o]
-                            .iter()
-                            .all(|&t| t == EMPTY || (t != OVER && alive[t as usize]))
-                    })
-                    .collect();
-                if allow[b].is_empty() {
-                    alive[b] = false;
-                    changed = true;
+                if t == OVER {
+                    allowed[b * n_a + a] = false;
+                } else {
+                    preds[t as usize].push((b as u32, a as u32));
                 }
-            }
-            if !changed {
-                break;
             }
         }
-        // Reverse edges of the pair graph under the allowed actions.
-        let mut rev: Vec<Vec<u32>> = vec![Vec::new(); n_pairs];
-        let mut good = vec![false; n_pairs];
-        let mut queue: Vec<u32> = Vec::new();
-        for b in 0..n_b {
-            if !alive[b] {
-                continue;
-            }
-            for (j, &p) in members[b].iter().enumerate() {
-                let (s, q) = states[p as usize];
-                let me = offset[b] + j;
-                if inf[q as usize] {
-                    good[me] = true;
-                    queue.push(me as u32);
+    }
+    // Reverse pair edges, labelled by the source's action, built once.
+    let mut rev: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n_pairs];
+    for b in 0..n_b {
+        for (j, &p) in members[b].iter().enumerate() {
+            let (s, q) = states[p as usize];
+            let me = (offset[b] + j) as u32;
+            for a in 0..n_a {
+                if !allowed[b * n_a + a] {
+                    continue;
                 }
-                for &a in &allow[b] {
-                    let q2 = dra.step(q, letters.read(s, a));
-                    let obs = &model.observation_probs[a as usize];
-                    for (s2, _) in model.transitions[a as usize].row(s as usize).iter() {
-                        for (z, _) in obs.row(s2 as usize).iter() {
-                            let t = succ[b][a as usize * n_o + z as usize] as usize;
-                            let p2 = state_index[&(s2, q2)];
-                            rev[position(t, p2)].push(me as u32);
-                        }
+                let q2 = dra.step(q, letters.read(s, a as u32));
+                let obs = &model.observation_probs[a];
+                for (s2, _) in model.transitions[a].row(s as usize).iter() {
+                    for (z, _) in obs.row(s2 as usize).iter() {
+                        let t = succ[b][a * n_o + z as usize] as usize;
+                        let p2 = state_index[&(s2, q2)];
+                        rev[position(t, p2)].push((me, a as u32));
                     }
                 }
             }
         }
-        while let Some(x) = queue.pop() {
-            for &y in &rev[x as usize] {
-                if !good[y as usize] {
-                    good[y as usize] = true;
-                    queue.push(y);
+    }
+    // Supports to propagate: dead ones whose predecessors must lose actions.
+    let mut dead: Vec<u32> = (0..n_b as u32).filter(|&b| !alive[b as usize]).collect();
+    let kill = |b: usize, alive: &mut Vec<bool>, dead: &mut Vec<u32>| {
+        if alive[b] {
+            alive[b] = false;
+            dead.push(b as u32);
+        }
+    };
+    for b in 0..n_b {
+        if (0..n_a).all(|a| !allowed[b * n_a + a]) {
+            kill(b, &mut alive, &mut dead);
+        }
+    }
+    loop {
+        // Allowed actions: successors stay alive (worklist).
+        while let Some(t) = dead.pop() {
+            for &(b, a) in &preds[t as usize] {
+                let (b, a) = (b as usize, a as usize);
+                if allowed[b * n_a + a] {
+                    allowed[b * n_a + a] = false;
+                    if alive[b] && (0..n_a).all(|x| !allowed[b * n_a + x]) {
+                        kill(b, &mut alive, &mut dead);
+                    }
                 }
             }
         }
-        let mut changed = false;
-        for b in 0..n_b {
-            if alive[b] && !(offset[b]..offset[b + 1]).all(|x| good[x]) {
-                alive[b] = false;
-                changed = true;
+        // Pairs that reach K under the allowed actions of live supports.
+        let mut good = vec![false; n_pairs];
+        let mut queue: Vec<u32> = Vec::new();
+        for x in 0..n_pairs {
+            let b = support_of[x] as usize;
+            let q = states[members[b][x - offset[b]] as usize].1;
+            if alive[b] && inf[q as usize] {
+                good[x] = true;
+                queue.push(x as u32);
             }
         }
-        if !changed {
+        while let Some(y) = queue.pop() {
+            for &(x, a) in &rev[y as usize] {
+                let b = support_of[x as usize] as usize;
+                if !good[x as usize] && alive[b] && allowed[b * n_a + a as usize] {
+                    good[x as usize] = true;
+                    queue.push(x);
+                }
+            }
+        }
+        let before = dead.len();
+        for b in 0..n_b {
+            if alive[b] && !(offset[b]..offset[b + 1]).all(|x| good[x]) {
+                kill(b, &mut alive, &mut dead);
+            }
+        }
+        if dead.len() == before {
             break;
         }
     }
-    for b in 0..n_b {
-        if !alive[b] {
-            allow[b].clear();
-        }
-    }
-    allow
+    (0..n_b)
+        .map(|b| {
+            if alive[b] {
+                (0..n_a as u32)
+                    .filter(|&a| allowed[b * n_a + a as usize])
+                    .collect()
+            } else {
+                Vec::new()
+            }
+        })
+        .collect()
 }
