@@ -69,6 +69,12 @@ pub struct ChainConfig {
     pub max_bytes: u64,
     /// Interval iteration options (default precision `1e-12`).
     pub interval: IntervalConfig,
+    /// The most edge visits of the interval iteration (default `2·10⁹`, a few
+    /// seconds): sweeps are capped at this over the chain's edges (at least
+    /// 100). A capped iteration still brackets the value soundly, only wider;
+    /// slowly mixing chains (long patrol loops) would otherwise sweep for
+    /// minutes towards `1e-12`.
+    pub max_work: u64,
 }
 
 impl Default for ChainConfig {
@@ -80,6 +86,7 @@ impl Default for ChainConfig {
                 epsilon: 1e-12,
                 max_iterations: 1_000_000,
             },
+            max_work: 2_000_000_000,
         }
     }
 }
@@ -362,7 +369,13 @@ fn classify(
 /// initial distribution.
 pub fn solve(chain: &Chain, config: &ChainConfig) -> Evaluation {
     let start = Instant::now();
-    let bounds = interval_iteration(&chain.mdp, &chain.accepting, &config.interval);
+    let edges = chain.mdp.n_edges().max(1) as u64;
+    let sweeps = (config.max_work / edges).max(100) as usize;
+    let interval = IntervalConfig {
+        max_iterations: config.interval.max_iterations.min(sweeps),
+        ..config.interval.clone()
+    };
+    let bounds = interval_iteration(&chain.mdp, &chain.accepting, &interval);
     let (lower, upper) = sound_expectation(&chain.initial, &bounds.lower, &bounds.upper);
     Evaluation {
         lower: lower.max(0.0),
