@@ -16,7 +16,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-use super::{sample, wilson, Ending, MonteCarlo, SimulationConfig, Z95};
+use super::{sample, tally, Ending, MonteCarlo, SimulationConfig};
 use crate::automaton::Dra;
 use crate::chain::Chain;
 use crate::controller::Controller;
@@ -156,29 +156,9 @@ impl<'a> ControllerRunner<'a> {
             record: false,
             ..config.clone()
         };
-        let (mut successes, mut truncated) = (0, 0);
-        let mut curve = Vec::new();
-        for i in 1..=episodes {
+        tally(episodes, curve_every, || {
             let ep = self.episode(&mut rng, &quiet);
-            successes += usize::from(ep.satisfied);
-            truncated += usize::from(ep.ending == Ending::Truncated);
-            if (curve_every > 0 && i % curve_every == 0) || i == episodes {
-                curve.push((i, successes as f64 / i as f64));
-            }
-        }
-        let (ci_low, ci_high) = wilson(successes, episodes, Z95);
-        MonteCarlo {
-            episodes,
-            successes,
-            truncated,
-            estimate: if episodes == 0 {
-                0.0
-            } else {
-                successes as f64 / episodes as f64
-            },
-            ci_low,
-            ci_high,
-            curve,
-        }
+            (ep.satisfied, ep.ending == Ending::Truncated)
+        })
     }
 }

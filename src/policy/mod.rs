@@ -326,12 +326,27 @@ pub fn monte_carlo(
         record: false,
         ..config.clone()
     };
+    tally(episodes, curve_every, || {
+        let ep = policy.episode(&mut rng, &quiet);
+        (ep.satisfied, ep.ending == Ending::Truncated)
+    })
+}
+
+/// Runs `episodes` episodes of `run` (each returning whether it satisfied φ
+/// and whether it was cut off) and summarises them: the estimate, its 95%
+/// Wilson interval, and the curve (a point every `curve_every` episodes, 0:
+/// none, and at the end).
+pub(crate) fn tally(
+    episodes: usize,
+    curve_every: usize,
+    mut run: impl FnMut() -> (bool, bool),
+) -> MonteCarlo {
     let (mut successes, mut truncated) = (0, 0);
     let mut curve = Vec::new();
     for i in 1..=episodes {
-        let ep = policy.episode(&mut rng, &quiet);
-        successes += usize::from(ep.satisfied);
-        truncated += usize::from(ep.ending == Ending::Truncated);
+        let (satisfied, cut) = run();
+        successes += usize::from(satisfied);
+        truncated += usize::from(cut);
         if (curve_every > 0 && i % curve_every == 0) || i == episodes {
             curve.push((i, successes as f64 / i as f64));
         }
