@@ -29,7 +29,8 @@ fn model(name: &str) -> Pomdp {
 fn check(m: &Pomdp, phi: &str) -> pipeline::Checked {
     let config = CheckConfig {
         precision: 1e-6,
-        timeout: Some(30.0),
+        timeout: None,
+        max_backups: Some(100_000),
         ..CheckConfig::default()
     };
     pipeline::check_full(m, phi, &config).unwrap()
@@ -350,6 +351,7 @@ fn on_fully_observable_models_lower_and_upper_meet_the_mdp_value() {
     let config = CheckConfig {
         precision: 1e-4,
         timeout: None,
+        max_backups: Some(100_000),
         ..CheckConfig::default()
     };
     for round in 0..30 {

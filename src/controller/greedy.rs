@@ -24,7 +24,7 @@
 
 use super::{Controller, Node};
 use crate::model::Pomdp;
-use crate::policy::TIE_TOLERANCE;
+use crate::policy::greedy_action;
 use std::collections::HashMap;
 
 use crate::solver::{AlphaPolicy, Splitter};
@@ -41,14 +41,7 @@ pub fn greedy(
 ) -> Controller {
     let n_a = problem.n_actions();
     let n_o = n_observations;
-    let best_action = |b: &[(u32, f64)]| -> u32 {
-        let values: Vec<f64> = policy.vectors.iter().map(|v| v.dot(b)).collect();
-        let best = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        values
-            .iter()
-            .position(|&x| x >= best - TIE_TOLERANCE)
-            .map_or(0, |i| policy.vectors[i].action)
-    };
+    let best_action = |b: &[(u32, f64)]| greedy_action(policy, b);
     let max_beliefs = max_beliefs.max(1);
     let mut beliefs: Vec<Vec<(u32, f64)>> = vec![problem.initial.clone()];
     let mut index: HashMap<Vec<(u32, i64)>, u32> = HashMap::new();

@@ -136,10 +136,11 @@ pub fn evaluate(
 ) -> Result<Evaluated, PipelineError> {
     let start = Instant::now();
     let trimmed = policy_text.trim_start();
-    let (controller, kind) = if fsc::is_fsc(policy_text) {
+    let (controller, kind, built) = if fsc::is_fsc(policy_text) {
         (
             fsc::parse(policy_text, model).map_err(policy_err)?,
             PolicyKind::Fsc,
+            None,
         )
     } else {
         let policy = if trimmed.starts_with('<') {
@@ -164,13 +165,20 @@ pub fn evaluate(
         } else {
             PolicyKind::Greedy
         };
-        (c, kind)
+        (c, kind, prepared.dra)
     };
-    let formula = ltl::parse(formula_text).map_err(|error| PipelineError::Formula {
-        rendered: error.render(formula_text),
-        error,
-    })?;
-    let dra = translate(&formula).map_err(|e| PipelineError::Product(ReduceError::from(e)))?;
+    // The automaton `prepare` built, or (for a controller file, or the
+    // reachability shortcut, which builds none) a translation of its own.
+    let dra = match built {
+        Some(dra) => dra,
+        None => {
+            let formula = ltl::parse(formula_text).map_err(|error| PipelineError::Formula {
+                rendered: error.render(formula_text),
+                error,
+            })?;
+            translate(&formula).map_err(|e| PipelineError::Product(ReduceError::from(e)))?
+        }
+    };
     let keep = controller.reachable_nodes();
     let controller = controller.restrict(&keep);
     let (e, chain) = chain::evaluate(model, &dra, &controller, &config.chain).map_err(chain_err)?;

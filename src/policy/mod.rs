@@ -145,6 +145,18 @@ fn sample(entries: impl Iterator<Item = (u32, f64)>, u: f64) -> Option<u32> {
     last
 }
 
+/// The greedy action of `alpha` at `b`: that of the oldest α-vector (lowest
+/// index) whose value at `b` is within [`TIE_TOLERANCE`] of the best (action 0
+/// for an empty policy).
+pub fn greedy_action(alpha: &AlphaPolicy, b: &[(u32, f64)]) -> u32 {
+    let values: Vec<f64> = alpha.vectors.iter().map(|v| v.dot(b)).collect();
+    let best = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    values
+        .iter()
+        .position(|&x| x >= best - TIE_TOLERANCE)
+        .map_or(0, |i| alpha.vectors[i].action)
+}
+
 /// The α-vector policy acting on a reachability problem.
 #[derive(Clone, Debug)]
 pub struct BeliefPolicy<'a> {
@@ -171,12 +183,7 @@ impl<'a> BeliefPolicy<'a> {
     /// The action at belief `b`: that of the oldest α-vector (lowest index)
     /// whose value at `b` is within [`TIE_TOLERANCE`] of the best.
     pub fn action(&self, b: &[(u32, f64)]) -> u32 {
-        let values: Vec<f64> = self.alpha.vectors.iter().map(|v| v.dot(b)).collect();
-        let best = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        values
-            .iter()
-            .position(|&x| x >= best - TIE_TOLERANCE)
-            .map_or(0, |i| self.alpha.vectors[i].action)
+        greedy_action(self.alpha, b)
     }
 
     /// The posterior after action `a` and observation `o`, `None` when `o`
