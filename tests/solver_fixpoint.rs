@@ -131,3 +131,95 @@ fn a_merged_loop_that_is_not_exact_is_not_collapsed() {
     .progress;
     assert!(p.upper >= 1.0 - 1e-9, "{p:?}");
 }
+
+/// A retry loop through a belief that floating point cannot store exactly
+/// (refuel-06 in miniature). `go` from the start `S` (state 0) reaches `A`
+/// (0.7) or `B` (0.3); `mix` sends `A` to `C` (0.6) or `D` (0.4) and `B` to
+/// `C` (0.2) or `D` (0.8), so the belief is (0.48, 0.52) over `C, D`,
+/// unseen; `back` returns to `S` from anywhere. At `C, D`: `left` wins at `C`,
+/// and at `D` returns to `S` or fails, half each; `right` the mirror image.
+/// Rewardless loops `S → AB → CD → S` make an end component, so backups from
+/// above stay at the fully observable value 1. The best policy retries
+/// with `right`: `V = 0.52 + 0.24 V`, so `V = 0.52 / 0.76`.
+fn retry(pa: f64, p1: f64, p2: f64) -> Pomdp {
+    // States: S 0, A 1, B 2, C 3, D 4, done 5, fail 6.
+    let (s, a, b, c, d, done, fail) = (0u32, 1u32, 2u32, 3u32, 4u32, 5u32, 6u32);
+    let n = 7;
+    let row = |act: usize, x: u32| -> Vec<(u32, f64)> {
+        if x == done || x == fail {
+            return vec![(x, 1.0)];
+        }
+        match (act, x) {
+            (0, x) if x == s => vec![(a, pa), (b, 1.0 - pa)],
+            (1, x) if x == a => vec![(c, p1), (d, 1.0 - p1)],
+            (1, x) if x == b => vec![(c, p2), (d, 1.0 - p2)],
+            (2, _) => vec![(s, 1.0)],
+            (3, x) if x == c => vec![(done, 1.0)],
+            (3, x) if x == d => vec![(s, 0.5), (fail, 0.5)],
+            (4, x) if x == d => vec![(done, 1.0)],
+            (4, x) if x == c => vec![(s, 0.5), (fail, 0.5)],
+            _ => vec![(x, 1.0)],
+        }
+    };
+    let transitions = (0..5)
+        .map(|act| SparseMatrix::from_rows(n, (0..n as u32).map(|x| row(act, x))))
+        .collect();
+    // Observations: 0 at S, 1 elsewhere (A..D unseen), 2 at the end.
+    let obs = SparseMatrix::from_rows(
+        3,
+        (0..n as u32).map(|x| match x {
+            0 => vec![(0, 1.0)],
+            5 | 6 => vec![(2, 1.0)],
+            _ => vec![(1, 1.0)],
+        }),
+    );
+    let mut rewards = vec![vec![0.0; n]; 5];
+    rewards[3][c as usize] = 1.0;
+    rewards[4][d as usize] = 1.0;
+    Pomdp {
+        states: ["S", "A", "B", "C", "D", "done", "fail"]
+            .map(String::from)
+            .to_vec(),
+        actions: ["go", "mix", "back", "left", "right"]
+            .map(String::from)
+            .to_vec(),
+        observations: ["start", "unseen", "end"].map(String::from).to_vec(),
+        discount: 1.0,
+        transitions,
+        observation_probs: vec![obs; 5],
+        rewards,
+        initial: vec![(0, 1.0)],
+        ..Pomdp::default()
+    }
+}
+
+#[test]
+fn a_loop_through_an_inexact_belief_that_returns_to_a_known_one_is_solved() {
+    for (pa, p1, p2) in [
+        (0.7, 0.6, 0.2),
+        (0.9, 0.35, 0.65),
+        (0.6, 0.55, 0.15),
+        (0.7, 0.3, 0.1),
+    ] {
+        let pomdp = Arc::new(retry(pa, p1, p2));
+        let mut upper = vec![1.0; 7];
+        upper[5] = 0.0;
+        upper[6] = 0.0;
+        let bounds = StateBounds {
+            upper: Some(upper),
+            lower: None,
+        };
+        let p = solver::solve(SolverKind::Sarsop, pomdp, bounds, config(200_000))
+            .unwrap()
+            .progress;
+        let (c, d) = (
+            pa * p1 + (1.0 - pa) * p2,
+            pa * (1.0 - p1) + (1.0 - pa) * (1.0 - p2),
+        );
+        let truth = (c / (1.0 - d / 2.0)).max(d / (1.0 - c / 2.0));
+        eprintln!("{pa} {p1} {p2}: {p:?} truth {truth}");
+        assert!(p.lower <= truth + 1e-9 && truth <= p.upper + 1e-9, "{p:?}");
+        assert_eq!(p.stop, Some(StopReason::Converged), "{p:?}");
+        assert!(p.upper - p.lower <= 1e-6, "{p:?}");
+    }
+}

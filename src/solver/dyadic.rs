@@ -5,8 +5,10 @@
 //! stored in the belief graph is *exact* (the true posterior is exactly
 //! proportional to the stored child belief) before it may treat a loop of
 //! the graph as a loop of the true belief MDP; floating point cannot tell.
-//! The check needs sums of products of two or three doubles and equality of
-//! two such numbers: this module, and nothing more (no division, no sign).
+//! The check needs exact beliefs carried along short paths (products of a
+//! few dozen doubles), their sums, equality, and a float approximation for
+//! the distance to the stored belief: this module, and nothing more (no
+//! division, no sign).
 //!
 //! **Cost.** A number is a little-endian vector of 64-bit limbs and a binary
 //! exponent; a sum aligns exponents by shifting, so it costs the spread of
@@ -164,6 +166,34 @@ impl Dyadic {
         self.limbs = a;
         self.exp = exp;
         self.trim();
+    }
+
+    /// The number of 64-bit limbs (the value's size, for cost caps).
+    pub fn limbs(&self) -> usize {
+        self.limbs.len()
+    }
+
+    /// A bound `t` with `self < 2^t` (for a non-zero value).
+    pub fn top(&self) -> i64 {
+        self.exp + 64 * self.limbs.len() as i64
+    }
+
+    /// `self · 2^-shift` to within a relative `2^-52` (the top 64 bits,
+    /// truncated, then rounded once to `f64`): an approximation, never a
+    /// bound by itself.
+    pub fn approx_scaled(&self, shift: i64) -> f64 {
+        let Some(&hi) = self.limbs.last() else {
+            return 0.0;
+        };
+        let n = self.limbs.len();
+        let lz = hi.leading_zeros();
+        let mut top = hi << lz;
+        if lz > 0 && n >= 2 {
+            top |= self.limbs[n - 2] >> (64 - lz);
+        }
+        // top · 2^(exp + 64 (n - 1) - lz) is the value, truncated.
+        let e = self.exp + 64 * (n as i64 - 1) - lz as i64 - shift;
+        (top as f64) * 2f64.powi(e.clamp(-1100, 1100) as i32)
     }
 
     /// Compares two values exactly.
