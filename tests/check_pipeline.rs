@@ -14,10 +14,23 @@ fn config(precision: f64, timeout: f64) -> CheckConfig {
     }
 }
 
+/// Settings that stop on a budget of backups, never on the clock (no
+/// timeout): what a test asserting convergence (or comparing two runs) uses,
+/// so that the outcome is the same on a loaded machine. Each budget below is
+/// several times the backups the run needs (measured, in its comment).
+fn budget(precision: f64, max_backups: u64) -> CheckConfig {
+    CheckConfig {
+        precision,
+        max_backups: Some(max_backups),
+        ..CheckConfig::default()
+    }
+}
+
 #[test]
 fn grid_globally_not_c_is_one_over_101() {
     let m = load_model("gridworld:10").unwrap();
-    let r = check(&m, "G !C", &config(1e-2, 20.0)).unwrap();
+    // Converges at once (0 backups).
+    let r = check(&m, "G !C", &budget(1e-2, 1_000)).unwrap();
     let v = 1.0 / 101.0;
     assert!(r.lower <= v && v <= r.upper, "[{}, {}]", r.lower, r.upper);
     assert!(r.gap <= 1e-6, "gap {}", r.gap);
@@ -28,7 +41,8 @@ fn grid_globally_not_c_is_one_over_101() {
 #[test]
 fn rocksample_globally_not_bad_is_one() {
     let m = load_model("rocksample:4:2").unwrap();
-    let r = check(&m, "G !bad", &config(1e-3, 20.0)).unwrap();
+    // Converges at once (0 backups).
+    let r = check(&m, "G !bad", &budget(1e-3, 1_000)).unwrap();
     assert!(r.lower >= 1.0 - 1e-9, "lower {}", r.lower);
     assert!(r.upper >= r.lower);
 }
@@ -36,7 +50,8 @@ fn rocksample_globally_not_bad_is_one() {
 #[test]
 fn fully_observable_value_is_the_mdp_value() {
     let m = fully_observable_gamble();
-    let r = check(&m, "F goal", &config(1e-6, 20.0)).unwrap();
+    // Converges after 2 backups.
+    let r = check(&m, "F goal", &budget(1e-6, 1_000)).unwrap();
     assert!(
         r.lower <= 0.6 + 1e-9 && 0.6 <= r.upper + 1e-9,
         "[{}, {}]",
@@ -51,7 +66,8 @@ fn fully_observable_value_is_the_mdp_value() {
 #[test]
 fn grid_phi1_brackets_and_stays_below_the_mdp_value() {
     let m = load_model("gridworld:10").unwrap();
-    let r = check(&m, "!C U A & !C U B", &config(5e-2, 30.0)).unwrap();
+    // Converges to 5e-2 after 130 backups.
+    let r = check(&m, "!C U A & !C U B", &budget(5e-2, 1_000)).unwrap();
     // 0.955498 is the fully observable value (domains.md), an upper bound.
     assert!(r.upper <= 0.955498 + 1e-6, "upper {}", r.upper);
     assert!(r.lower <= r.upper && r.lower > 0.0);
@@ -95,7 +111,7 @@ fn unreachable_goal() -> Pomdp {
 #[test]
 fn no_path_to_success_is_zero_at_once() {
     let m = unreachable_goal();
-    let r = check(&m, "F goal", &config(1e-3, 10.0)).unwrap();
+    let r = check(&m, "F goal", &budget(1e-3, 1_000)).unwrap();
     assert!(
         r.lower <= 0.0 + 1e-12 && r.upper <= 1e-12,
         "[{}, {}]",
@@ -103,19 +119,21 @@ fn no_path_to_success_is_zero_at_once() {
         r.upper
     );
     assert!(r.converged);
-    assert!(r.total_seconds < 5.0);
+    // "At once" in work, not wall time: the solver does no backup at all.
+    assert_eq!(r.backups, 0, "{r:?}");
 }
 
 #[test]
 fn false_and_true_everywhere() {
     let m = load_model("gridworld:3").unwrap();
     for f in ["false", "F (A & C)", "G false"] {
-        let r = check(&m, f, &config(1e-3, 10.0)).unwrap();
+        // Converges at once (0 backups).
+        let r = check(&m, f, &budget(1e-3, 1_000)).unwrap();
         assert!(r.upper <= 1e-12, "{f}: [{}, {}]", r.lower, r.upper);
         assert!(r.converged, "{f}");
     }
     for f in ["true", "G true", "F true", "A | !A"] {
-        let r = check(&m, f, &config(1e-3, 10.0)).unwrap();
+        let r = check(&m, f, &budget(1e-3, 1_000)).unwrap();
         assert!(r.lower >= 1.0 - 1e-9, "{f}: [{}, {}]", r.lower, r.upper);
         assert!(r.converged, "{f}");
     }
@@ -131,9 +149,17 @@ fn zero_precision_needs_a_timeout_and_then_runs_to_it() {
     let e = check(&m, "!C U A & !C U B", &no_timeout).unwrap_err();
     assert!(matches!(e, PipelineError::Solver(_)), "{e}");
     assert!(e.to_string().contains("precision 0 needs a timeout"));
+    // With a timeout it runs to the timeout (900 to 1,500 backups in 0.5 s
+    // here, depending on the load): whatever the machine, precision 0 is
+    // never reached, so the timeout is what stops it.
     let r = check(&m, "!C U A & !C U B", &config(0.0, 0.5)).unwrap();
     assert!(r.lower <= r.upper);
-    assert!(r.solve_seconds < 5.0, "{}", r.solve_seconds);
+    assert_eq!(r.stop, "timeout", "{r:?}");
+    // With a budget of backups instead, it runs to the budget.
+    let r = check(&m, "!C U A & !C U B", &budget(0.0, 500)).unwrap();
+    assert!(r.lower <= r.upper);
+    assert_eq!(r.stop, "max-backups", "{r:?}");
+    assert!(r.backups >= 500, "{r:?}");
 }
 
 #[test]
@@ -142,6 +168,7 @@ fn timeout_zero_gives_sound_bounds_at_once() {
     let r = check(&m, "!C U A & !C U B", &config(1e-3, 0.0)).unwrap();
     assert!(r.lower <= r.upper && r.upper <= 0.955498 + 1e-6);
     assert!(!r.converged);
+    assert_eq!(r.backups, 0, "{r:?}");
 }
 
 #[test]
@@ -172,10 +199,13 @@ fn bad_settings_are_errors() {
 fn a_discounted_run_is_below_the_undiscounted_upper_bound() {
     let m = load_model("gridworld:3").unwrap();
     let f = "!C U A & !C U B";
-    let undiscounted = check(&m, f, &config(1e-3, 10.0)).unwrap();
+    // Neither run converges to 1e-3 in reasonable time (gaps of about 1e-2
+    // after 10 s); a budget of 2,000 backups each makes them the same on
+    // every machine (the uppers differ by about 0.14 at any budget).
+    let undiscounted = check(&m, f, &budget(1e-3, 2_000)).unwrap();
     let c = CheckConfig {
         discount: Some(0.95),
-        ..config(1e-3, 10.0)
+        ..budget(1e-3, 2_000)
     };
     let discounted = check(&m, f, &c).unwrap();
     assert_eq!(discounted.discount, 0.95);

@@ -6,10 +6,13 @@ use pomcheck::pipeline::{check_full, CheckConfig};
 use pomcheck::policy::{monte_carlo, simulate, Ending, SimulationConfig};
 use pomcheck::product::fixtures::fully_observable_gamble;
 
-fn config(precision: f64, timeout: f64) -> CheckConfig {
+/// Settings that stop on a budget of backups, never on the clock (no
+/// timeout): the policy simulated, hence every estimate below (the
+/// simulations are seeded), is the same on every machine.
+fn budget(precision: f64, max_backups: u64) -> CheckConfig {
     CheckConfig {
         precision,
-        timeout: Some(timeout),
+        max_backups: Some(max_backups),
         ..CheckConfig::default()
     }
 }
@@ -25,7 +28,8 @@ fn sim(seed: u64) -> SimulationConfig {
 #[test]
 fn fully_observable_policy_reaches_the_mdp_value() {
     let m = fully_observable_gamble();
-    let c = check_full(&m, "F goal", &config(1e-6, 10.0)).unwrap();
+    // Converges after 2 backups.
+    let c = check_full(&m, "F goal", &budget(1e-6, 1_000)).unwrap();
     let mc = monte_carlo(&c.prepared.problem, &c.policy, 4000, 0, &sim(7));
     assert!(mc.ci_low <= 0.6 && 0.6 <= mc.ci_high, "{mc:?}");
     assert_eq!(mc.truncated, 0, "the policy loops: {mc:?}");
@@ -34,7 +38,9 @@ fn fully_observable_policy_reaches_the_mdp_value() {
 #[test]
 fn a_recorded_episode_is_consistent() {
     let m = load_model("gridworld:3").unwrap();
-    let c = check_full(&m, "!C U A & !C U B", &config(1e-2, 10.0)).unwrap();
+    // Any policy will do: 2,000 backups (convergence to 1e-2 takes 5,812,
+    // about 8 s in the dev profile, and is not what is checked here).
+    let c = check_full(&m, "!C U A & !C U B", &budget(1e-2, 2_000)).unwrap();
     let p = &c.prepared.problem;
     let cfg = SimulationConfig {
         max_steps: 50,
@@ -68,7 +74,8 @@ fn a_recorded_episode_is_consistent() {
 #[test]
 fn grid_phi1_estimate_overlaps_the_bounds() {
     let m = load_model("gridworld:10").unwrap();
-    let c = check_full(&m, "!C U A & !C U B", &config(5e-2, 30.0)).unwrap();
+    // Converges to 5e-2 after 130 backups.
+    let c = check_full(&m, "!C U A & !C U B", &budget(5e-2, 1_000)).unwrap();
     let r = &c.report;
     let mc = monte_carlo(&c.prepared.problem, &c.policy, 1000, 0, &sim(1));
     assert!(
@@ -82,7 +89,8 @@ fn grid_phi1_estimate_overlaps_the_bounds() {
 #[test]
 fn rocksample_5_phi3_estimate_overlaps_the_bounds() {
     let m = load_model("rocksample:5:3").unwrap();
-    let c = check_full(&m, "F good & F exit & G !bad", &config(1e-3, 20.0)).unwrap();
+    // Converges to 1e-3 after 78 backups.
+    let c = check_full(&m, "F good & F exit & G !bad", &budget(1e-3, 1_000)).unwrap();
     let r = &c.report;
     let mc = monte_carlo(&c.prepared.problem, &c.policy, 400, 0, &sim(2));
     assert!(

@@ -154,7 +154,8 @@ fn grid_prism_drn_and_converted_pomdp_agree() {
     assert!((ma.1 - 1.0).abs() < 1e-6, "{ma:?}");
 }
 
-/// SARSOP's certified bounds on `problem`, to `precision` within `timeout` seconds.
+/// SARSOP's certified bounds on `problem`, to `precision` or a budget of
+/// 1,000 backups (never the clock: Tiger converges to 1e-6 after 2).
 fn sarsop(p: &ReachabilityProblem, precision: f64) -> (f64, f64) {
     use pomcheck::solver::{self, SolverConfig, SolverKind, StateBounds};
     let bounds = StateBounds {
@@ -163,7 +164,7 @@ fn sarsop(p: &ReachabilityProblem, precision: f64) -> (f64, f64) {
     };
     let config = SolverConfig {
         precision,
-        timeout: Some(20.0),
+        max_backups: Some(1_000),
         ..SolverConfig::default()
     };
     let s = solver::solve(

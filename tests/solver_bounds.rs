@@ -279,25 +279,27 @@ fn tiger_brackets_its_optimum() {
 fn tiger_upper_bounds_are_ordered() {
     let pomdp = tiger();
     let b0 = pomdp.initial.clone();
+    // No timeout anywhere: QMDP and FIB are only created (their iterations
+    // are then never cut by the clock), SARSOP converges after 533 backups.
     let qmdp = solver::create(
         SolverKind::Qmdp,
         Arc::new(pomdp.clone()),
         StateBounds::default(),
-        config(1e-2, 5.0),
+        budget(1e-2, 5_000),
     )
     .unwrap();
     let fib = solver::create(
         SolverKind::Fib,
         Arc::new(pomdp.clone()),
         StateBounds::default(),
-        config(1e-2, 5.0),
+        budget(1e-2, 5_000),
     )
     .unwrap();
     let sarsop = solver::solve(
         SolverKind::Sarsop,
         Arc::new(pomdp),
         StateBounds::default(),
-        config(1e-2, 10.0),
+        budget(1e-2, 5_000),
     )
     .unwrap();
     let (q, f, s) = (qmdp.upper_at(&b0), fib.upper_at(&b0), sarsop.progress.upper);
@@ -316,11 +318,12 @@ fn doors_at_discount_one_converge_to_the_dp_value() {
         assert!(truth > 0.5 && truth < 1.0, "{truth}");
         let pomdp = doors(acc, alarm);
         let bounds = reach_upper(&pomdp, &[3, 4]);
+        // Converges after 8 (acc 0.85) and 116 (acc 0.7) backups.
         let p = run_checked(
             SolverKind::Sarsop,
             pomdp.clone(),
             bounds.clone(),
-            config(1e-4, 20.0),
+            budget(1e-4, 1_000),
             truth,
             1e-9,
         );
@@ -335,11 +338,16 @@ fn doors_at_discount_one_converge_to_the_dp_value() {
             SolverKind::Qmdp,
             Arc::new(pomdp.clone()),
             bounds.clone(),
-            config(1e-4, 5.0),
+            budget(1e-4, 1_000),
         )
         .unwrap();
-        let f =
-            solver::create(SolverKind::Fib, Arc::new(pomdp), bounds, config(1e-4, 5.0)).unwrap();
+        let f = solver::create(
+            SolverKind::Fib,
+            Arc::new(pomdp),
+            bounds,
+            budget(1e-4, 1_000),
+        )
+        .unwrap();
         let (q, f) = (q.upper_at(&b0), f.upper_at(&b0));
         assert!(
             q >= f - 1e-12 && f >= p.upper - 1e-12 && p.upper >= truth,
@@ -355,11 +363,12 @@ fn fully_observable_grid_has_the_mdp_value() {
     let truth = v[0];
     assert!(truth > 0.3 && truth < 1.0, "{truth}");
     let bounds = reach_upper(&pomdp, &[10, 11]);
+    // Converges after 59 backups.
     let p = run_checked(
         SolverKind::Sarsop,
         pomdp,
         bounds,
-        config(1e-6, 20.0),
+        budget(1e-6, 1_000),
         truth,
         1e-9,
     );
@@ -407,12 +416,13 @@ fn already_satisfied_is_one() {
     let mut pomdp = doors(0.85, 0.1);
     pomdp.initial = vec![(2, 1.0)];
     let bounds = reach_upper(&pomdp, &[3, 4]);
+    // Each converges at once (0 backups).
     for kind in [SolverKind::Sarsop, SolverKind::Fib, SolverKind::Pbvi] {
         let p = run_checked(
             kind,
             pomdp.clone(),
             bounds.clone(),
-            config(1e-6, 5.0),
+            budget(1e-6, 1_000),
             1.0,
             1e-12,
         );
@@ -426,6 +436,8 @@ fn other_solvers_bracket_known_values() {
     let truth = doors_value(0.85, 0.1);
     let pomdp = doors(0.85, 0.1);
     let bounds = reach_upper(&pomdp, &[3, 4]);
+    // Each stalls by itself (after at most 3,808 backups, PBVI on Tiger);
+    // the budget only guarantees an end without reading the clock.
     for kind in [
         SolverKind::Lovejoy { resolution: 4 },
         SolverKind::Pbvi,
@@ -435,7 +447,7 @@ fn other_solvers_bracket_known_values() {
             kind,
             pomdp.clone(),
             bounds.clone(),
-            config(1e-6, 5.0),
+            budget(1e-6, 50_000),
             truth,
             1e-12,
         );
@@ -449,7 +461,7 @@ fn other_solvers_bracket_known_values() {
             kind,
             tiger(),
             StateBounds::default(),
-            config(1e-3, 5.0),
+            budget(1e-3, 50_000),
             19.3716,
             6e-4,
         );
@@ -575,7 +587,8 @@ fn a_zero_budget_step_does_one_unit_of_work() {
     let (pomdp, _) = grid();
     let bounds = reach_upper(&pomdp, &[10, 11]);
     for (p, b) in [(tiger(), StateBounds::default()), (pomdp, bounds)] {
-        let mut s = solver::create(SolverKind::Sarsop, Arc::new(p), b, config(0.0, 60.0)).unwrap();
+        let mut s =
+            solver::create(SolverKind::Sarsop, Arc::new(p), b, budget(0.0, 1_000_000)).unwrap();
         let mut last = s.progress().backups;
         for _ in 0..5 {
             let p = s.step(Duration::ZERO);

@@ -24,21 +24,30 @@ use pomcheck::solver::{Progress, StopReason};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-fn config(precision: f64, timeout: f64) -> SolverConfig {
+/// Settings that stop on a budget of backups, never on the clock (no
+/// timeout): what a test asserting an outcome uses, so that it is the same
+/// on a loaded machine.
+fn budget(precision: f64, max_backups: u64) -> SolverConfig {
     SolverConfig {
         precision,
-        timeout: Some(timeout),
+        max_backups: Some(max_backups),
         ..SolverConfig::default()
     }
 }
 
-/// Runs Lovejoy at resolution `m` to its end and returns it with its last
-/// progress, checking that the bounds only tighten.
+/// The backup budget of [`lovejoy`] (see there).
+const LOVEJOY_BUDGET: u64 = 1_000_000;
+
+/// Runs Lovejoy at resolution `m` to its end (it stalls or converges by
+/// itself) and returns it with its last progress, checking that the bounds
+/// only tighten. No clock: the budget of 1,000,000 backups is about ten
+/// times the most any run here needs (95,910, the 6,394-point grid of
+/// `sweeps_longer_than_a_step_still_complete`; 69,647 for Tiger at m = 256).
 fn lovejoy(pomdp: &Pomdp, bounds: &StateBounds, m: u32) -> (Lovejoy, Progress) {
     let mut s = Lovejoy::new(
         Arc::new(pomdp.clone()),
         bounds.clone(),
-        config(1e-12, 30.0),
+        budget(1e-12, LOVEJOY_BUDGET),
         m,
     )
     .expect("grid builds");
@@ -54,7 +63,10 @@ fn lovejoy(pomdp: &Pomdp, bounds: &StateBounds, m: u32) -> (Lovejoy, Progress) {
             break;
         }
     }
-    assert_ne!(last.stop, Some(StopReason::Timeout), "m {m}: {last:?}");
+    assert!(
+        matches!(last.stop, Some(StopReason::Stalled | StopReason::Converged)),
+        "m {m}: {last:?}"
+    );
     (s, last)
 }
 
@@ -334,12 +346,13 @@ fn observable_grid(discount: f64) -> Pomdp {
     }
 }
 
+/// FIB's bound at `b0`, its iterations not cut by any clock.
 fn fib_at_b0(pomdp: &Pomdp, bounds: &StateBounds) -> f64 {
     let f = solver::create(
         SolverKind::Fib,
         Arc::new(pomdp.clone()),
         bounds.clone(),
-        config(1e-12, 30.0),
+        budget(1e-12, LOVEJOY_BUDGET),
     )
     .unwrap();
     f.upper_at(&pomdp.initial)
@@ -439,11 +452,12 @@ fn three_doors_need_sixths() {
 fn tiger_grid_bounds_stay_above_sarsop_and_approach_it() {
     let pomdp = tiger();
     let bounds = StateBounds::default();
+    // Converges after 608 backups.
     let sarsop = solver::solve(
         SolverKind::Sarsop,
         Arc::new(pomdp.clone()),
         bounds.clone(),
-        config(1e-3, 20.0),
+        budget(1e-3, 10_000),
     )
     .unwrap()
     .progress;
@@ -545,11 +559,12 @@ fn random_models_grid_bounds_stay_above_sarsop() {
         } else {
             StateBounds::default()
         };
+        // Converges after at most 24,204 backups (trial 3).
         let sarsop = solver::solve(
             SolverKind::Sarsop,
             Arc::new(pomdp.clone()),
             bounds.clone(),
-            config(1e-4, 5.0),
+            budget(1e-4, 250_000),
         )
         .unwrap()
         .progress;
@@ -623,7 +638,7 @@ fn sweeps_longer_than_a_step_still_complete() {
     let mut s = Lovejoy::new(
         Arc::new(problem.pomdp.clone()),
         bounds,
-        config(1e-12, 30.0),
+        budget(1e-12, LOVEJOY_BUDGET),
         3,
     )
     .unwrap();
