@@ -232,8 +232,13 @@ test('a worker panic is reported on the page and the next check works', async ()
 });
 
 test('a shared URL reproduces its run; rollout, Monte Carlo and exports work', async () => {
-  const fields = { model: 'drone:5', formula: '!det U b', solver: 'sarsop', precision: '0.01', timeout_ms: '30000' };
+  // A budget of backups, which the link carries: the run (it converges after 7,756 backups, as
+  // `pomcheck check drone:5 '!det U b' --precision 0.01` reports) and the certification's planner
+  // stop at the same point in both pages whatever the machine's speed; the page's timeout (60 s)
+  // is only a safety.
+  const fields = { model: 'drone:5', formula: '!det U b', solver: 'sarsop', precision: '0.01', timeout_ms: '30000', max_backups: '50000' };
   const page = await observedPage();
+  await page.getByTestId('max-backups-input').fill(fields.max_backups);
   const first = await checkVia(page, fields.model, fields.formula, fields.precision);
   const hash = new URL(page.url()).hash;
   assert.deepEqual(Object.fromEntries(new URLSearchParams(hash.slice(1))), { ...fields, timeout_ms: '60000' });
@@ -272,19 +277,16 @@ test('a shared URL reproduces its run; rollout, Monte Carlo and exports work', a
 
   // The same URL in a fresh page runs the same check by itself.
   const again = await observedPage(hash);
-  await again.getByTestId('run-state').filter({ hasText: /converged|stalled|timeout/ }).waitFor({ timeout: 60000 });
+  await again.getByTestId('run-state').filter({ hasText: /converged|stalled|timeout|max-backups/ }).waitFor({ timeout: 60000 });
   const second = await bounds(again);
   assert.equal(await again.getByTestId('formula-input').inputValue(), fields.formula);
   assert.equal(await again.getByTestId('model-select').inputValue(), fields.model);
-  // What a run computes does not depend on where its slices end (src/solver/run.rs): a run that
-  // converged gives the very same bounds again; one cut by its timeout stays within the precision.
-  if (/converged/.test(first.state) && /converged/.test(second.state)) {
-    assert.deepEqual([second.lower, second.upper], [first.lower, first.upper],
-      `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
-  } else {
-    assert.ok(Math.abs(second.lower - first.lower) <= Number(fields.precision) && Math.abs(second.upper - first.upper) <= Number(fields.precision),
-      `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
-  }
+  assert.equal(await again.getByTestId('max-backups-input').inputValue(), fields.max_backups);
+  // What a run computes does not depend on where its slices end (src/solver/run.rs), and the
+  // budget, not the clock, decides where it stops: the link gives the very same run again.
+  assert.equal(second.state, first.state, `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
+  assert.deepEqual([second.lower, second.upper], [first.lower, first.upper],
+    `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
   assert.deepEqual(again.errors, []);
   await again.close();
 });
@@ -300,6 +302,9 @@ test('a pasted model travels in the shared URL and reproduces its run', async ()
   await page.getByTestId('model-info').filter({ hasText: 'states' }).waitFor({ timeout: 20000 });
   await page.getByTestId('formula-input').fill('!lose U win');
   await page.getByTestId('precision-input').fill('0.001');
+  // A budget of backups (the run converges after 45), carried by the link: both pages stop at the
+  // same point whatever the machine's speed.
+  await page.getByTestId('max-backups-input').fill('1000');
   await page.getByTestId('check-button').click();
   await waitIdle(page);
   const first = await bounds(page);
@@ -307,16 +312,18 @@ test('a pasted model travels in the shared URL and reproduces its run', async ()
   const hash = new URL(page.url()).hash;
   const params = new URLSearchParams(hash.slice(1));
   assert.equal(params.get('model'), 'custom');
+  assert.equal(params.get('max_backups'), '1000');
   assert.ok((params.get('own') ?? '').length > 100, `no model in the link: ${hash.slice(0, 120)}`);
   assert.deepEqual(page.errors, []);
   await page.close();
 
   const again = await observedPage(hash);
-  await again.getByTestId('run-state').filter({ hasText: /converged|stalled|timeout/ }).waitFor({ timeout: 60000 });
+  await again.getByTestId('run-state').filter({ hasText: /converged|stalled|timeout|max-backups/ }).waitFor({ timeout: 60000 });
   assert.equal(await again.getByTestId('model-select').inputValue(), 'custom');
   assert.equal(await again.locator('#own-text').inputValue(), text);
   const second = await bounds(again);
-  assert.ok(Math.abs(second.lower - first.lower) <= 1e-3 && Math.abs(second.upper - first.upper) <= 1e-3,
+  assert.equal(second.state, first.state, `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
+  assert.deepEqual([second.lower, second.upper], [first.lower, first.upper],
     `first ${JSON.stringify(first)}, shared ${JSON.stringify(second)}`);
   assert.deepEqual(again.errors, []);
   await again.close();

@@ -50,6 +50,9 @@ test('RockSample [4,4] φ3: the drawn controller has as many nodes as the export
   await page.getByTestId('model-select').selectOption('rocksample:4:2');
   await page.getByTestId('model-info').filter({ hasText: 'rocksample:4:2' }).waitFor({ timeout: 20000 });
   await page.getByTestId('formula-input').fill('F good & F exit & G !bad');
+  // A budget of backups (the run converges after 12), so that the plan, hence the controller
+  // drawn, does not depend on the machine's speed.
+  await page.getByTestId('max-backups-input').fill('1000');
   await page.getByTestId('check-button').click();
   await waitIdle(page);
   await page.getByTestId('controller-svg').waitFor({ timeout: 30000 });
@@ -104,6 +107,8 @@ test('when the reachability proxy overstates φ the page says so, and the certif
   await page.getByTestId('own-load').click();
   await page.getByTestId('model-info').filter({ hasText: '4 states' }).waitFor({ timeout: 20000 });
   await page.getByTestId('formula-input').fill('G p');
+  // A budget of backups: the certification's planner then runs without a clock too.
+  await page.getByTestId('max-backups-input').fill('1000');
   await page.getByTestId('check-button').click();
   await waitIdle(page);
   const el = page.getByTestId('certificate');

@@ -136,6 +136,10 @@ async function tmpWith(name, text) {
 test('a batch of three models, one broken, gives three rows; CSV and JSON export parse back', async () => {
   const page = await freshPage();
   await page.getByTestId('precision-input').fill('1e-2');
+  // A budget of backups: nrp-8 converges after 37 and grid-10 after 78 (pomcheck check --props
+  // --precision 0.01), so the row's `converged` asserted below does not depend on the machine's
+  // speed; the page's timeout is only a safety. The rows' links carry it too.
+  await page.getByTestId('max-backups-input').fill('1000');
   await dropFiles(page, [
     { name: 'nrp-8.prism', text: await peer('nrp-8.prism') },
     { name: 'nrp-8.props', text: await peer('nrp-8.props') },
@@ -160,7 +164,7 @@ test('a batch of three models, one broken, gives three rows; CSV and JSON export
   }
   // Each good row links to itself on the page.
   const href = await page.locator('#batch-table tbody tr a', { hasText: 'nrp-8.prism' }).getAttribute('href');
-  assert.match(href, /^#model=custom&own=.+&formula=/);
+  assert.match(href, /^#model=custom&own=.+&formula=.+&max_backups=1000/);
   await page.getByTestId('batch-panel').scrollIntoViewIfNeeded();
   await screenshot(page, 'formats-batch');
 
@@ -186,7 +190,7 @@ test('a batch of three models, one broken, gives three rows; CSV and JSON export
 
   // The row's link reproduces it in a fresh page.
   const again = await freshPage(href);
-  await again.getByTestId('run-state').filter({ hasText: /converged|stalled|timeout/ }).waitFor({ timeout: 60000 });
+  await again.getByTestId('run-state').filter({ hasText: /converged|stalled|timeout|max-backups/ }).waitFor({ timeout: 60000 });
   const p = await again.evaluate(() => window.pomcheck.state.result.progress);
   assert.ok(Math.abs(p.lower - nrp.lower) <= 1e-2 && Math.abs(p.upper - nrp.upper) <= 1e-2, `${JSON.stringify(p)} vs ${JSON.stringify(nrp)}`);
   assert.deepEqual(again.errors, []);

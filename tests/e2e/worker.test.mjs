@@ -52,7 +52,9 @@ test('the warm-up runs once and a check during it works; answers carry their tim
     const { request } = window.pomcheck;
     const warm = request('warm_up').catch((e) => { throw new Error(`warm_up: ${JSON.stringify(e)}`); });
     const info = await request('load_model', { source: { kind: 'builtin', spec: 'rocksample:4:2' } });
-    const r = await request('check', { formula: 'F good & F exit & G !bad', precision: 1e-3 }).catch((e) => { throw new Error(JSON.stringify(e)); });
+    // A budget of backups (it converges after 12), so that the convergence asserted below does not
+    // depend on the machine's speed; the default timeout (60 s) is only a safety.
+    const r = await request('check', { formula: 'F good & F exit & G !bad', precision: 1e-3, max_backups: 1000 }).catch((e) => { throw new Error(JSON.stringify(e)); });
     return { warm: await warm, again: await request('warm_up'), info, r };
   }), 'warm-up and check');
   assert.equal(out.again.repeated, true);

@@ -125,9 +125,11 @@ fn a_check_steps_to_certified_bounds_then_simulates_and_exports() {
         json!({"kind": "load_model", "source": {"kind": "builtin", "spec": "gridworld:3"}}),
     )
     .unwrap();
+    // A budget of backups (it converges at once, after 0), not the clock, stops the run; the
+    // timeout is only a safety.
     let started = ask(
         &mut s,
-        json!({"kind": "check", "formula": "G !C", "precision": 1e-6, "timeout_ms": 10000}),
+        json!({"kind": "check", "formula": "G !C", "precision": 1e-6, "max_backups": 1000, "timeout_ms": 600000}),
     )
     .unwrap();
     assert!(started["automaton"]["dot"]
@@ -218,10 +220,11 @@ fn the_session_reuses_the_same_model_and_product_and_says_so() {
         )
         .unwrap()
     };
+    // A budget of backups (G !C converges at once, after 0), not the clock, stops each run.
     let check = |s: &mut Session, formula: &str, precision: f64| {
         ask(
             s,
-            json!({"kind": "check", "formula": formula, "precision": precision}),
+            json!({"kind": "check", "formula": formula, "precision": precision, "max_backups": 1000}),
         )
         .unwrap()
     };
@@ -356,7 +359,8 @@ fn a_check_on_a_prism_model_avoids_the_sink_then_certifies_and_evaluates() {
     .unwrap();
     let started = ask(
         &mut s,
-        json!({"kind": "check", "formula": "F goal", "precision": 1e-6, "timeout_ms": 10000}),
+        // Converges at once (0 backups); the budget, not the clock, would stop it otherwise.
+        json!({"kind": "check", "formula": "F goal", "precision": 1e-6, "max_backups": 1000, "timeout_ms": 600000}),
     )
     .unwrap();
     assert_eq!(
