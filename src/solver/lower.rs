@@ -76,6 +76,36 @@ impl LowerBound {
         self.push(action, values, err, None)
     }
 
+    /// Adds the vectors of a memoryless observation policy, one per
+    /// observation `z` with `policy[z]` set: "do `policy[z]`, then after
+    /// observing `o` continue with the vector of `o`" (see [`memoryless`]).
+    /// Returns the ids, `None` where the policy has no action.
+    pub fn push_memoryless(
+        &mut self,
+        policy: &[Option<u32>],
+        values: Vec<Vec<f64>>,
+        err: f64,
+    ) -> Vec<Option<u64>> {
+        let mut ids = Vec::with_capacity(policy.len());
+        let mut next = self.next_id;
+        for a in policy {
+            ids.push(a.map(|_| {
+                next += 1;
+                next - 1
+            }));
+        }
+        // An observation without a vector never follows an action of the
+        // family (see `memoryless`): link it to the first vector.
+        let first = ids.iter().flatten().copied().next();
+        let successors: Vec<u64> = ids.iter().map(|id| id.or(first).unwrap_or(0)).collect();
+        for (a, v) in policy.iter().zip(values) {
+            if let Some(a) = a {
+                self.push(*a, v, err, Some(successors.clone()));
+            }
+        }
+        ids
+    }
+
     /// Adds the vector a [`LowerBound::backup`] with `choice` computed (its
     /// plan continues with `choice[o]` after observation `o`) and returns its
     /// id.
@@ -341,9 +371,148 @@ pub fn blind(
     set
 }
 
+/// The values of a memoryless observation policy at discount 1: `policy[z]`
+/// is the action after observation `z`, and vector `z` is the plan "do
+/// `policy[z]`, then continue with vector `o` after observing `o`", forever.
+///
+/// **Why it is sound.** Jacobi value iteration from 0: the `k`-th iterate
+/// is exactly (up to its rounding, bounded in `err` as for the blind
+/// vectors) the value of that plan cut after `k` steps, and rewards are ≥ 0
+/// at γ = 1, so it is below the value of the plan itself, which never stops.
+/// Entries are computed only at states where `z` can be observed (any
+/// `(s, a)` with `O(z | s, a) > 0`); elsewhere they stay 0, below any plan's
+/// value. Every observation that can follow an action of the family has a
+/// vector, so the plan links are closed.
+///
+/// **Why.** At γ = 1 a backup adds one step to a plan; where the optimal
+/// behaviour loops (search until found) the point-based plans grow only as
+/// deep as the trials go, while a memoryless policy is a plan of unbounded
+/// depth from the start: Storm's cut-off values (Bork et al., 2022) use the
+/// same idea for the frontier of its belief exploration.
+///
+/// Returns `None` when the policy has no action for an observation that can
+/// follow one of its actions (then its links would not close).
+pub fn memoryless(
+    pomdp: &Pomdp,
+    mags: &Magnitudes,
+    policy: &[Option<u32>],
+    tolerance: f64,
+    max_work: u64,
+) -> Option<(Vec<Vec<f64>>, f64)> {
+    debug_assert!(pomdp.discount >= 1.0);
+    let (n, n_o) = (pomdp.n_states(), pomdp.n_observations());
+    // The states where each observation can be seen.
+    let mut seen: Vec<Vec<u32>> = vec![Vec::new(); n_o];
+    for obs in &pomdp.observation_probs {
+        for s in 0..n {
+            for (o, q) in obs.row(s).iter() {
+                if q > 0.0 && seen[o as usize].last() != Some(&(s as u32)) {
+                    seen[o as usize].push(s as u32);
+                }
+            }
+        }
+    }
+    for z in &mut seen {
+        z.sort_unstable();
+        z.dedup();
+    }
+    // Closed links: every observation after a policy action has an action.
+    for a in policy.iter().flatten() {
+        let obs = &pomdp.observation_probs[*a as usize];
+        for s in 0..n {
+            if obs
+                .row(s)
+                .iter()
+                .any(|(o, q)| q > 0.0 && policy[o as usize].is_none())
+            {
+                return None;
+            }
+        }
+    }
+    let mut x = vec![vec![0.0f64; n]; n_o];
+    let mut next = x.clone();
+    let mut err = 0.0f64;
+    let mut work = 0u64;
+    loop {
+        let amax = x.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut change = 0.0f64;
+        for (z, states) in seen.iter().enumerate() {
+            let Some(a) = policy[z] else { continue };
+            let (t, obs, r) = (
+                &pomdp.transitions[a as usize],
+                &pomdp.observation_probs[a as usize],
+                &pomdp.rewards[a as usize],
+            );
+            for &s in states {
+                let mut v = r[s as usize];
+                for (s2, p) in t.row(s as usize).iter() {
+                    let g: f64 = obs
+                        .row(s2 as usize)
+                        .iter()
+                        .map(|(o, q)| q * x[o as usize][s2 as usize])
+                        .sum();
+                    v += p * g;
+                    work += 1 + obs.row(s2 as usize).len() as u64;
+                }
+                change = change.max((v - x[z][s as usize]).abs());
+                next[z][s as usize] = v;
+            }
+        }
+        std::mem::swap(&mut x, &mut next);
+        err = mags.alpha_backup_error(1.0, amax) + mags.mass * err * (1.0 + 4.0 * UNIT);
+        if change <= tolerance || work >= max_work {
+            break;
+        }
+    }
+    Some((x, err))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::SparseMatrix;
+
+    /// State 0 retries: action 0 ends in `done` (state 1) with 1/2, paying
+    /// its probability, else stays; action 1 stays. Observation 0 at
+    /// state 0, observation 1 at `done`.
+    fn retry() -> Pomdp {
+        let stay = SparseMatrix::from_rows(2, vec![vec![(0, 1.0)], vec![(1, 1.0)]]);
+        let go = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)], vec![(1, 1.0)]]);
+        let obs = SparseMatrix::from_rows(2, vec![vec![(0, 1.0)], vec![(1, 1.0)]]);
+        Pomdp {
+            states: vec!["s".into(), "done".into()],
+            actions: vec!["go".into(), "wait".into()],
+            observations: vec!["here".into(), "end".into()],
+            discount: 1.0,
+            transitions: vec![go, stay],
+            observation_probs: vec![obs.clone(), obs],
+            rewards: vec![vec![0.5, 0.0], vec![0.0, 0.0]],
+            initial: vec![(0, 1.0)],
+            ..Pomdp::default()
+        }
+    }
+
+    #[test]
+    fn a_memoryless_plan_is_below_its_value_and_closes_its_links() {
+        let pomdp = retry();
+        let mags = Magnitudes::of(&pomdp);
+        // Retrying forever wins surely: value 1, every truncation below.
+        let (x, err) = memoryless(&pomdp, &mags, &[Some(0), Some(1)], 1e-12, 1_000_000).unwrap();
+        assert!(x[0][0] <= 1.0 + err && x[0][0] >= 1.0 - 1e-9, "{x:?}");
+        assert_eq!(x[0][1], 0.0, "observation 0 is never seen at done");
+        assert_eq!(x[1][1], 0.0, "done pays nothing");
+        // Waiting forever wins nothing.
+        let (y, _) = memoryless(&pomdp, &mags, &[Some(1), Some(1)], 1e-12, 1_000_000).unwrap();
+        assert_eq!(y[0][0], 0.0);
+        // A policy without an action for an observation its actions lead
+        // to has no closed plan.
+        assert!(memoryless(&pomdp, &mags, &[Some(0), None], 1e-12, 1_000_000).is_none());
+        let mut set = LowerBound::default();
+        let ids = set.push_memoryless(&[Some(0), Some(1)], x, err);
+        let policy = set.policy();
+        assert_eq!(ids, vec![Some(0), Some(1)]);
+        assert_eq!(policy.successors[0], Some(vec![0, 1]));
+    }
 
     #[test]
     fn pruning_keeps_the_vectors_plans_continue_with() {

@@ -81,7 +81,7 @@ use rand::{Rng, SeedableRng};
 use super::belief::{BeliefId, BeliefStore, Splitter};
 use super::fixpoint::{Child, Edge, Fixpoint, View};
 use super::guide::{Guide, GuideConfig};
-use super::lower::LowerBound;
+use super::lower::{self, LowerBound};
 use super::problem::{self, InitConfig, Prepared, WorkCaps};
 use super::rounding::{dot_with_error, l1_up};
 use super::run::{Counters, Method, Work};
@@ -201,7 +201,7 @@ impl Sarsop {
         let mut store = BeliefStore::new(prep.config.belief_tolerance);
         store.intern(&pomdp.initial);
         let upper = UpperBound::new(prep.corners.clone(), prep.fib.clone(), prep.mags);
-        let lower = prep.lower.clone();
+        let mut lower = prep.lower.clone();
         let n_o = pomdp.n_observations();
         let n_a = pomdp.n_actions();
         let guide = (pomdp.discount >= 1.0).then(|| {
@@ -211,6 +211,9 @@ impl Sarsop {
             };
             Guide::new(&pomdp, config, None)
         });
+        if let Some(guide) = &guide {
+            add_memoryless(&pomdp, &prep, guide, &mut lower);
+        }
         let mut s = Sarsop {
             store,
             nodes: vec![Node::fresh()],
@@ -830,6 +833,53 @@ impl View for Sarsop {
 
     fn belief(&self, n: u32) -> &[(u32, f64)] {
         self.store.get(BeliefId(n))
+    }
+}
+
+/// Entries of the memoryless family at most (`|O| · |S|`), and its work.
+const MEMORYLESS_ENTRIES: usize = 4_000_000;
+const MEMORYLESS_WORK: u64 = 200_000_000;
+
+/// At γ = 1, adds the plan of the memoryless observation policy that the
+/// guidance prefers (after observation `z`, the action with the highest
+/// mean `Q_h` over the states where `z` can be seen) to the lower bound:
+/// a plan of unbounded depth, which backups then build on (see
+/// [`lower::memoryless`]). Skipped on models too large for `|O| · |S|`
+/// entries.
+fn add_memoryless(pomdp: &Pomdp, prep: &Prepared, guide: &Guide, lower: &mut LowerBound) {
+    let (n, n_o) = (pomdp.n_states(), pomdp.n_observations());
+    if n.saturating_mul(n_o) > MEMORYLESS_ENTRIES {
+        return;
+    }
+    let mut seen: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n_o];
+    for obs in &pomdp.observation_probs {
+        for s in 0..n {
+            for (o, q) in obs.row(s).iter() {
+                if q > 0.0 && seen[o as usize].last().map(|e| e.0) != Some(s as u32) {
+                    seen[o as usize].push((s as u32, 1.0));
+                }
+            }
+        }
+    }
+    let policy: Vec<Option<u32>> = seen
+        .iter_mut()
+        .map(|states| {
+            states.sort_unstable_by_key(|e| e.0);
+            states.dedup_by_key(|e| e.0);
+            if states.is_empty() {
+                return None;
+            }
+            (0..pomdp.n_actions())
+                .map(|a| (a, guide.score(states, a)))
+                .max_by(|x, y| x.1.total_cmp(&y.1).then(y.0.cmp(&x.0)))
+                .map(|(a, _)| a as u32)
+        })
+        .collect();
+    let tolerance = (prep.config.precision * 1e-3).max(1e-12);
+    if let Some((values, err)) =
+        lower::memoryless(pomdp, &prep.mags, &policy, tolerance, MEMORYLESS_WORK)
+    {
+        lower.push_memoryless(&policy, values, err);
     }
 }
 
