@@ -371,6 +371,26 @@ pub fn blind(
     set
 }
 
+/// Per observation `z`, the states where `z` can be seen (some action `a`
+/// with `O(z | s, a) > 0`), sorted.
+pub fn observable_states(pomdp: &Pomdp) -> Vec<Vec<u32>> {
+    let mut seen: Vec<Vec<u32>> = vec![Vec::new(); pomdp.n_observations()];
+    for obs in &pomdp.observation_probs {
+        for s in 0..pomdp.n_states() {
+            for (o, q) in obs.row(s).iter() {
+                if q > 0.0 && seen[o as usize].last() != Some(&(s as u32)) {
+                    seen[o as usize].push(s as u32);
+                }
+            }
+        }
+    }
+    for z in &mut seen {
+        z.sort_unstable();
+        z.dedup();
+    }
+    seen
+}
+
 /// The values of a memoryless observation policy at discount 1: `policy[z]`
 /// is the action after observation `z`, and vector `z` is the plan "do
 /// `policy[z]`, then continue with vector `o` after observing `o`", forever.
@@ -401,21 +421,7 @@ pub fn memoryless(
 ) -> Option<(Vec<Vec<f64>>, f64)> {
     debug_assert!(pomdp.discount >= 1.0);
     let (n, n_o) = (pomdp.n_states(), pomdp.n_observations());
-    // The states where each observation can be seen.
-    let mut seen: Vec<Vec<u32>> = vec![Vec::new(); n_o];
-    for obs in &pomdp.observation_probs {
-        for s in 0..n {
-            for (o, q) in obs.row(s).iter() {
-                if q > 0.0 && seen[o as usize].last() != Some(&(s as u32)) {
-                    seen[o as usize].push(s as u32);
-                }
-            }
-        }
-    }
-    for z in &mut seen {
-        z.sort_unstable();
-        z.dedup();
-    }
+    let seen = observable_states(pomdp);
     // Closed links: every observation after a policy action has an action.
     for a in policy.iter().flatten() {
         let obs = &pomdp.observation_probs[*a as usize];

@@ -851,26 +851,15 @@ fn add_memoryless(pomdp: &Pomdp, prep: &Prepared, guide: &Guide, lower: &mut Low
     if n.saturating_mul(n_o) > MEMORYLESS_ENTRIES {
         return;
     }
-    let mut seen: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n_o];
-    for obs in &pomdp.observation_probs {
-        for s in 0..n {
-            for (o, q) in obs.row(s).iter() {
-                if q > 0.0 && seen[o as usize].last().map(|e| e.0) != Some(s as u32) {
-                    seen[o as usize].push((s as u32, 1.0));
-                }
-            }
-        }
-    }
-    let policy: Vec<Option<u32>> = seen
-        .iter_mut()
+    let policy: Vec<Option<u32>> = lower::observable_states(pomdp)
+        .iter()
         .map(|states| {
-            states.sort_unstable_by_key(|e| e.0);
-            states.dedup_by_key(|e| e.0);
             if states.is_empty() {
                 return None;
             }
+            let states: Vec<(u32, f64)> = states.iter().map(|&s| (s, 1.0)).collect();
             (0..pomdp.n_actions())
-                .map(|a| (a, guide.score(states, a)))
+                .map(|a| (a, guide.score(&states, a)))
                 .max_by(|x, y| x.1.total_cmp(&y.1).then(y.0.cmp(&x.0)))
                 .map(|(a, _)| a as u32)
         })
