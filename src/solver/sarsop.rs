@@ -160,6 +160,24 @@ pub struct Sarsop {
 
 const PSEUDO_DISCOUNT: f64 = 0.999_999;
 
+/// At discount 1, the share of a node's gap a backup's new α-vector must
+/// gain there to be added. Pruning cannot shrink the set at γ = 1 (every
+/// kept vector keeps the vectors its plan continues with, and those keep
+/// theirs), so vectors that gain a sliver only pile up: on drone [7,7] every
+/// backup added one (25,319 vectors for 1,703 beliefs, 10 s, 968 MiB);
+/// with this threshold 2,594 vectors, 1.4 s, 119 MiB. Ten times larger
+/// starves the lower bound (slivers around loops are how it grows there).
+const MIN_GAIN: f64 = 1e-3;
+
+/// The deepest a trial may go at discount 1 (the cap starts at 64 and
+/// doubles while the root gap stalls). Trials end at their own criterion
+/// long before on every benchmark we run (at most a few hundred steps); the
+/// cap is there because a trial is one unit of work that no deadline cuts
+/// (slices end at trial boundaries), and each step of one expands a new
+/// belief: uncapped, one trial on `gridworld:3` went 20,000 steps and
+/// 900,000 beliefs deep.
+const MAX_DEPTH: usize = 1024;
+
 /// Nodes one call of the α pruning pass takes witnesses from.
 const PRUNE_CHUNK: u32 = 4096;
 
@@ -401,9 +419,15 @@ impl Sarsop {
         self.backups += 1;
         let pomdp = self.prep.pomdp.clone();
         let a_star = argmax(&self.q_low);
+        // Lower bound: one α-vector for the best lower action, when it gains
+        // enough (see `MIN_GAIN`).
         let node = &self.nodes[n as usize];
-        // Lower bound: one α-vector for the best lower action.
-        if self.q_low[a_star] > node.lower + 1e-12 * (1.0 + node.lower.abs()) {
+        let min_gain = if self.gamma() < 1.0 {
+            0.0
+        } else {
+            MIN_GAIN * (node.upper - node.lower).max(0.0)
+        };
+        if self.q_low[a_star] > node.lower + 1e-12 * (1.0 + node.lower.abs()) + min_gain {
             let own = node.alpha.expect("refreshed").0;
             let default = self.position(own);
             self.choice.fill(default);
@@ -628,7 +652,7 @@ impl Sarsop {
         let gap = self.nodes[0].upper - self.nodes[0].lower;
         if self.trials >= self.stall_check.0 + 16 {
             if gap > 0.99 * self.stall_check.1 {
-                self.depth_cap = (self.depth_cap * 2).min(1 << 20);
+                self.depth_cap = (self.depth_cap * 2).min(MAX_DEPTH);
             }
             self.stall_check = (self.trials, gap);
         }
