@@ -64,3 +64,29 @@ fn convert_round_trips_and_labels_apply() {
     assert!(!ok && out.contains("sums to 0.5"), "{out}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `pomcheck table | head -1`: once the reader is gone the CLI ends the way
+/// `cat` does (killed by `SIGPIPE`), without a panic message.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_the_cli_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pomcheck"))
+        .args(["table", "--budget", "1", "--only", "rock [4"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().expect("piped"))
+        .read_line(&mut first)
+        .expect("reads");
+    assert!(first.starts_with("Table 1"), "{first}");
+    // The reader is dropped here: the rows still to come meet a closed pipe.
+    let out = child.wait_with_output().expect("waits");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.signal(), Some(13), "{:?}: {err}", out.status);
+}
