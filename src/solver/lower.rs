@@ -50,6 +50,16 @@ pub struct Alpha {
     pub successors: Option<Vec<u64>>,
 }
 
+/// Where a vector of a linked family ([`LowerBound::push_family`]) goes on
+/// after an observation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Link {
+    /// To another member of the family, by its index there.
+    Member(u32),
+    /// To a vector already in the set, by id.
+    Vector(u64),
+}
+
 /// The α-vector set.
 #[derive(Clone, Debug, Default)]
 pub struct LowerBound {
@@ -102,6 +112,32 @@ impl LowerBound {
             if let Some(a) = a {
                 self.push(*a, v, err, Some(successors.clone()));
             }
+        }
+        ids
+    }
+
+    /// Adds a linked family: vector `k` is the plan "do `actions[k]`, then
+    /// after observation `o` continue as `links[k][o]` says" (members may
+    /// link to one another in cycles; see [`super::graph_plan`]). Every
+    /// `Link::Vector` must name a vector in the set. Returns the ids.
+    pub fn push_family(
+        &mut self,
+        actions: &[u32],
+        values: Vec<Vec<f64>>,
+        err: f64,
+        links: &[Vec<Link>],
+    ) -> Vec<u64> {
+        let base = self.next_id;
+        let ids: Vec<u64> = (0..actions.len() as u64).map(|k| base + k).collect();
+        for ((&a, v), l) in actions.iter().zip(values).zip(links) {
+            let successors = l
+                .iter()
+                .map(|link| match *link {
+                    Link::Member(j) => base + j as u64,
+                    Link::Vector(id) => id,
+                })
+                .collect();
+            self.push(a, v, err, Some(successors));
         }
         ids
     }
@@ -210,16 +246,17 @@ impl LowerBound {
     /// plan).
     pub fn retain(&mut self, mut keep: impl FnMut(u64) -> bool) {
         let mut kept: Vec<bool> = self.vectors.iter().map(|v| keep(v.id)).collect();
-        // Successors are older than the vectors that use them: one pass from
-        // the newest vector down closes the set.
-        for i in (0..self.vectors.len()).rev() {
-            if !kept[i] {
-                continue;
-            }
+        // A worklist, not one pass from the newest down: a linked family
+        // ([`LowerBound::push_family`]) has links to newer vectors too.
+        let mut stack: Vec<usize> = (0..kept.len()).filter(|&i| kept[i]).collect();
+        while let Some(i) = stack.pop() {
             if let Some(next) = &self.vectors[i].successors {
                 for id in next {
                     if let Ok(j) = self.vectors.binary_search_by_key(id, |v| v.id) {
-                        kept[j] = true;
+                        if !kept[j] {
+                            kept[j] = true;
+                            stack.push(j);
+                        }
                     }
                 }
             }
@@ -518,6 +555,28 @@ mod tests {
         let policy = set.policy();
         assert_eq!(ids, vec![Some(0), Some(1)]);
         assert_eq!(policy.successors[0], Some(vec![0, 1]));
+    }
+
+    #[test]
+    fn pruning_keeps_a_linked_family_whole() {
+        // A memoryless family over three observations: vector z continues
+        // with vector o after observation o, so every member links to every
+        // other, newer members included.
+        let mut set = LowerBound::new(vec![(0, vec![0.0, 0.0], 0.0)]);
+        let ids = set.push_memoryless(
+            &[Some(0), Some(1), Some(0)],
+            vec![vec![0.1, 0.0], vec![0.2, 0.0], vec![0.3, 0.0]],
+            0.0,
+        );
+        let first = ids[0].expect("has an action");
+        set.retain(|v| v == first);
+        assert_eq!(
+            set.len(),
+            3,
+            "the family stays whole, the blind vector goes"
+        );
+        let p = set.policy();
+        assert!(p.has_plans());
     }
 
     #[test]

@@ -45,6 +45,7 @@ pub mod belief;
 mod dyadic;
 pub mod fixed;
 mod fixpoint;
+mod graph_plan;
 mod guide;
 pub mod lovejoy;
 pub mod lower;

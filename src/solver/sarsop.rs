@@ -80,8 +80,9 @@ use rand::{Rng, SeedableRng};
 
 use super::belief::{BeliefId, BeliefStore, Splitter};
 use super::fixpoint::{Child, Edge, Fixpoint, View};
+use super::graph_plan;
 use super::guide::{Guide, GuideConfig};
-use super::lower::{self, LowerBound};
+use super::lower::{self, Link, LowerBound};
 use super::problem::{self, InitConfig, Prepared, WorkCaps};
 use super::rounding::{dot_with_error, l1_up};
 use super::run::{Counters, Method, Work};
@@ -156,6 +157,8 @@ pub struct Sarsop {
     prune_pass: Option<PrunePass>,
     /// The certified fixpoint upper bound over the explored graph (γ = 1).
     fixpoint: Fixpoint,
+    /// The backup count at which the next graph-plan pass runs (γ = 1).
+    next_graph_plan: u64,
 }
 
 const PSEUDO_DISCOUNT: f64 = 0.999_999;
@@ -177,6 +180,16 @@ const MIN_GAIN: f64 = 1e-3;
 /// belief: uncapped, one trial on `gridworld:3` went 20,000 steps and
 /// 900,000 beliefs deep.
 const MAX_DEPTH: usize = 1024;
+
+/// The first graph-plan pass runs after this many backups, the next one
+/// after twice as many as the last ran at (γ = 1; see
+/// [`Sarsop::graph_plan_pass`]): passes at geometrically spaced counts take
+/// a bounded share of the work and add at most a logarithmic number of
+/// families.
+const GRAPH_PLAN_FIRST: u64 = 256;
+
+/// The most term evaluations one graph-plan evaluation may take.
+const GRAPH_PLAN_WORK: u64 = 100_000_000;
 
 /// Nodes one call of the α pruning pass takes witnesses from.
 const PRUNE_CHUNK: u32 = 4096;
@@ -262,6 +275,7 @@ impl Sarsop {
             explore: false,
             prune_pass: None,
             fixpoint: Fixpoint::new(&pomdp),
+            next_graph_plan: GRAPH_PLAN_FIRST,
             prep,
         };
         s.refresh(0);
@@ -659,6 +673,10 @@ impl Sarsop {
         if self.fixpoint.due(self.trials, self.backups) {
             self.fixpoint_pass();
         }
+        if self.backups >= self.next_graph_plan {
+            self.graph_plan_pass();
+            self.next_graph_plan = 2 * self.backups;
+        }
         if self.trials % 10 == 0 {
             for n in (0..self.nodes.len() as u32).rev() {
                 if self.active[n as usize] && self.nodes[n as usize].edges.is_some() {
@@ -680,6 +698,136 @@ impl Sarsop {
             if v < self.nodes[n as usize].upper {
                 self.upper.set(&self.store, BeliefId(n), v);
                 self.nodes[n as usize].upper = v;
+            }
+        }
+    }
+
+    /// Reads the graph as a controller, evaluates it on the model and adds
+    /// it to the lower bound when it raises some member's value
+    /// ([`super::graph_plan`]). Members are the expanded nodes reached from
+    /// the root along the controller's actions, in breadth-first order, up
+    /// to [`graph_plan::MAX_ENTRIES`] dense entries; further children are
+    /// leaves.
+    fn graph_plan_pass(&mut self) {
+        let n_states = self.prep.pomdp.n_states();
+        let n_obs = self.prep.pomdp.n_observations();
+        let cap = (graph_plan::MAX_ENTRIES / n_states.max(1)).max(1);
+        let mut member_of = vec![u32::MAX; self.nodes.len()];
+        let mut order: Vec<u32> = vec![0];
+        member_of[0] = 0;
+        let mut members: Vec<graph_plan::Member> = Vec::new();
+        let mut i = 0;
+        while i < order.len() {
+            let n = order[i];
+            i += 1;
+            self.refresh_lower(n);
+            let own = self.nodes[n as usize].alpha.expect("refreshed").0;
+            let edges = self.nodes[n as usize]
+                .edges
+                .take()
+                .expect("members are expanded");
+            let mut best = (0usize, f64::NEG_INFINITY);
+            for (a, e) in edges.iter().enumerate() {
+                let mut lo = e.reward;
+                for c in &e.children {
+                    self.refresh_lower(c.node);
+                    lo += c.probability * self.nodes[c.node as usize].lower;
+                }
+                if lo > best.1 {
+                    best = (a, lo);
+                }
+            }
+            let mut links = vec![Link::Vector(own); n_obs];
+            for c in &edges[best.0].children {
+                let child = c.node as usize;
+                let expanded = self.nodes[child].edges.is_some();
+                if member_of[child] == u32::MAX && expanded && order.len() < cap {
+                    member_of[child] = order.len() as u32;
+                    order.push(c.node);
+                }
+                links[c.observation as usize] = if member_of[child] != u32::MAX {
+                    Link::Member(member_of[child])
+                } else {
+                    Link::Vector(self.nodes[child].alpha.expect("refreshed").0)
+                };
+            }
+            self.nodes[n as usize].edges = Some(edges);
+            members.push(graph_plan::Member {
+                support: Vec::new(),
+                action: best.0 as u32,
+                links,
+            });
+        }
+        // Entries where the controller can be: each member's own belief, and
+        // every (member, state) reachable from the root's.
+        let mut seen = vec![vec![false; n_states]; members.len()];
+        let mut stack: Vec<(u32, u32)> = Vec::new();
+        for &(s, _) in self.store.get(BeliefId(0)) {
+            stack.push((0, s));
+        }
+        for (k, &n) in order.iter().enumerate() {
+            for &(s, _) in self.store.get(BeliefId(n)) {
+                stack.push((k as u32, s));
+            }
+        }
+        for &(k, s) in &stack {
+            seen[k as usize][s as usize] = true;
+        }
+        let pomdp = self.prep.pomdp.clone();
+        while let Some((k, s)) = stack.pop() {
+            let m = &members[k as usize];
+            let a = m.action as usize;
+            for (s2, _) in pomdp.transitions[a].row(s as usize).iter() {
+                for (o, q) in pomdp.observation_probs[a].row(s2 as usize).iter() {
+                    if q <= 0.0 {
+                        continue;
+                    }
+                    if let Link::Member(j) = m.links[o as usize] {
+                        if !seen[j as usize][s2 as usize] {
+                            seen[j as usize][s2 as usize] = true;
+                            stack.push((j, s2));
+                        }
+                    }
+                }
+            }
+        }
+        for (m, row) in members.iter_mut().zip(&seen) {
+            m.support = (0..n_states as u32).filter(|&s| row[s as usize]).collect();
+        }
+        drop(seen);
+        let tolerance = (self.prep.config.precision * 1e-3).max(1e-12);
+        let (values, err) = graph_plan::evaluate(
+            &pomdp,
+            &self.prep.mags,
+            &self.lower,
+            &members,
+            tolerance,
+            GRAPH_PLAN_WORK,
+        );
+        // Added only where it raises a member's value (by the backups'
+        // threshold, `MIN_GAIN`).
+        let gains: Vec<Option<f64>> = order
+            .iter()
+            .zip(&values)
+            .map(|(&n, x)| {
+                let node = &self.nodes[n as usize];
+                let b = self.store.get(BeliefId(n));
+                let v: f64 = b.iter().map(|&(s, p)| p * x[s as usize]).sum();
+                let min_gain = MIN_GAIN * (node.upper - node.lower).max(0.0);
+                (v > node.lower + 1e-12 * (1.0 + node.lower.abs()) + min_gain).then_some(v)
+            })
+            .collect();
+        if gains.iter().all(Option::is_none) {
+            return;
+        }
+        let actions: Vec<u32> = members.iter().map(|m| m.action).collect();
+        let links: Vec<Vec<Link>> = members.into_iter().map(|m| m.links).collect();
+        let ids = self.lower.push_family(&actions, values, err, &links);
+        for ((&n, id), gain) in order.iter().zip(ids).zip(gains) {
+            if let Some(v) = gain {
+                let node = &mut self.nodes[n as usize];
+                node.lower = v;
+                node.alpha = Some((id, v));
             }
         }
     }
