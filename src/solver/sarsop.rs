@@ -56,7 +56,11 @@
 //! also swept over all expanded active beliefs (backups only, so still
 //! sound), and when its schedule says so the certified fixpoint pass of
 //! [`super::fixpoint`] lowers the sawtooth where the graph has exact end
-//! components that backups from above can never leave.
+//! components that backups from above can never leave. The lower bound
+//! starts from a memoryless plan ([`super::lower::memoryless`]), and at
+//! geometrically spaced backup counts takes the graph's own policy as a
+//! plan ([`super::graph_plan`]); a backup adds a vector only when it gains
+//! [`MIN_GAIN`] of the node's gap, and trials stop at [`MAX_DEPTH`].
 //!
 //! **Runs reproduce.** A trial, its backups, the upkeep and a bounded chunk
 //! of the pruning pass form one unit of work ([`super::run`]); nothing here
