@@ -118,7 +118,7 @@ impl LowerBound {
 
     /// Adds a linked family: vector `k` is the plan "do `actions[k]`, then
     /// after observation `o` continue as `links[k][o]` says" (members may
-    /// link to one another in cycles; see [`super::graph_plan`]). Every
+    /// link to one another in cycles; see `graph_plan.rs`). Every
     /// `Link::Vector` must name a vector in the set. Returns the ids.
     pub fn push_family(
         &mut self,

@@ -59,8 +59,8 @@
 //! components that backups from above can never leave. The lower bound
 //! starts from a memoryless plan ([`super::lower::memoryless`]), and at
 //! geometrically spaced backup counts takes the graph's own policy as a
-//! plan ([`super::graph_plan`]); a backup adds a vector only when it gains
-//! [`MIN_GAIN`] of the node's gap, and trials stop at [`MAX_DEPTH`].
+//! plan (`graph_plan.rs`); a backup adds a vector only when it gains
+//! `MIN_GAIN` of the node's gap, and trials stop at `MAX_DEPTH`.
 //!
 //! **Runs reproduce.** A trial, its backups, the upkeep and a bounded chunk
 //! of the pruning pass form one unit of work ([`super::run`]); nothing here
