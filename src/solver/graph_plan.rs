@@ -133,25 +133,7 @@ pub fn evaluate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::SparseMatrix;
-
-    /// `go` pays ½ in `s` and ends in `done` half the time; `wait` stays.
-    fn retry() -> Pomdp {
-        let stay = SparseMatrix::from_rows(2, vec![vec![(0, 1.0)], vec![(1, 1.0)]]);
-        let go = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)], vec![(1, 1.0)]]);
-        let obs = SparseMatrix::from_rows(2, vec![vec![(0, 1.0)], vec![(1, 1.0)]]);
-        Pomdp {
-            states: vec!["s".into(), "done".into()],
-            actions: vec!["go".into(), "wait".into()],
-            observations: vec!["here".into(), "end".into()],
-            discount: 1.0,
-            transitions: vec![go, stay],
-            observation_probs: vec![obs.clone(), obs],
-            rewards: vec![vec![0.5, 0.0], vec![0.0, 0.0]],
-            initial: vec![(0, 1.0)],
-            ..Pomdp::default()
-        }
-    }
+    use crate::solver::lower::tests::retry;
 
     #[test]
     fn a_looping_controller_is_valued_from_below_and_kept_whole() {

@@ -29,6 +29,7 @@
 use web_time::Instant;
 
 use super::alpha::{AlphaPolicy, AlphaVector};
+use super::graph_plan;
 use super::rounding::{dot_with_error, l1_up, Magnitudes, UNIT};
 use crate::model::Pomdp;
 
@@ -432,7 +433,9 @@ pub fn observable_states(pomdp: &Pomdp) -> Vec<Vec<u32>> {
 /// is the action after observation `z`, and vector `z` is the plan "do
 /// `policy[z]`, then continue with vector `o` after observing `o`", forever.
 ///
-/// **Why it is sound.** Jacobi value iteration from 0: the `k`-th iterate
+/// **Why it is sound.** The plan is a controller with one member per
+/// observation, evaluated by `graph_plan::evaluate`: Jacobi value
+/// iteration from 0, where the `k`-th iterate
 /// is exactly (up to its rounding, bounded in `err` as for the blind
 /// vectors) the value of that plan cut after `k` steps, and rewards are ≥ 0
 /// at γ = 1, so it is below the value of the plan itself, which never stops.
@@ -457,7 +460,7 @@ pub fn memoryless(
     max_work: u64,
 ) -> Option<(Vec<Vec<f64>>, f64)> {
     debug_assert!(pomdp.discount >= 1.0);
-    let (n, n_o) = (pomdp.n_states(), pomdp.n_observations());
+    let n = pomdp.n_states();
     let seen = observable_states(pomdp);
     // Closed links: every observation after a policy action has an action.
     for a in policy.iter().flatten() {
@@ -472,53 +475,61 @@ pub fn memoryless(
             }
         }
     }
-    let mut x = vec![vec![0.0f64; n]; n_o];
-    let mut next = x.clone();
-    let mut err = 0.0f64;
-    let mut work = 0u64;
-    loop {
-        let amax = x.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-        let mut change = 0.0f64;
-        for (z, states) in seen.iter().enumerate() {
-            let Some(a) = policy[z] else { continue };
-            let (t, obs, r) = (
-                &pomdp.transitions[a as usize],
-                &pomdp.observation_probs[a as usize],
-                &pomdp.rewards[a as usize],
-            );
-            for &s in states {
-                let mut v = r[s as usize];
-                for (s2, p) in t.row(s as usize).iter() {
-                    let g: f64 = obs
-                        .row(s2 as usize)
-                        .iter()
-                        .map(|(o, q)| q * x[o as usize][s2 as usize])
-                        .sum();
-                    v += p * g;
-                    work += 1 + obs.row(s2 as usize).len() as u64;
-                }
-                change = change.max((v - x[z][s as usize]).abs());
-                next[z][s as usize] = v;
-            }
-        }
-        std::mem::swap(&mut x, &mut next);
-        err = mags.alpha_backup_error(1.0, amax) + mags.mass * err * (1.0 + 4.0 * UNIT);
-        if change <= tolerance || work >= max_work {
-            break;
-        }
-    }
+    // The plan is a controller with one member per observation that has an
+    // action, each linked to the member of the observation that follows.
+    let member: Vec<Option<u32>> = policy
+        .iter()
+        .scan(0u32, |next, a| {
+            Some(a.map(|_| {
+                *next += 1;
+                *next - 1
+            }))
+        })
+        .collect();
+    let links: Vec<Link> = member
+        .iter()
+        .map(|m| Link::Member(m.unwrap_or(0)))
+        .collect();
+    let members: Vec<graph_plan::Member> = policy
+        .iter()
+        .zip(seen)
+        .filter_map(|(a, support)| {
+            a.map(|action| graph_plan::Member {
+                support,
+                action,
+                links: links.clone(),
+            })
+        })
+        .collect();
+    let (values, err) = graph_plan::evaluate(
+        pomdp,
+        mags,
+        &LowerBound::default(),
+        &members,
+        tolerance,
+        max_work,
+    );
+    let mut values = values.into_iter();
+    let x = member
+        .iter()
+        .map(|m| match m {
+            Some(_) => values.next().expect("one vector per member"),
+            None => vec![0.0; n],
+        })
+        .collect();
     Some((x, err))
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::model::SparseMatrix;
 
     /// State 0 retries: action 0 ends in `done` (state 1) with 1/2, paying
     /// its probability, else stays; action 1 stays. Observation 0 at
-    /// state 0, observation 1 at `done`.
-    fn retry() -> Pomdp {
+    /// state 0, observation 1 at `done`. Also the model of
+    /// `graph_plan`'s test.
+    pub(crate) fn retry() -> Pomdp {
         let stay = SparseMatrix::from_rows(2, vec![vec![(0, 1.0)], vec![(1, 1.0)]]);
         let go = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)], vec![(1, 1.0)]]);
         let obs = SparseMatrix::from_rows(2, vec![vec![(0, 1.0)], vec![(1, 1.0)]]);
