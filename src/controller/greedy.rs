@@ -6,7 +6,7 @@
 //! is an infinite-state controller in general; its finite part is explored
 //! breadth first from `b0` on the reachability problem the vectors are over:
 //! node = belief (interned, so a revisited belief closes a loop), action =
-//! that of the best vector at it (ties within [`TIE_TOLERANCE`] go to the
+//! that of the best vector at it (ties within [`TIE_TOLERANCE`](crate::policy::TIE_TOLERANCE) go to the
 //! oldest vector, as [`crate::policy`] acts), successor after observation `z`
 //! = the node of the posterior.
 //!

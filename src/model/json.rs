@@ -12,7 +12,7 @@
 //!
 //! Where it fits: a loader behind [`crate::model::load::load_model`] and the
 //! format the shipped `models/*.json` use. Cost: O(text). The alternative
-//! rejected, dense JSON matrices, is 12545² numbers for RockSample [7,7].
+//! rejected, dense JSON matrices, is 12545² numbers for RockSample \[7,7\].
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

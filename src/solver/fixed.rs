@@ -4,7 +4,7 @@
 //! JAIR 2000) are computed once, when the solver is created (see
 //! [`super::upper`] for why they are sound at any discount); their lower
 //! bound is the blind policies' ([`super::lower::blind`]). A step has
-//! nothing left to do, so the first one reports [`StopReason::Stalled`]
+//! nothing left to do, so the first one reports [`StopReason::Stalled`](super::StopReason::Stalled)
 //! (or `Converged` when the gap is already small).
 //!
 //! PBVI (Pineau, Gordon and Thrun, IJCAI 2003) keeps a fixed belief set,

@@ -311,7 +311,7 @@ pub struct Lovejoy {
     run: Run<Grid>,
 }
 
-/// The grid and its values: the [`Method`] behind [`Lovejoy`].
+/// The grid and its values: the `Method` behind [`Lovejoy`].
 pub struct Grid {
     prep: Prepared,
     resolution: u32,

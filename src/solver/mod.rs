@@ -317,7 +317,7 @@ pub enum SolverError {
 
 /// A solver that runs in slices.
 ///
-/// Every kind is a [`run::Run`] around its method: a slice ends at the
+/// Every kind is a `run::Run` around its method: a slice ends at the
 /// first boundary between units of work (SARSOP trials, sweeps) after its
 /// budget, so what is computed never depends on how the work was sliced.
 pub trait Solver: Send {

@@ -42,7 +42,7 @@
 //! the highest `Σ_s b(s) Q_h(s, a)`, the fully observable MDP's action
 //! values at a heuristic discount 0.99 (the private `guide` module, computed
 //! once, never a bound); actions with no child the trial may enter are
-//! skipped. (RockSample [7,7] φ3 at γ = 1: the guidance alone left the gap
+//! skipped. (RockSample \[7,7\] φ3 at γ = 1: the guidance alone left the gap
 //! at 3e-2 after 60 s; with the lower value first it closes to 1e-3 in
 //! 1.5 s.) After a trial that changed nothing, the next one explores
 //! (HSVI-RP's remedy for deterministic trials repeating): each step takes a
@@ -55,7 +55,7 @@
 //! in a row at γ = 1 (1,000 at γ < 1). Every 10 trials the upper bound is
 //! also swept over all expanded active beliefs (backups only, so still
 //! sound), and when its schedule says so the certified fixpoint pass of
-//! [`super::fixpoint`] lowers the sawtooth where the graph has exact end
+//! `fixpoint.rs` lowers the sawtooth where the graph has exact end
 //! components that backups from above can never leave. The lower bound
 //! starts from a memoryless plan ([`super::lower::memoryless`]), and at
 //! geometrically spaced backup counts takes the graph's own policy as a
@@ -63,7 +63,7 @@
 //! `MIN_GAIN` of the node's gap, and trials stop at `MAX_DEPTH`.
 //!
 //! **Runs reproduce.** A trial, its backups, the upkeep and a bounded chunk
-//! of the pruning pass form one unit of work ([`super::run`]); nothing here
+//! of the pruning pass form one unit of work (`run.rs`); nothing here
 //! reads the clock, so the same seed gives the same run however it is
 //! sliced.
 //!
