@@ -199,15 +199,10 @@ fn grow(p: &mut Pbvi, pomdp: &Pomdp, target: usize) {
     }
 }
 
+/// The position of the best vector at `b`, and its value there.
 fn best(lower: &LowerBound, b: &[(u32, f64)]) -> (usize, f64) {
-    let mut out = (0, f64::NEG_INFINITY);
-    for (i, v) in lower.vectors().iter().enumerate() {
-        let x: f64 = b.iter().map(|&(s, p)| p * v.values[s as usize]).sum();
-        if x > out.1 {
-            out = (i, x);
-        }
-    }
-    out
+    let (id, x) = lower.best_since(b, 0, None);
+    (lower.position(id).unwrap_or(0), x)
 }
 
 /// Beliefs one unit of PBVI work backs up.

@@ -64,9 +64,10 @@ pub fn evaluate(
     debug_assert!(pomdp.discount >= 1.0);
     let n = pomdp.n_states();
     // The leaves' vectors (`Link::Vector` resolved to an index into
-    // `leaves`, as `Err`), their largest entry and error.
+    // `leaves`, as `Err`; `leaves` holds their positions in the set), their
+    // largest entry and error.
     let (mut leaf_amax, mut leaf_err) = (0.0f64, 0.0f64);
-    let mut leaves: Vec<&[f64]> = Vec::new();
+    let mut leaves: Vec<usize> = Vec::new();
     let mut index = std::collections::HashMap::new();
     let links: Vec<Vec<Result<usize, usize>>> = members
         .iter()
@@ -76,10 +77,13 @@ pub fn evaluate(
                 .map(|link| match *link {
                     Link::Member(j) => Ok(j as usize),
                     Link::Vector(id) => Err(*index.entry(id).or_insert_with(|| {
-                        let v = lower.get(id).expect("a leaf links to a vector in the set");
+                        let i = lower
+                            .position(id)
+                            .expect("a leaf links to a vector in the set");
+                        let v = &lower.vectors()[i];
                         leaf_amax = leaf_amax.max(v.amax);
                         leaf_err = leaf_err.max(v.err);
-                        leaves.push(&v.values);
+                        leaves.push(i);
                         leaves.len() - 1
                     })),
                 })
@@ -109,7 +113,7 @@ pub fn evaluate(
                         .map(|(o, q)| {
                             q * match links[k][o as usize] {
                                 Ok(j) => x[j][s2 as usize],
-                                Err(l) => leaves[l][s2 as usize],
+                                Err(l) => lower.column(s2)[leaves[l]],
                             }
                         })
                         .sum();

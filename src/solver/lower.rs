@@ -25,12 +25,20 @@
 //! Vectors keep increasing ids, so a belief node caching "best vector id `i`
 //! found when the newest id was `n`" only compares against vectors newer than
 //! `n` (the original SARSOP's timestamps).
+//!
+//! **Layout.** The values are stored by state, not by vector: one column
+//! per state, holding that state's entry of every vector in set order. The
+//! hot operation is "the best vector at a new belief", and beliefs are
+//! sparse: a column layout reads `|supp(b)|` contiguous runs instead of
+//! touching every vector's row at scattered places (a cache miss per
+//! entry), and the sums vectorise. The sums are the same, in the same
+//! order, so the values are bit for bit those of a row-wise scan.
 
 use web_time::Instant;
 
 use super::alpha::{AlphaPolicy, AlphaVector};
 use super::graph_plan;
-use super::rounding::{dot_with_error, l1_up, Magnitudes, UNIT};
+use super::rounding::{dot_with_error_by, l1_up, Magnitudes, UNIT};
 use crate::model::Pomdp;
 
 /// One vector of the set.
@@ -40,8 +48,6 @@ pub struct Alpha {
     pub id: u64,
     /// The plan's first action.
     pub action: u32,
-    /// Values per state.
-    pub values: Vec<f64>,
     /// A bound on `computed − exact` over all states.
     pub err: f64,
     /// `max |values|`.
@@ -65,6 +71,9 @@ pub enum Link {
 #[derive(Clone, Debug, Default)]
 pub struct LowerBound {
     vectors: Vec<Alpha>,
+    /// `columns[s][i]`: the entry at state `s` of `vectors[i]` (see the
+    /// module doc, "Layout").
+    columns: Vec<Vec<f64>>,
     next_id: u64,
     /// Set once [`LowerBound::retain_values`] dropped a vector some plan
     /// continued with: the plan links are then incomplete and the policy
@@ -167,10 +176,16 @@ impl LowerBound {
         let amax = values.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let id = self.next_id;
         self.next_id += 1;
+        if self.columns.is_empty() {
+            self.columns = vec![Vec::new(); values.len()];
+        }
+        debug_assert_eq!(values.len(), self.columns.len(), "one entry per state");
+        for (column, x) in self.columns.iter_mut().zip(values) {
+            column.push(x);
+        }
         self.vectors.push(Alpha {
             id,
             action,
-            values,
             err,
             amax,
             successors,
@@ -206,8 +221,25 @@ impl LowerBound {
             .map(|i| &self.vectors[i])
     }
 
+    /// The position of the vector with `id` in [`LowerBound::vectors`], if
+    /// it was not pruned.
+    pub fn position(&self, id: u64) -> Option<usize> {
+        self.vectors.binary_search_by_key(&id, |v| v.id).ok()
+    }
+
+    /// The entries at state `s` of every vector, in set order.
+    pub fn column(&self, s: u32) -> &[f64] {
+        &self.columns[s as usize]
+    }
+
+    /// The values of the vector at position `i`, per state.
+    pub fn values(&self, i: usize) -> Vec<f64> {
+        self.columns.iter().map(|c| c[i]).collect()
+    }
+
     /// The best vector at `b` among those with id ≥ `since`, starting from
     /// the cached `(id, value)`; a full scan when the cached vector is gone.
+    /// Ties keep the older vector.
     pub fn best_since(
         &self,
         b: &[(u32, f64)],
@@ -221,11 +253,25 @@ impl LowerBound {
             }
             _ => ((u64::MAX, f64::NEG_INFINITY), 0),
         };
-        for v in &self.vectors[start..] {
-            let x: f64 = b.iter().map(|&(s, p)| p * v.values[s as usize]).sum();
-            if x > best.1 || best.0 == u64::MAX {
-                best = (v.id, x);
+        // Chunks of vectors small enough that the partial sums stay in L1.
+        const CHUNK: usize = 256;
+        let mut acc = [0.0f64; CHUNK];
+        let mut lo = start;
+        while lo < self.vectors.len() {
+            let hi = (lo + CHUNK).min(self.vectors.len());
+            let acc = &mut acc[..hi - lo];
+            acc.fill(0.0);
+            for &(s, p) in b {
+                for (x, &v) in acc.iter_mut().zip(&self.columns[s as usize][lo..hi]) {
+                    *x += p * v;
+                }
             }
+            for (v, &x) in self.vectors[lo..hi].iter().zip(acc.iter()) {
+                if x > best.1 || best.0 == u64::MAX {
+                    best = (v.id, x);
+                }
+            }
+            lo = hi;
         }
         best
     }
@@ -233,9 +279,10 @@ impl LowerBound {
     /// A certified lower bound at `b` from the vector `id`: its computed
     /// value minus its rounding error and that of the dot product.
     pub fn certified(&self, id: u64, b: &[(u32, f64)]) -> f64 {
-        match self.get(id) {
-            Some(v) => {
-                let (x, e) = dot_with_error(b, &v.values);
+        match self.position(id) {
+            Some(i) => {
+                let v = &self.vectors[i];
+                let (x, e) = dot_with_error_by(b, |s| self.columns[s as usize][i]);
                 x - e - v.err * l1_up(b) - f64::MIN_POSITIVE
             }
             None => f64::NEG_INFINITY,
@@ -262,8 +309,17 @@ impl LowerBound {
                 }
             }
         }
-        let mut flags = kept.into_iter();
-        self.vectors.retain(|_| flags.next().unwrap_or(true));
+        self.keep(&kept);
+    }
+
+    /// Keeps the vectors at the positions where `kept` holds, in order.
+    fn keep(&mut self, kept: &[bool]) {
+        let mut flags = kept.iter();
+        self.vectors.retain(|_| *flags.next().unwrap_or(&true));
+        for column in &mut self.columns {
+            let mut flags = kept.iter();
+            column.retain(|_| *flags.next().unwrap_or(&true));
+        }
     }
 
     /// Keeps the vectors whose ids `keep` says to keep, and nothing else:
@@ -275,8 +331,7 @@ impl LowerBound {
     pub fn retain_values(&mut self, mut keep: impl FnMut(u64) -> bool) {
         let before = self.vectors.len();
         let kept: Vec<bool> = self.vectors.iter().map(|v| keep(v.id)).collect();
-        let mut flags = kept.into_iter();
-        self.vectors.retain(|_| flags.next().unwrap_or(true));
+        self.keep(&kept);
         if self.vectors.len() < before {
             self.plans_broken = true;
         }
@@ -301,7 +356,7 @@ impl LowerBound {
             *cell = obs
                 .row(s2)
                 .iter()
-                .map(|(o, q)| q * self.vectors[choice[o as usize]].values[s2])
+                .map(|(o, q)| q * self.columns[s2][choice[o as usize]])
                 .sum();
         }
         let t = &pomdp.transitions[a as usize];
@@ -326,9 +381,10 @@ impl LowerBound {
         let vectors = self
             .vectors
             .iter()
-            .map(|v| AlphaVector {
+            .enumerate()
+            .map(|(i, v)| AlphaVector {
                 action: v.action,
-                values: v.values.clone(),
+                values: self.values(i),
             })
             .collect();
         if self.plans_broken {

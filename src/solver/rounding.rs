@@ -47,10 +47,16 @@ pub fn down(x: f64) -> f64 {
 
 /// `Σ b(s)·x(s)` over a sparse `b`, and a proven bound on its rounding error.
 pub fn dot_with_error(b: &[(u32, f64)], x: &[f64]) -> (f64, f64) {
+    dot_with_error_by(b, |s| x[s as usize])
+}
+
+/// [`dot_with_error`] with the dense vector given as a function of the
+/// state.
+pub fn dot_with_error_by(b: &[(u32, f64)], x: impl Fn(u32) -> f64) -> (f64, f64) {
     let mut sum = 0.0;
     let mut abs = 0.0;
     for &(s, p) in b {
-        let t = p * x[s as usize];
+        let t = p * x(s);
         sum += t;
         abs += t.abs();
     }

@@ -36,8 +36,10 @@
 //! `y − φ b_i ≥ 0` holds exactly, and `c · b_i` is stored rounded down.
 //!
 //! **Cost.** A sawtooth evaluation is `O(Σ_i min(|b_i|, |y|))` with early
-//! exits on support mismatch; nodes cache their value and the position in an
-//! update log, so a refresh only scans the points that changed since.
+//! exits on support mismatch, over the points whose largest entry is in
+//! `y`'s support (an index by that state: the others have `φ = 0`); nodes
+//! cache their value and the position in an update log, so a refresh only
+//! scans the points that changed since.
 
 use web_time::Instant;
 
@@ -173,16 +175,22 @@ pub fn action_values_at(q: &[Vec<f64>], b: &[(u32, f64)]) -> f64 {
 
 /// The sawtooth term of point `p` at the belief scattered in `dense`:
 /// `c·y + φ (v_i − c·b_i)`, or `None` when `φ = 0`, the point cannot help,
-/// or the term cannot be below `cut`. Since `φ ≤ y(s)/b_i(s)` for the
+/// or the term is not below `cut`. Since `φ ≤ y(s)/b_i(s)` for the
 /// point's largest entry `s` and the gain is negative, the term is at least
 /// `c·y + gain · y(s)/b_i(s)`, which is checked before the full ratio scan
 /// (skipping a point only ever leaves the bound higher: still sound).
 fn term(store: &BeliefStore, dense: &[f64], cy: f64, p: &Point, cut: f64) -> Option<f64> {
     let gain = p.value - p.corner_low;
-    let phi_max = dense[p.top.0 as usize] / p.top.1;
+    let phi_max = p
+        .top
+        .iter()
+        .map(|&(s, q)| dense[s as usize] / q)
+        .fold(f64::INFINITY, f64::min);
     if gain >= 0.0 || phi_max <= 0.0 || cy + gain * phi_max >= cut {
         return None;
     }
+    // `φ` only decreases along the scan and the term `cy + φ·gain` is
+    // monotone in it (so is its rounding): once it reaches `cut`, stop.
     let mut phi = f64::INFINITY;
     for &(s, q) in store.get(p.belief) {
         let x = dense[s as usize];
@@ -190,9 +198,13 @@ fn term(store: &BeliefStore, dense: &[f64], cy: f64, p: &Point, cut: f64) -> Opt
             return None;
         }
         phi = phi.min(x / q);
+        if cy + phi * (1.0 - 4.0 * UNIT) * gain >= cut {
+            return None;
+        }
     }
-    let phi = phi * (1.0 - 4.0 * UNIT);
-    Some(cy + phi * gain)
+    // Only a term below `cut` counts: the result is then the same in any
+    // scan order.
+    Some(cy + phi * (1.0 - 4.0 * UNIT) * gain)
 }
 
 /// One sawtooth point.
@@ -207,10 +219,30 @@ struct Point {
     bloom: u64,
     /// `|supp(b_i)|`.
     len: usize,
-    /// The state of `b_i`'s largest entry, and that entry: `φ ≤ y(s)/b_i(s)`
-    /// for this `s`, which bounds the point's term from below before the
-    /// full ratio scan.
-    top: (u32, f64),
+    /// `b_i`'s largest entries, largest first (fewer when its support is
+    /// smaller; repeats then): `φ ≤ y(s)/b_i(s)` for these `s`, which bounds
+    /// the point's term from below before the full ratio scan, without
+    /// reading the stored belief.
+    top: [(u32, f64); TOP],
+}
+
+/// Entries of each point kept inline for the pre-check (see `Point::top`).
+const TOP: usize = 4;
+
+/// The `TOP` largest entries of `b`, largest first, the last repeated when
+/// `b` has fewer.
+fn largest(b: &[(u32, f64)]) -> [(u32, f64); TOP] {
+    let Some(&first) = b.first() else {
+        // No support: `φ = 0` everywhere.
+        return [(0, f64::INFINITY); TOP];
+    };
+    let mut top = [first; TOP];
+    let mut sorted: Vec<(u32, f64)> = b.to_vec();
+    sorted.sort_by(|x, y| y.1.total_cmp(&x.1));
+    for (k, slot) in top.iter_mut().enumerate() {
+        *slot = sorted[k.min(sorted.len() - 1)];
+    }
+    top
 }
 
 /// The Bloom signature of a support.
@@ -230,6 +262,10 @@ pub struct UpperBound {
     point_of: std::collections::HashMap<BeliefId, u32>,
     /// Indices of points in the order their values were set.
     log: Vec<u32>,
+    /// Indices of points by the state of their largest entry: a point
+    /// whose largest entry is outside `y`'s support has no term at `y`, so
+    /// a full scan reads only the lists of `y`'s states.
+    by_top: Vec<Vec<u32>>,
     mags: Magnitudes,
     /// Scratch: the belief being evaluated, scattered (zero elsewhere).
     dense: std::cell::RefCell<Vec<f64>>,
@@ -246,6 +282,7 @@ impl UpperBound {
             points: Vec::new(),
             point_of: Default::default(),
             log: Vec::new(),
+            by_top: vec![Vec::new(); n],
             mags,
             dense: std::cell::RefCell::new(vec![0.0; n]),
         }
@@ -318,13 +355,18 @@ impl UpperBound {
                 cut = cut.min(x);
             }
         };
-        if fresh < self.points.len() && v.is_finite() {
+        // The log since `since` (repeats included) or the points indexed by
+        // `y`'s states, whichever is shorter.
+        let indexed: usize = y.iter().map(|&(s, _)| self.by_top[s as usize].len()).sum();
+        if fresh < indexed && v.is_finite() {
             for &i in &self.log[since..] {
                 term(&self.points[i as usize]);
             }
         } else {
-            for p in &self.points {
-                term(p);
+            for &(s, _) in y {
+                for &i in &self.by_top[s as usize] {
+                    term(&self.points[i as usize]);
+                }
             }
         }
         for &(s, _) in y {
@@ -362,16 +404,15 @@ impl UpperBound {
                     return false;
                 }
                 let i = self.points.len() as u32;
+                let top = largest(b);
+                self.by_top[top[0].0 as usize].push(i);
                 self.points.push(Point {
                     belief,
                     value,
                     corner_low,
                     bloom: bloom(b),
                     len: b.len(),
-                    top: b
-                        .iter()
-                        .copied()
-                        .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m }),
+                    top,
                 });
                 self.point_of.insert(belief, i);
                 self.log.push(i);
