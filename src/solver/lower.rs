@@ -67,6 +67,38 @@ pub enum Link {
     Vector(u64),
 }
 
+/// Vectors per step of a scan: small enough that the partial sums stay in
+/// L1 while the columns stream past.
+const SCAN_CHUNK: usize = 256;
+
+/// `acc[j] = Σ_k p_k · column_k[lo + j]` over `columns = [(column_k, p_k)]`,
+/// summed in the order of `k` for every `j` (so bit for bit a row-wise dot
+/// product). Eight sums are kept in registers while the columns stream
+/// past, rather than one pass over `acc` per column.
+fn sums(columns: &[(&[f64], f64)], lo: usize, acc: &mut [f64]) {
+    const BLOCK: usize = 8;
+    let m = acc.len();
+    let mut j = 0;
+    while j + BLOCK <= m {
+        let mut block = [0.0f64; BLOCK];
+        for &(column, p) in columns {
+            let c: &[f64; BLOCK] = column[lo + j..lo + j + BLOCK]
+                .try_into()
+                .expect("a block of BLOCK entries");
+            for (x, &v) in block.iter_mut().zip(c) {
+                *x += p * v;
+            }
+        }
+        acc[j..j + BLOCK].copy_from_slice(&block);
+        j += BLOCK;
+    }
+    for (k, x) in acc.iter_mut().enumerate().skip(j) {
+        *x = columns
+            .iter()
+            .fold(0.0, |sum, &(column, p)| sum + p * column[lo + k]);
+    }
+}
+
 /// The α-vector set.
 #[derive(Clone, Debug, Default)]
 pub struct LowerBound {
@@ -253,19 +285,17 @@ impl LowerBound {
             }
             _ => ((u64::MAX, f64::NEG_INFINITY), 0),
         };
-        // Chunks of vectors small enough that the partial sums stay in L1.
-        const CHUNK: usize = 256;
-        let mut acc = [0.0f64; CHUNK];
+        // The columns of `b`'s states, looked up once.
+        let columns: Vec<(&[f64], f64)> = b
+            .iter()
+            .map(|&(s, p)| (self.columns[s as usize].as_slice(), p))
+            .collect();
+        let mut acc = [0.0f64; SCAN_CHUNK];
         let mut lo = start;
         while lo < self.vectors.len() {
-            let hi = (lo + CHUNK).min(self.vectors.len());
+            let hi = (lo + SCAN_CHUNK).min(self.vectors.len());
             let acc = &mut acc[..hi - lo];
-            acc.fill(0.0);
-            for &(s, p) in b {
-                for (x, &v) in acc.iter_mut().zip(&self.columns[s as usize][lo..hi]) {
-                    *x += p * v;
-                }
-            }
+            sums(&columns, lo, acc);
             for (v, &x) in self.vectors[lo..hi].iter().zip(acc.iter()) {
                 if x > best.1 || best.0 == u64::MAX {
                     best = (v.id, x);
@@ -600,6 +630,79 @@ pub(crate) mod tests {
             initial: vec![(0, 1.0)],
             ..Pomdp::default()
         }
+    }
+
+    /// The best vector by rows, as the set stored it before the columns:
+    /// the reference the column scan must match bit for bit.
+    fn best_by_rows(rows: &[(u64, Vec<f64>)], b: &[(u32, f64)]) -> (u64, f64) {
+        let mut best = (u64::MAX, f64::NEG_INFINITY);
+        for (id, values) in rows {
+            let x: f64 = b.iter().map(|&(s, p)| p * values[s as usize]).sum();
+            if x > best.1 || best.0 == u64::MAX {
+                best = (*id, x);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_column_scan_is_the_row_scan_before_and_after_pruning() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let n = 37;
+        let mut set = LowerBound::default();
+        let mut rows = Vec::new();
+        // More vectors than a scan chunk and a block, not a multiple of
+        // either; every tenth a copy of the previous one (ties keep the
+        // older vector).
+        for k in 0..613 {
+            let values: Vec<f64> = if k % 10 == 9 {
+                rows.last()
+                    .map(|(_, v): &(u64, Vec<f64>)| v.clone())
+                    .expect("k > 0")
+            } else {
+                (0..n).map(|_| rng.random_range(0.0..1.0)).collect()
+            };
+            let id = set.push_blind(k % 3, values.clone(), 0.0);
+            rows.push((id, values));
+        }
+        let beliefs: Vec<Vec<(u32, f64)>> = (0..50)
+            .map(|_| {
+                let mut b: Vec<(u32, f64)> = Vec::new();
+                for s in 0..n as u32 {
+                    if rng.random_bool(0.3) {
+                        b.push((s, rng.random_range(0.01..1.0)));
+                    }
+                }
+                let total: f64 = b.iter().map(|x| x.1).sum();
+                b.iter_mut().for_each(|x| x.1 /= total);
+                b
+            })
+            .filter(|b| !b.is_empty())
+            .collect();
+        let check = |set: &LowerBound, rows: &[(u64, Vec<f64>)]| {
+            for b in &beliefs {
+                let got = set.best_since(b, 0, None);
+                let want = best_by_rows(rows, b);
+                assert_eq!(got.0, want.0);
+                assert_eq!(got.1.to_bits(), want.1.to_bits());
+                let i = set.position(got.0).expect("in the set");
+                assert_eq!(set.values(i), rows.iter().find(|r| r.0 == got.0).unwrap().1);
+            }
+        };
+        check(&set, &rows);
+        // Incremental: from a cached vector, only newer ones are read.
+        let b = &beliefs[0];
+        let (id, v) = best_by_rows(&rows[..300], b);
+        assert_eq!(
+            set.best_since(b, rows[300].0, Some((id, v))),
+            best_by_rows(&rows, b)
+        );
+        // Pruning compacts the columns with the vectors.
+        set.retain_values(|id| id % 3 != 1);
+        rows.retain(|r| r.0 % 3 != 1);
+        assert_eq!(set.len(), rows.len());
+        check(&set, &rows);
     }
 
     #[test]

@@ -205,7 +205,7 @@ pub(crate) fn prepare(
     let caps = WorkCaps::of(&pomdp);
     let mut mags = Magnitudes::of(&pomdp);
     let g = pomdp.discount;
-    let tol = (config.precision * 1e-3).max(1e-12);
+    let tol = (config.precision.min(1e-4) * 1e-3).max(1e-12);
     let mut corners = if g < 1.0 {
         let scale = (mags.reward / (1.0 - g)).max(1.0);
         let vi_tol = (config.precision * 1e-2 * (1.0 - g)).max(1e-13 * scale);

@@ -18,7 +18,7 @@
 //! `V̂(b)` from beliefs with similar bounds; we use `V̂(b) = L(b)`, which makes
 //! its clause of the stopping test always hold, so the test is the upper
 //! target above. δ-dominance is taken with δ → 0 over the graph's beliefs:
-//! when the α set has grown by 10%, a vector survives only if it is the best
+//! when the α set has grown by 10% (doubled, at γ = 1), a vector survives only if it is the best
 //! at some active belief (the witness test the original applies to its
 //! belief tree). Belief nodes are pruned, as in the paper, where the bounds
 //! rule an action out (`Q̄(b, a) < L(b)`): such subtrees are not sampled,
@@ -52,9 +52,13 @@
 //! root bounds moved by less than a thousandth of the gap and no belief was
 //! added), which otherwise repeats the same loop of beliefs, each backup
 //! adding a sliver of value (refuel-06). "Stalled" needs 100,000 idle trials
-//! in a row at γ = 1 (1,000 at γ < 1). Every 10 trials the upper bound is
-//! also swept over all expanded active beliefs (backups only, so still
-//! sound), and when its schedule says so the certified fixpoint pass of
+//! in a row at γ = 1 (1,000 at γ < 1). A trial also stops where its node's
+//! gap times the probability of the path there is below `REACH_CUT` of the
+//! root gap: at γ = 1 breadth near the root, not one deep path, is what
+//! closes the root gap when observations branch. From time to time (a
+//! share of the trials' work, `SWEEP_EVERY`) the upper bound is also swept
+//! over all expanded active beliefs (backups only, so still sound), and
+//! when its schedule says so the certified fixpoint pass of
 //! `fixpoint.rs` lowers the sawtooth where the graph has exact end
 //! components that backups from above can never leave. The lower bound
 //! starts from a memoryless plan ([`super::lower::memoryless`]), and at
@@ -144,6 +148,7 @@ pub struct Sarsop {
     stall_check: (u64, f64),
     alpha_after_prune: usize,
     backups_at_node_prune: u64,
+    last_sweep: u64,
     idle_trials: u32,
     /// Tie-breaking guidance at discount 1 (never a bound).
     guide: Option<Guide>,
@@ -185,6 +190,28 @@ const MIN_GAIN: f64 = 1e-3;
 /// 900,000 beliefs deep.
 const MAX_DEPTH: usize = 1024;
 
+/// At discount 1 a trial also stops where the node's gap, weighted by the
+/// probability of the observations that led there, is at most this share
+/// of the root gap: it can move the root by no more. Without it trials ran
+/// as deep as the depth cap allows along one improbable path (gridworld:10
+/// φ1: 200 trials of about 190 steps, and 99.6% of the root's probability
+/// left the expanded graph within 10 steps), and the root gap, which is the
+/// gaps of the shallow leaves, hardly moved: 1.6e-3 after 60 s, 1.0e-3 with
+/// this cut. A pure depth cap did as well there (8 steps), but a
+/// deterministic chain of moves (RockSample) needs depth, not breadth; the
+/// weight says which one a path is.
+const REACH_CUT: f64 = 1e-4;
+
+/// At discount 1 the upper bound is swept over every expanded active belief
+/// (backups from above only) each time the trials have done `1 /
+/// SWEEP_EVERY` of the expanded count in backups, so sweeps cost a bounded
+/// multiple of the trials' work. Every 10 trials, as before, made the sweep
+/// most of the work once trials were short (gridworld:10 φ1: 27,000
+/// backups in 60 s instead of 64,000); drone-4-1 wants them often (its
+/// loops are closed from above by sweeps): [0.8941, 0.9364] every 10
+/// trials, [0.8906, 0.9401] with `SWEEP_EVERY = 1`, [0.8970, 0.9351] with 4.
+const SWEEP_EVERY: u64 = 4;
+
 /// The first graph-plan pass runs after this many backups, the next one
 /// after twice as many as the last ran at (γ = 1; see
 /// [`Sarsop::graph_plan_pass`]): passes at geometrically spaced counts take
@@ -194,6 +221,13 @@ const GRAPH_PLAN_FIRST: u64 = 256;
 
 /// The most term evaluations one graph-plan evaluation may take.
 const GRAPH_PLAN_WORK: u64 = 100_000_000;
+
+/// The α pruning pass starts when the set has grown by this factor since
+/// the last one (γ < 1, γ = 1). At γ = 1 a pass removes little, since kept
+/// vectors keep their plans' vectors (gridworld:10 φ1: 2 to 5 of 6,000 to
+/// 8,000 vectors; drone-4-1: 3 to 6%), while its witness scan refreshes
+/// every active belief: there it waits for the set to double.
+const PRUNE_GROWTH: (f64, f64) = (1.1, 2.0);
 
 /// Nodes one call of the α pruning pass takes witnesses from.
 const PRUNE_CHUNK: u32 = 4096;
@@ -272,6 +306,7 @@ impl Sarsop {
             depth_cap: if pomdp.discount < 1.0 { 100_000 } else { 64 },
             stall_check: (0, f64::INFINITY),
             backups_at_node_prune: 0,
+            last_sweep: 0,
             idle_trials: 0,
             guide,
             ranked: Vec::with_capacity(n_a),
@@ -374,6 +409,13 @@ impl Sarsop {
     /// are fresh its value is the exact maximum (a lazy max). The other
     /// entries of `q_up` stay valid upper bounds.
     fn q_values(&mut self, n: u32) {
+        self.q_upper(n);
+        self.q_lower(n);
+    }
+
+    /// The upper half of [`Sarsop::q_values`]: `q_up`, exact for the
+    /// leading action (a lazy max), valid upper bounds for the others.
+    fn q_upper(&mut self, n: u32) {
         let edges = self.nodes[n as usize].edges.take().expect("expanded");
         let gamma = self.gamma();
         let value = self.prep.mags.value;
@@ -400,6 +442,14 @@ impl Sarsop {
             self.q_up[a] = e.reward + gamma * hi;
             self.fresh[a] = true;
         }
+        self.nodes[n as usize].edges = Some(edges);
+    }
+
+    /// The lower half of [`Sarsop::q_values`] (after [`Sarsop::q_upper`]):
+    /// `q_low` with the children's lower bounds refreshed.
+    fn q_lower(&mut self, n: u32) {
+        let edges = self.nodes[n as usize].edges.take().expect("expanded");
+        let gamma = self.gamma();
         // Lower values, in decreasing order of the upper ones: an action
         // whose upper value is below the best lower value found cannot be
         // the lower argmax, so its children are not refreshed (its entry is
@@ -511,6 +561,7 @@ impl Sarsop {
         let (mut lt, mut ut) = (root_lower, root_lower + eps);
         let mut n = 0u32;
         let mut scale = 1.0;
+        let mut reach = 1.0;
         self.path.clear();
         let nodes_before = self.nodes.len();
         loop {
@@ -522,6 +573,9 @@ impl Sarsop {
             self.refresh(n);
             let node = &self.nodes[n as usize];
             if node.upper <= ut.max(node.lower + eps * scale) || self.path.len() > self.depth_cap {
+                break;
+            }
+            if gamma >= 1.0 && reach * (node.upper - node.lower) <= REACH_CUT * 2.0 * eps {
                 break;
             }
             self.q_values(n);
@@ -564,6 +618,7 @@ impl Sarsop {
             ut = ((up - edge.reward) / gamma - rest_u) / c.probability;
             n = c.node;
             scale = next_scale;
+            reach *= c.probability;
         }
         for &m in &self.path {
             self.on_path[m as usize] = false;
@@ -664,8 +719,9 @@ impl Sarsop {
     /// At discount 1: deepen trials when the root gap stalls, run the
     /// certified fixpoint pass over the graph when it is due
     /// ([`super::fixpoint`]), and sweep upper-bound backups over the graph
-    /// every 10 trials (the whole sweep: it used to be cut by the clock,
-    /// which made runs depend on the machine).
+    /// when the trials have done [`SWEEP_EVERY`]'s share of its size in
+    /// backups (the whole sweep: it used to be cut by the clock, which made
+    /// runs depend on the machine).
     fn discount_one_upkeep(&mut self) {
         let gap = self.nodes[0].upper - self.nodes[0].lower;
         if self.trials >= self.stall_check.0 + 16 {
@@ -681,7 +737,8 @@ impl Sarsop {
             self.graph_plan_pass();
             self.next_graph_plan = 2 * self.backups;
         }
-        if self.trials % 10 == 0 {
+        if self.backups >= self.last_sweep + self.n_expanded as u64 / SWEEP_EVERY {
+            self.last_sweep = self.backups;
             for n in (0..self.nodes.len() as u32).rev() {
                 if self.active[n as usize] && self.nodes[n as usize].edges.is_some() {
                     self.upper_backup(n);
@@ -799,7 +856,7 @@ impl Sarsop {
             m.support = (0..n_states as u32).filter(|&s| row[s as usize]).collect();
         }
         drop(seen);
-        let tolerance = (self.prep.config.precision * 1e-3).max(1e-12);
+        let tolerance = (self.prep.config.precision * 1e-6).max(1e-13);
         let (values, err) = graph_plan::evaluate(
             &pomdp,
             &self.prep.mags,
@@ -837,8 +894,8 @@ impl Sarsop {
     }
 
     fn upper_backup(&mut self, n: u32) {
-        self.refresh(n);
-        self.q_values(n);
+        self.refresh_upper(n);
+        self.q_upper(n);
         let b = self.store.get(BeliefId(n));
         let best = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let v = best + self.upper.margin(l1_up(b));
@@ -849,15 +906,21 @@ impl Sarsop {
     }
 
     /// Marks the beliefs reachable from the root through actions the bounds
-    /// do not rule out; when the α set grew by 10%, keeps only the vectors
+    /// do not rule out; when the α set grew by `PRUNE_GROWTH`, keeps only the vectors
     /// that are best at some active belief (or newer than the pass). The
     /// witness pass is resumable: it takes at most [`PRUNE_CHUNK`] nodes per
     /// call (a count, not a time, so the result never depends on the
     /// machine) and goes on at the next call.
     fn prune(&mut self) {
         if self.prune_pass.is_none() {
-            let grow_alpha = self.lower.len() as f64 > 1.1 * self.alpha_after_prune as f64 + 8.0;
-            let nodes_due = self.backups >= self.backups_at_node_prune + 50;
+            let growth = if self.gamma() < 1.0 {
+                PRUNE_GROWTH.0
+            } else {
+                PRUNE_GROWTH.1
+            };
+            let grow_alpha = self.lower.len() as f64 > growth * self.alpha_after_prune as f64 + 8.0;
+            let nodes_due =
+                self.backups >= self.backups_at_node_prune + 50.max(self.n_expanded as u64 / 4);
             if !grow_alpha && !nodes_due {
                 return;
             }
@@ -1040,7 +1103,7 @@ fn add_memoryless(pomdp: &Pomdp, prep: &Prepared, guide: &Guide, lower: &mut Low
                 .map(|(a, _)| a as u32)
         })
         .collect();
-    let tolerance = (prep.config.precision * 1e-3).max(1e-12);
+    let tolerance = (prep.config.precision.min(1e-4) * 1e-3).max(1e-12);
     if let Some((values, err)) =
         lower::memoryless(pomdp, &prep.mags, &policy, tolerance, MEMORYLESS_WORK)
     {
