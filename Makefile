@@ -13,7 +13,7 @@ wasm: setup
 serve: wasm
 	@node scripts/serve.mjs $(PORT)
 
-# Every test: formatting, lints, native tests, wasm-bindgen tests in headless Chromium (main thread
+# Every test: formatting, lints, rustdoc warnings, native tests, wasm-bindgen tests in headless Chromium (main thread
 # and dedicated worker), browser end-to-end tests. Each step prints its wall time.
 test: setup
 	@bash scripts/test.sh
@@ -21,6 +21,7 @@ test: setup
 lint:
 	cargo fmt --check
 	cargo clippy --all-targets -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
 
 test-native:
 	cargo test

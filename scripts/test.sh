@@ -13,6 +13,7 @@ step() {
 
 step fmt cargo fmt --check
 step clippy cargo clippy --all-targets -- -D warnings
+step doc env RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
 step native cargo test
 step wasm-bindgen-test cargo test --target wasm32-unknown-unknown --test wasm_browser --test wasm_worker
 step build-wasm bash scripts/build-wasm.sh

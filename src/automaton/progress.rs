@@ -20,7 +20,7 @@
 //! status, and the run's final component decides acceptance: a weak
 //! automaton, written as one Rabin pair (`Fin` = states of rejecting
 //! cycles, `Inf` = states of accepting ones). Refinement then merges
-//! equivalent states ([`super::translate`]), which for these automata gives
+//! equivalent states ([`super::translate`](fn@super::translate)), which for these automata gives
 //! the minimal ones in all the formulas we checked (`G !C`: 1 state and a
 //! sink; `!C U A & !C U B`: 4 and a sink).
 //!

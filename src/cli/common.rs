@@ -81,7 +81,7 @@ pub use crate::props::Query;
 
 impl PropsArgs {
     /// The formulas to check: `formula` (Spot syntax) when given, else the
-    /// properties of `--props`, through [`crate::props::queries`] (the code
+    /// properties of `--props`, through [`crate::props::queries`](fn@crate::props::queries) (the code
     /// the web page and `bench` run too): it adds the labels the properties
     /// need to `pomdp` and conjoins `G !"__disabled"` when the model has the
     /// sink for disabled actions. `model` is the model's spec or path:

@@ -1,5 +1,5 @@
 //! `pomcheck evaluate`: the certified probability that a given policy
-//! satisfies φ, through [`crate::pipeline::evaluate`].
+//! satisfies φ, through [`crate::pipeline::evaluate`](fn@crate::pipeline::evaluate).
 //!
 //! The policy is a `pomcheck-fsc/1` controller (`docs/controller-format.md`),
 //! Pomcheck's policy JSON (`check --policy-out`), or a SARSOP `.policy` over

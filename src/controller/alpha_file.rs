@@ -1,7 +1,7 @@
 //! Reading α-vector policies from files: the original SARSOP's `.policy`
 //! XML and Pomcheck's own policy JSON (what `pomcheck check --policy-out`
 //! writes), so that `pomcheck evaluate` can turn them into controllers
-//! ([`super::from_plan`] when the JSON carries plan links, [`super::greedy`]
+//! ([`super::from_plan`] when the JSON carries plan links, [`super::greedy`](fn@super::greedy)
 //! otherwise).
 //!
 //! The XML reader accepts exactly the shape [`crate::solver::policy_xml`]

@@ -18,11 +18,11 @@
 //! - a user's file in the `pomcheck-fsc/1` JSON format ([`fsc`],
 //!   documented in `docs/controller-format.md`);
 //! - a greedy α-vector policy with no plan links (a SARSOP `.policy`), by
-//!   exploring the beliefs it reaches ([`greedy`]).
+//!   exploring the beliefs it reaches ([`greedy`](fn@greedy)).
 //!
 //! The controller acts on the *model*: its actions and observations are the
 //! model's (the reachability problem's extra `done` observation never occurs
-//! on the model). [`view`] turns the part a run can reach into plain data for
+//! on the model). [`view`](fn@view) turns the part a run can reach into plain data for
 //! drawing (the page's Graphviz view, `pomcheck check --controller-dot`).
 //!
 //! **Invariant.** A `Controller` handed to [`crate::chain`] has passed
@@ -303,7 +303,7 @@ pub fn memoryless(act: Distribution, n_actions: usize, n_observations: usize) ->
 /// problem's `done`), which never occur on the model.
 ///
 /// Returns `None` when the policy records no plan links (a greedy policy:
-/// use [`greedy`]). Only the vectors the plan can reach are kept.
+/// use [`greedy`](fn@greedy)). Only the vectors the plan can reach are kept.
 pub fn from_plan(
     policy: &AlphaPolicy,
     start: usize,

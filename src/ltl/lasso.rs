@@ -4,7 +4,7 @@
 //! A lasso of `|u| + |v|` positions is a finite graph in which each position
 //! has one successor (the last loops back to `|u|`). Every subformula gets a
 //! truth value per position, bottom-up over the hash-consed
-//! [`Store`](super::nnf::Store) (children have smaller ids, so one loop
+//! [`Store`] (children have smaller ids, so one loop
 //! over ids suffices). The until-like operators are least fixpoints and the
 //! release-like ones greatest fixpoints of their one-step unfolding; on a
 //! lasso both are reached by two backward sweeps around the cycle and one

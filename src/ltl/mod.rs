@@ -3,7 +3,7 @@
 //!
 //! This is the first stage of the pipeline: `pomcheck translate` and
 //! `pomcheck check` parse the user's formula here ([`parse`]), the automaton
-//! stage ([`crate::automaton::translate`]) consumes the [`Formula`], and the
+//! stage ([`crate::automaton::translate`](fn@crate::automaton::translate)) consumes the [`Formula`], and the
 //! product uses [`Formula::as_reachability`] to skip the automaton altogether
 //! for plain reachability objectives (the paper's "no state space
 //! augmentation" shortcut).

@@ -14,7 +14,7 @@
 //! which is all that [`Pomdp`] stores.
 //!
 //! Where it fits: a loader behind [`crate::model::load::load_model`]; the
-//! result still goes through [`crate::model::validate`].
+//! result still goes through [`crate::model::validate`](fn@crate::model::validate).
 //!
 //! Cost: one pass over the text with a hand-written lexer (no allocation per
 //! token), O(text + nnz). Rows are kept sorted while parsing so an override

@@ -5,7 +5,7 @@
 //! `rocksample:7:8`, `drone:N` and `drone:N:unrestricted`. Paths are
 //! dispatched on their extension: `.pomdp` ([`super::cassandra`]) and
 //! `.json` ([`super::json`]). Loaded models are **not** validated here: the
-//! caller runs [`super::validate`] (the CLI's `ModelArgs::load` does).
+//! caller runs [`super::validate`](fn@super::validate) (the CLI's `ModelArgs::load` does).
 //!
 //! `.pomdp` files often round probabilities to six digits (TagAvoid has rows
 //! summing to 1.000001); [`load_model_with`] renormalises rows within

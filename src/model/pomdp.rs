@@ -5,7 +5,7 @@
 //! [`Pomdp::states`], [`Pomdp::actions`] and [`Pomdp::observations`].
 //!
 //! **Invariant.** A `Pomdp` handed to a later stage has passed
-//! [`crate::model::validate`]: every transition and observation row sums to
+//! [`crate::model::validate`](fn@crate::model::validate): every transition and observation row sums to
 //! one, indices are in range, the initial belief is a distribution.
 
 use std::collections::BTreeMap;

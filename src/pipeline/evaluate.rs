@@ -12,7 +12,7 @@
 //!   belief controller otherwise;
 //! - a SARSOP `.policy` XML (α-vectors over the states of the `.pomdp` that
 //!   `pomcheck product` writes for this model and formula): the greedy
-//!   belief controller ([`crate::controller::greedy`], with its documented
+//!   belief controller ([`crate::controller::greedy`](fn@crate::controller::greedy), with its documented
 //!   fallback once `max_beliefs` beliefs are explored).
 //!
 //! α-vector files must match the reachability problem (vector length,

@@ -4,7 +4,7 @@
 //! disagree on what a check is. Two stages:
 //!
 //! 1. [`prepare`]: parse the formula (Spot syntax, errors rendered with a caret), then
-//!    [`crate::product::reduce`]: the pure reachability shortcut for `F p` / `p U q` with
+//!    [`crate::product::reduce`](fn@crate::product::reduce): the pure reachability shortcut for `F p` / `p U q` with
 //!    propositional `p`, `q` over state labels, else translation to a Rabin automaton, product,
 //!    maximal end components and success states. The result is the reachability problem at
 //!    discount 1 with sound per-state MDP bounds.
@@ -62,7 +62,7 @@ pub struct CheckConfig {
     pub max_grid_points: usize,
     /// Stop the solver after this many backups (see [`SolverConfig::max_backups`]).
     pub max_backups: Option<u64>,
-    /// Limits of the certified lower bound on φ ([`certify`]).
+    /// Limits of the certified lower bound on φ ([`certify`](fn@certify)).
     pub certify: CertifyConfig,
 }
 
