@@ -49,6 +49,42 @@ pub struct Member {
     pub links: Vec<Link>,
 }
 
+/// Sets each member's `support` to the states it can be in: the pairs
+/// `starts` (member, state) and every pair the controller reaches from them
+/// on the model (after the member's action, a successor state with an
+/// observation that links to another member).
+pub fn fill_supports(pomdp: &Pomdp, members: &mut [Member], starts: &[(u32, u32)]) {
+    let n_states = pomdp.n_states();
+    let mut seen = vec![vec![false; n_states]; members.len()];
+    let mut stack: Vec<(u32, u32)> = Vec::new();
+    for &(k, s) in starts {
+        if !seen[k as usize][s as usize] {
+            seen[k as usize][s as usize] = true;
+            stack.push((k, s));
+        }
+    }
+    while let Some((k, s)) = stack.pop() {
+        let m = &members[k as usize];
+        let a = m.action as usize;
+        for (s2, _) in pomdp.transitions[a].row(s as usize).iter() {
+            for (o, q) in pomdp.observation_probs[a].row(s2 as usize).iter() {
+                if q <= 0.0 {
+                    continue;
+                }
+                if let Link::Member(j) = m.links[o as usize] {
+                    if !seen[j as usize][s2 as usize] {
+                        seen[j as usize][s2 as usize] = true;
+                        stack.push((j, s2));
+                    }
+                }
+            }
+        }
+    }
+    for (m, row) in members.iter_mut().zip(&seen) {
+        m.support = (0..n_states as u32).filter(|&s| row[s as usize]).collect();
+    }
+}
+
 /// The values of the controller `members` (one dense vector per member) and
 /// a bound on how far they may exceed the exact values; see the module doc.
 /// Stops when a sweep changes no entry by more than `tolerance`, or after

@@ -285,6 +285,9 @@ impl LowerBound {
             }
             _ => ((u64::MAX, f64::NEG_INFINITY), 0),
         };
+        if start >= self.vectors.len() {
+            return best;
+        }
         // The columns of `b`'s states, looked up once.
         let columns: Vec<(&[f64], f64)> = b
             .iter()

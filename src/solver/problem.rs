@@ -188,6 +188,14 @@ pub(crate) fn check(
     Ok(())
 }
 
+/// The tolerance to which initial bounds and plans are iterated: a
+/// thousandth of the precision, but never looser than 1e-7 (they are the
+/// values every new belief starts from, and at `--precision 1e-3` a 1e-6
+/// start cost `gridworld:10` its target). Work caps bound the cost.
+pub(crate) fn init_tolerance(precision: f64) -> f64 {
+    (precision.min(1e-4) * 1e-3).max(1e-12)
+}
+
 /// Checks the input and computes the initial bounds.
 pub(crate) fn prepare(
     pomdp: Arc<Pomdp>,
@@ -205,7 +213,7 @@ pub(crate) fn prepare(
     let caps = WorkCaps::of(&pomdp);
     let mut mags = Magnitudes::of(&pomdp);
     let g = pomdp.discount;
-    let tol = (config.precision.min(1e-4) * 1e-3).max(1e-12);
+    let tol = init_tolerance(config.precision);
     let mut corners = if g < 1.0 {
         let scale = (mags.reward / (1.0 - g)).max(1.0);
         let vi_tol = (config.precision * 1e-2 * (1.0 - g)).max(1e-13 * scale);

@@ -18,9 +18,9 @@
 //! `V̂(b)` from beliefs with similar bounds; we use `V̂(b) = L(b)`, which makes
 //! its clause of the stopping test always hold, so the test is the upper
 //! target above. δ-dominance is taken with δ → 0 over the graph's beliefs:
-//! when the α set has grown by 10% (doubled, at γ = 1), a vector survives only if it is the best
-//! at some active belief (the witness test the original applies to its
-//! belief tree). Belief nodes are pruned, as in the paper, where the bounds
+//! when the α set has grown by 10% (doubled, at γ = 1), a vector survives
+//! only if it is the best at some active belief (the witness test the
+//! original applies to its belief tree). Belief nodes are pruned, as in the paper, where the bounds
 //! rule an action out (`Q̄(b, a) < L(b)`): such subtrees are not sampled,
 //! count as inactive and witness no α-vector. They stay in memory, and their
 //! sawtooth points stay in the upper bound, which they only tighten.
@@ -557,7 +557,8 @@ impl Sarsop {
         let test_gamma = if gamma < 1.0 { gamma } else { PSEUDO_DISCOUNT };
         let root_lower = self.nodes[0].lower;
         let root_upper = self.nodes[0].upper;
-        let eps = 0.5 * (root_upper - root_lower);
+        let root_gap = root_upper - root_lower;
+        let eps = 0.5 * root_gap;
         let (mut lt, mut ut) = (root_lower, root_lower + eps);
         let mut n = 0u32;
         let mut scale = 1.0;
@@ -575,7 +576,7 @@ impl Sarsop {
             if node.upper <= ut.max(node.lower + eps * scale) || self.path.len() > self.depth_cap {
                 break;
             }
-            if gamma >= 1.0 && reach * (node.upper - node.lower) <= REACH_CUT * 2.0 * eps {
+            if gamma >= 1.0 && reach * (node.upper - node.lower) <= REACH_CUT * root_gap {
                 break;
             }
             self.q_values(n);
@@ -821,41 +822,21 @@ impl Sarsop {
         }
         // Entries where the controller can be: each member's own belief, and
         // every (member, state) reachable from the root's.
-        let mut seen = vec![vec![false; n_states]; members.len()];
-        let mut stack: Vec<(u32, u32)> = Vec::new();
-        for &(s, _) in self.store.get(BeliefId(0)) {
-            stack.push((0, s));
-        }
-        for (k, &n) in order.iter().enumerate() {
-            for &(s, _) in self.store.get(BeliefId(n)) {
-                stack.push((k as u32, s));
-            }
-        }
-        for &(k, s) in &stack {
-            seen[k as usize][s as usize] = true;
-        }
+        let starts: Vec<(u32, u32)> = order
+            .iter()
+            .enumerate()
+            .flat_map(|(k, &n)| {
+                self.store
+                    .get(BeliefId(n))
+                    .iter()
+                    .map(move |&(s, _)| (k as u32, s))
+            })
+            .collect();
         let pomdp = self.prep.pomdp.clone();
-        while let Some((k, s)) = stack.pop() {
-            let m = &members[k as usize];
-            let a = m.action as usize;
-            for (s2, _) in pomdp.transitions[a].row(s as usize).iter() {
-                for (o, q) in pomdp.observation_probs[a].row(s2 as usize).iter() {
-                    if q <= 0.0 {
-                        continue;
-                    }
-                    if let Link::Member(j) = m.links[o as usize] {
-                        if !seen[j as usize][s2 as usize] {
-                            seen[j as usize][s2 as usize] = true;
-                            stack.push((j, s2));
-                        }
-                    }
-                }
-            }
-        }
-        for (m, row) in members.iter_mut().zip(&seen) {
-            m.support = (0..n_states as u32).filter(|&s| row[s as usize]).collect();
-        }
-        drop(seen);
+        graph_plan::fill_supports(&pomdp, &mut members, &starts);
+        // Tighter than the initial plans (`problem::init_tolerance`): the
+        // controller loops, where Jacobi's last changes are small long before
+        // it is near its limit; `GRAPH_PLAN_WORK` bounds the cost.
         let tolerance = (self.prep.config.precision * 1e-6).max(1e-13);
         let (values, err) = graph_plan::evaluate(
             &pomdp,
@@ -905,10 +886,11 @@ impl Sarsop {
         }
     }
 
-    /// Marks the beliefs reachable from the root through actions the bounds
-    /// do not rule out; when the α set grew by `PRUNE_GROWTH`, keeps only the vectors
-    /// that are best at some active belief (or newer than the pass). The
-    /// witness pass is resumable: it takes at most [`PRUNE_CHUNK`] nodes per
+    /// Every max(50, expanded / 4) backups (so the graph walk costs a
+    /// bounded share of the work), marks the beliefs reachable from the root
+    /// through actions the bounds do not rule out; when the α set grew by
+    /// `PRUNE_GROWTH`, keeps only the vectors that are best at some active
+    /// belief (or newer than the pass). The witness pass is resumable: it takes at most [`PRUNE_CHUNK`] nodes per
     /// call (a count, not a time, so the result never depends on the
     /// machine) and goes on at the next call.
     fn prune(&mut self) {
@@ -1103,7 +1085,7 @@ fn add_memoryless(pomdp: &Pomdp, prep: &Prepared, guide: &Guide, lower: &mut Low
                 .map(|(a, _)| a as u32)
         })
         .collect();
-    let tolerance = (prep.config.precision.min(1e-4) * 1e-3).max(1e-12);
+    let tolerance = problem::init_tolerance(prep.config.precision);
     if let Some((values, err)) =
         lower::memoryless(pomdp, &prep.mags, &policy, tolerance, MEMORYLESS_WORK)
     {
