@@ -102,8 +102,10 @@ for (const d of DOMAINS) {
  * page's long-task observer (wall time), `tasks` from Chrome's trace (wall and CPU time of every
  * main-thread task). Enforced whatever the machine's load: no task uses more than 50 ms of CPU,
  * and every task longer than 50 ms on the wall clock ran less than half of that time (the thread
- * was descheduled: the machine stalled it, not the page). On a machine loaded at most one task per
- * core the observer must also see no long task at all. Returns the summary line the test prints.
+ * was descheduled: the machine stalled it, not the page). The observer's wall-clock long tasks are
+ * reported, not asserted: a shared 2-core machine stalls a thread at random (CI once saw 62 ms
+ * wall for a task of 18 ms CPU at a one-minute load of 0.9 per core). Returns the summary line the
+ * test prints.
  */
 function assertNoStalls(longTasks, tasks, what) {
   const load = os.loadavg()[0] / os.cpus().length;
@@ -120,7 +122,6 @@ function assertNoStalls(longTasks, tasks, what) {
     assert.ok(t.cpu !== null && t.cpu <= t.wall / 2,
       `a ${t.wall.toFixed(0)} ms main-thread task ran ${t.cpu?.toFixed(1)} ms of it: the page stalled itself (${summary})`);
   }
-  if (load <= 1) assert.deepEqual(longTasks, [], `long tasks while solving: ${JSON.stringify(longTasks)} (${summary})`);
   return summary;
 }
 
