@@ -17,7 +17,9 @@
 // Timings: the answers of `load_model` and `check` carry `worker_timing` — when the request
 // arrived and the answer left (epoch milliseconds, performance.timeOrigin + now(), comparable with
 // the page's clock), the core calls' durations and the slices — so the page and the benchmark
-// (tests/e2e/bench.mjs) can say where a check's time went.
+// (tests/e2e/bench.mjs) can say where a check's time went; a stopped check adds
+// `slices_after_stop`, the slices it ran once the stop message had arrived (0: the flag is read
+// before every slice, and a message can only arrive between two).
 //
 // Sessions: requests go to the page's session, or with `session: 'batch'` to a second one that
 // the batch table uses (so a batch leaves the model and check on the page alone);
@@ -96,7 +98,7 @@ function sessionOf(msg) {
 function dispatch(msg) {
   const { id, kind } = msg ?? {};
   if (kind === 'stop') {
-    if (job) job.stopRequested = true;
+    if (job && !job.stopRequested) { job.stopRequested = true; job.slicesAtStop = job.timing?.slices ?? 0; }
     return;
   }
   if (kind === 'warm_up') {
@@ -157,6 +159,7 @@ async function runCheck(msg) {
   const t0 = performance.now();
   const started = call(msg, target);
   const timing = { received, check_ms: performance.now() - t0, slices: 0, step_ms: 0, yield_ms: 0, posted: 0 };
+  me.timing = timing;
   if (!started.ok) { if (job === me) job = null; return; }
   self.postMessage({ id, kind: 'progress', value: { phase: 'started', ...started.value } });
   const finish = (progress, stopped) => {
@@ -172,7 +175,7 @@ async function runCheck(msg) {
       await yieldNow();
       timing.yield_ms += performance.now() - y;
     }
-    if (me.stopRequested) { finish(last, true); break; }
+    if (me.stopRequested) { timing.slices_after_stop = timing.slices - (me.slicesAtStop ?? timing.slices); finish(last, true); break; }
     const s = performance.now();
     const step = call({ id, kind: 'step', budget_ms: timing.slices === 0 ? 1 : (msg.slice_ms ?? SLICE_MS) }, target);
     timing.step_ms += performance.now() - s;

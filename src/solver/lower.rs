@@ -309,6 +309,14 @@ impl LowerBound {
         best
     }
 
+    /// The largest entry at state `s` over the set (computed, not
+    /// certified: for ranking, never a bound); `−∞` when empty.
+    pub fn best_at_state(&self, s: u32) -> f64 {
+        self.columns.get(s as usize).map_or(f64::NEG_INFINITY, |c| {
+            c.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        })
+    }
+
     /// A certified lower bound at `b` from the vector `id`: its computed
     /// value minus its rounding error and that of the dot product.
     pub fn certified(&self, id: u64, b: &[(u32, f64)]) -> f64 {

@@ -60,7 +60,28 @@
 //! over all expanded active beliefs (backups only, so still sound), and
 //! when its schedule says so the certified fixpoint pass of
 //! `fixpoint.rs` lowers the sawtooth where the graph has exact end
-//! components that backups from above can never leave. The lower bound
+//! components that backups from above can never leave. The sweep goes on
+//! over several units of work, `SWEEP_CHUNK` nodes at a time, so that no
+//! unit runs long past a deadline.
+//!
+//! **Corner trials** (γ = 1). Every sawtooth term starts from the corner
+//! values `c · y`, and they start at the MDP and FIB values: on a model whose
+//! every observation is noisy no belief the search from `b0` reaches comes
+//! near a corner, so the corners would stay there, and every leaf with
+//! them (`gridworld:3`: a one-step backup at `e_s` gives the MDP value back,
+//! its children being as far from any point). So some trials start at a
+//! corner belief `e_s` instead, in the same graph (their points and
+//! α-vectors serve every belief): the corner whose gap, times the graph's
+//! belief mass on `s`, is largest, while that exceeds `CORNER_CUT` of the
+//! root gap and the corner trials have taken less than `CORNER_SHARE` of
+//! the backups; a corner whose trial did not lower its upper value counts
+//! half as much the next time (on drone \[5,5\] the corners' upper values
+//! are the true 1, their gaps the lower bound's). The corner nodes' upper
+//! values, sound at `e_s`, become corner values at geometrically spaced
+//! backup counts ([`UpperBound::lower_corners`]: each time every cached
+//! node value is rescanned once). `gridworld:3` φ1 after 60 s: root gap
+//! 1.76e-3 against 2.6e-3 without; `gridworld:10` φ1 at 1e-3: 10.4 s
+//! against 30.8 s. The lower bound
 //! starts from a memoryless plan ([`super::lower::memoryless`]), and at
 //! geometrically spaced backup counts takes the graph's own policy as a
 //! plan (`graph_plan.rs`); a backup adds a vector only when it gains
@@ -92,7 +113,7 @@ use super::graph_plan;
 use super::guide::{Guide, GuideConfig};
 use super::lower::{self, Link, LowerBound};
 use super::problem::{self, InitConfig, Prepared, WorkCaps};
-use super::rounding::{dot_with_error, l1_up};
+use super::rounding::{dot_with_error, l1_up, up};
 use super::run::{Counters, Method, Work};
 use super::upper::UpperBound;
 use super::{AlphaPolicy, SolverConfig, SolverError, StateBounds};
@@ -149,6 +170,8 @@ pub struct Sarsop {
     alpha_after_prune: usize,
     backups_at_node_prune: u64,
     last_sweep: u64,
+    /// The upper sweep in progress (γ = 1): the node below which it goes on.
+    sweep_next: Option<u32>,
     idle_trials: u32,
     /// Tie-breaking guidance at discount 1 (never a bound).
     guide: Option<Guide>,
@@ -168,7 +191,53 @@ pub struct Sarsop {
     fixpoint: Fixpoint,
     /// The backup count at which the next graph-plan pass runs (γ = 1).
     next_graph_plan: u64,
+    /// Trials from the corner beliefs (γ = 1).
+    corners: Corners,
 }
+
+/// The corner beliefs `e_s` as extra roots of trials (γ = 1): every
+/// sawtooth term starts from the corner values, `c · y`, and a belief
+/// search from `b0` never comes near a corner, so without these the corners
+/// stay at the initial bound (the MDP and FIB values) for good.
+#[derive(Clone, Debug)]
+struct Corners {
+    /// The node of `e_s`, once created (`u32::MAX` before).
+    node: Vec<u32>,
+    /// The gap at `e_s` as last seen (the corner value minus the best
+    /// α-vector's entry, at first), times `weight`: which corner the next
+    /// trial takes, and whether one is worth taking at all.
+    gap: Vec<f64>,
+    /// Halved after each trial that did not lower the corner's upper value
+    /// (a corner whose gap is the lower bound's, as on drone \[5,5\] where
+    /// the upper value is the true 1 everywhere, is soon left alone).
+    weight: Vec<f64>,
+    /// Certified corner values found so far, `≥ V*(e_s)`: written into the
+    /// sawtooth at the backup counts of `next_apply`.
+    values: Vec<f64>,
+    /// `Σ b(s)` over the expanded beliefs: how much of the graph a corner
+    /// value reaches (a sawtooth term at `y` reads `c(s)` with weight `y(s)`).
+    occupancy: Vec<f64>,
+    /// Backups done by corner trials.
+    backups: u64,
+    /// The backup count at which `values` next go into the sawtooth.
+    next_apply: u64,
+}
+
+/// At γ = 1, the most of the backups that trials from the corner beliefs
+/// take (see [`Corners`]). `gridworld:3` φ1 after 100,000 backups: root gap
+/// 1.91e-3 with an eighth, 1.87e-3 with a quarter, 1.98e-3 with half, and
+/// 2.6e-3 after 60 s (135,000 backups) without corner trials.
+const CORNER_SHARE: f64 = 0.25;
+
+/// A corner trial is worth taking while the best corner's priority (see
+/// [`Sarsop::corner_trial`]) exceeds this share of the root gap.
+const CORNER_CUT: f64 = 0.01;
+
+/// The corner values go into the sawtooth first after this many backups,
+/// then each time the count has doubled: each time, every cached node value
+/// is rescanned in full once (every term changed), so the cost is a
+/// logarithmic number of such rescans.
+const CORNER_APPLY_FIRST: u64 = 1024;
 
 const PSEUDO_DISCOUNT: f64 = 0.999_999;
 
@@ -211,6 +280,13 @@ const REACH_CUT: f64 = 1e-4;
 /// loops are closed from above by sweeps): [0.8941, 0.9364] every 10
 /// trials, [0.8906, 0.9401] with `SWEEP_EVERY = 1`, [0.8970, 0.9351] with 4.
 const SWEEP_EVERY: u64 = 4;
+
+/// Expanded nodes one unit of work backs up in the upper sweep: the sweep
+/// goes on over the next units, from the newest node down, so that a unit
+/// stays short and a deadline is kept to within one (a whole sweep of
+/// drone-4-1's 60,000 beliefs took 10 s, and ran past a 60 s timeout by
+/// as much).
+const SWEEP_CHUNK: u32 = 1024;
 
 /// The first graph-plan pass runs after this many backups, the next one
 /// after twice as many as the last ran at (γ = 1; see
@@ -283,6 +359,7 @@ impl Sarsop {
         if let Some(guide) = &guide {
             add_memoryless(&pomdp, &prep, guide, &mut lower);
         }
+        let n_states = pomdp.n_states();
         let mut s = Sarsop {
             store,
             nodes: vec![Node::fresh()],
@@ -307,6 +384,7 @@ impl Sarsop {
             stall_check: (0, f64::INFINITY),
             backups_at_node_prune: 0,
             last_sweep: 0,
+            sweep_next: None,
             idle_trials: 0,
             guide,
             ranked: Vec::with_capacity(n_a),
@@ -315,6 +393,15 @@ impl Sarsop {
             prune_pass: None,
             fixpoint: Fixpoint::new(&pomdp),
             next_graph_plan: GRAPH_PLAN_FIRST,
+            corners: Corners {
+                node: Vec::new(),
+                gap: Vec::new(),
+                weight: Vec::new(),
+                occupancy: vec![0.0; n_states],
+                values: Vec::new(),
+                backups: 0,
+                next_apply: CORNER_APPLY_FIRST,
+            },
             prep,
         };
         s.refresh(0);
@@ -401,6 +488,9 @@ impl Sarsop {
         }
         self.nodes[n as usize].edges = Some(edges);
         self.n_expanded += 1;
+        for &(s, p) in self.store.get(BeliefId(n)) {
+            self.corners.occupancy[s as usize] += p;
+        }
     }
 
     /// Fills `q_low` (children's lower bounds refreshed) and `q_up`, where
@@ -553,14 +643,21 @@ impl Sarsop {
     /// One trial from the root, then backups along its path.
     fn trial(&mut self) {
         self.trials += 1;
+        self.trial_from(0);
+    }
+
+    /// A trial from `root` (the belief graph's root, or a corner belief),
+    /// then backups along its path; only the root's trials decide whether
+    /// the next one explores.
+    fn trial_from(&mut self, root: u32) {
         let gamma = self.gamma();
         let test_gamma = if gamma < 1.0 { gamma } else { PSEUDO_DISCOUNT };
-        let root_lower = self.nodes[0].lower;
-        let root_upper = self.nodes[0].upper;
+        let root_lower = self.nodes[root as usize].lower;
+        let root_upper = self.nodes[root as usize].upper;
         let root_gap = root_upper - root_lower;
         let eps = 0.5 * root_gap;
         let (mut lt, mut ut) = (root_lower, root_lower + eps);
-        let mut n = 0u32;
+        let mut n = root;
         let mut scale = 1.0;
         let mut reach = 1.0;
         self.path.clear();
@@ -630,6 +727,9 @@ impl Sarsop {
             self.backup(m);
         }
         self.path = path;
+        if root != 0 {
+            return;
+        }
         self.refresh(0);
         let (l1, u1) = (self.nodes[0].lower, self.nodes[0].upper);
         let changed = self.nodes.len() > nodes_before || l1 != l0 || u1 != u0;
@@ -734,16 +834,30 @@ impl Sarsop {
         if self.fixpoint.due(self.trials, self.backups) {
             self.fixpoint_pass();
         }
+        if !self.corners.values.is_empty() && self.backups >= self.corners.next_apply {
+            self.corners.next_apply = 2 * self.backups;
+            self.upper.lower_corners(&self.store, &self.corners.values);
+        }
         if self.backups >= self.next_graph_plan {
             self.graph_plan_pass();
             self.next_graph_plan = 2 * self.backups;
         }
-        if self.backups >= self.last_sweep + self.n_expanded as u64 / SWEEP_EVERY {
+        let due = self.backups >= self.last_sweep + self.n_expanded as u64 / SWEEP_EVERY;
+        if self.sweep_next.is_none() && due {
             self.last_sweep = self.backups;
-            for n in (0..self.nodes.len() as u32).rev() {
-                if self.active[n as usize] && self.nodes[n as usize].edges.is_some() {
-                    self.upper_backup(n);
+            self.sweep_next = Some(self.nodes.len() as u32);
+        }
+        if let Some(mut next) = self.sweep_next.take() {
+            let mut taken = 0;
+            while next > 0 && taken < SWEEP_CHUNK {
+                next -= 1;
+                if self.active[next as usize] && self.nodes[next as usize].edges.is_some() {
+                    self.upper_backup(next);
+                    taken += 1;
                 }
+            }
+            if next > 0 {
+                self.sweep_next = Some(next);
             }
         }
     }
@@ -874,6 +988,74 @@ impl Sarsop {
         }
     }
 
+    /// Whether the corner trials are behind their share of the backups
+    /// ([`CORNER_SHARE`], γ = 1).
+    fn corner_trial_due(&self) -> bool {
+        self.guide.is_some() && (self.corners.backups as f64) < CORNER_SHARE * self.backups as f64
+    }
+
+    /// One trial from the corner belief with the largest gap; its node's
+    /// upper value becomes a corner value candidate. Returns `false` when
+    /// every corner is closed.
+    fn corner_trial(&mut self) -> bool {
+        let n_states = self.prep.pomdp.n_states();
+        if self.corners.gap.is_empty() {
+            self.corners.node = vec![u32::MAX; n_states];
+            self.corners.values = self.upper.corners().to_vec();
+            self.corners.gap = (0..n_states)
+                .map(|s| self.upper.corners()[s] - self.lower.best_at_state(s as u32))
+                .collect();
+            self.corners.weight = vec![1.0; n_states];
+        }
+        // A corner's priority: its (weighted) gap times the share of the
+        // graph's belief mass on its state. Worth a trial while the best
+        // one exceeds `CORNER_CUT` of the root gap.
+        let root_gap = (self.nodes[0].upper - self.nodes[0].lower).max(0.0);
+        let total = self.n_expanded.max(1) as f64;
+        let priority = |s: usize| self.corners.gap[s] * self.corners.occupancy[s] / total;
+        let Some(s) = (0..n_states)
+            .filter(|&s| priority(s) > CORNER_CUT * root_gap)
+            .max_by(|&x, &y| priority(x).total_cmp(&priority(y)).then(y.cmp(&x)))
+        else {
+            return false;
+        };
+        if self.corners.node[s] == u32::MAX {
+            self.corners.node[s] = self.node_for(&[(s as u32, 1.0)]);
+        }
+        let r = self.corners.node[s];
+        let before = self.backups;
+        self.refresh(r);
+        self.trial_from(r);
+        self.refresh(r);
+        self.corners.backups += self.backups - before;
+        // The node's value bounds `V*` at its stored belief; the store may
+        // have merged `e_s` with a belief within its tolerance.
+        let node = &self.nodes[r as usize];
+        let slack = l1_distance(self.store.get(BeliefId(r)), &[(s as u32, 1.0)]);
+        let value = up(node.upper + self.prep.mags.value * slack);
+        let old = self.corners.values[s];
+        if value >= old - 1e-3 * self.corners.gap[s] / self.corners.weight[s] {
+            self.corners.weight[s] *= 0.5;
+        }
+        self.corners.values[s] = old.min(value);
+        self.corners.gap[s] = (self.corners.values[s] - node.lower) * self.corners.weight[s];
+        true
+    }
+
+    /// The node of belief `b`, created (unexpanded) if new.
+    fn node_for(&mut self, b: &[(u32, f64)]) -> u32 {
+        let (id, new) = self.store.intern(b);
+        if new {
+            let mut node = Node::fresh();
+            node.upper = self.upper.base(b);
+            self.nodes.push(node);
+            self.on_path.push(false);
+            self.active.push(true);
+            self.n_active += 1;
+        }
+        id.0
+    }
+
     fn upper_backup(&mut self, n: u32) {
         self.refresh_upper(n);
         self.q_upper(n);
@@ -952,6 +1134,12 @@ impl Sarsop {
         self.active.iter_mut().for_each(|x| *x = false);
         let mut stack = vec![0u32];
         self.active[0] = true;
+        for &r in &self.corners.node {
+            if r != u32::MAX && !self.active[r as usize] {
+                self.active[r as usize] = true;
+                stack.push(r);
+            }
+        }
         let gamma = self.gamma();
         let value = self.prep.mags.value;
         while let Some(n) = stack.pop() {
@@ -1113,7 +1301,9 @@ impl Method for Sarsop {
         if self.idle_trials >= idle_limit {
             return Work::Stalled;
         }
-        self.trial();
+        if !(self.corner_trial_due() && self.corner_trial()) {
+            self.trial();
+        }
         if self.gamma() >= 1.0 {
             self.discount_one_upkeep();
         }

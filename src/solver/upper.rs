@@ -20,7 +20,10 @@
 //!   iterate from QMDP is an upper bound, converged or not.
 //! - *Sawtooth* ([`UpperBound`], Hauskrecht 2000; the original SARSOP's
 //!   upper bound): corner values `c(s) ≥ V*(e_s)` and points `(b_i, v_i)`
-//!   with `v_i ≥ V*(b_i)`. For any `y ≥ 0` and `0 ≤ φ ≤ min_s y(s)/b_i(s)`,
+//!   with `v_i ≥ V*(b_i)`. The corners may be lowered later, to any
+//!   certified value at `e_s` ([`UpperBound::lower_corners`]): the argument
+//!   below holds for any such `c`, whatever corners a point's value was
+//!   backed up with. For any `y ≥ 0` and `0 ≤ φ ≤ min_s y(s)/b_i(s)`,
 //!   subadditivity gives `V*(y) ≤ φ v_i + c · (y − φ b_i)`. A point's value
 //!   comes from a backup `max_a [R·b + γ Σ_o p_o U(b_o)]` of this very bound,
 //!   which is ≥ `(B V*)(b) = V*(b)` by monotonicity: a backup of a sound
@@ -229,6 +232,9 @@ struct Point {
 /// Entries of each point kept inline for the pre-check (see `Point::top`).
 const TOP: usize = 4;
 
+/// The log entry that marks lowered corners (see [`UpperBound::lower_corners`]).
+const RESTART: u32 = u32::MAX;
+
 /// The `TOP` largest entries of `b`, largest first, the last repeated when
 /// `b` has fewer.
 fn largest(b: &[(u32, f64)]) -> [(u32, f64); TOP] {
@@ -260,8 +266,12 @@ pub struct UpperBound {
     points: Vec<Point>,
     /// Point index of each belief that has one.
     point_of: std::collections::HashMap<BeliefId, u32>,
-    /// Indices of points in the order their values were set.
+    /// Indices of points in the order their values were set, and
+    /// [`RESTART`] where the corners were lowered.
     log: Vec<u32>,
+    /// The log length after its last [`RESTART`]: a value cached before it
+    /// is rescanned in full (every point's term changed).
+    restart_at: usize,
     /// Indices of points by the state of their largest entry: a point
     /// whose largest entry is outside `y`'s support has no term at `y`, so
     /// a full scan reads only the lists of `y`'s states.
@@ -282,6 +292,7 @@ impl UpperBound {
             points: Vec::new(),
             point_of: Default::default(),
             log: Vec::new(),
+            restart_at: 0,
             by_top: vec![Vec::new(); n],
             mags,
             dense: std::cell::RefCell::new(vec![0.0; n]),
@@ -324,7 +335,8 @@ impl UpperBound {
         cached: f64,
     ) -> f64 {
         let mut v = cached;
-        if !v.is_finite() || since == 0 {
+        let full = !v.is_finite() || since == 0 || since < self.restart_at;
+        if full {
             v = v.min(self.base(y));
         }
         let fresh = self.log.len().saturating_sub(since);
@@ -358,7 +370,7 @@ impl UpperBound {
         // The log since `since` (repeats included) or the points indexed by
         // `y`'s states, whichever is shorter.
         let indexed: usize = y.iter().map(|&(s, _)| self.by_top[s as usize].len()).sum();
-        if fresh < indexed && v.is_finite() {
+        if fresh < indexed && !full {
             for &i in &self.log[since..] {
                 term(&self.points[i as usize]);
             }
@@ -419,6 +431,33 @@ impl UpperBound {
                 true
             }
         }
+    }
+
+    /// Lowers each corner value to `values[s]` where that is lower (each must
+    /// be `≥ V*(e_s)`: a backup of this bound at `e_s`, say) and restates
+    /// every point's `c · b_i`, so that every term uses the new corners.
+    /// Cached values stay valid (the old corners were sound too); the log's
+    /// `RESTART` entry makes the next refresh of each a full scan. Returns whether
+    /// a corner changed.
+    pub fn lower_corners(&mut self, store: &BeliefStore, values: &[f64]) -> bool {
+        let mut changed = false;
+        for (c, &v) in self.corners.iter_mut().zip(values) {
+            if v < *c {
+                *c = v;
+                changed = true;
+            }
+        }
+        if !changed {
+            return false;
+        }
+        for p in &mut self.points {
+            let b = store.get(p.belief);
+            let (cb, e) = dot_with_error(b, &self.corners);
+            p.corner_low = cb - e - cb.abs() * 4.0 * UNIT;
+        }
+        self.log.push(RESTART);
+        self.restart_at = self.log.len();
+        true
     }
 
     /// The margin to add to a backed-up value at a belief of L1 norm `l1`.
