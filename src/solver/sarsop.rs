@@ -468,14 +468,8 @@ impl Sarsop {
                     l1_distance(stored, post)
                 };
                 if new {
-                    // A valid upper value at once (corners and FIB), so the
-                    // lazy max can rank this child before its sawtooth scan.
-                    let mut node = Node::fresh();
-                    node.upper = self.upper.base(post);
-                    self.nodes.push(node);
-                    self.on_path.push(false);
-                    self.active.push(true);
-                    self.n_active += 1;
+                    let upper = self.upper.base(post);
+                    self.push_node(upper);
                 }
                 children.push(Child {
                     observation: out.observation,
@@ -1046,14 +1040,22 @@ impl Sarsop {
     fn node_for(&mut self, b: &[(u32, f64)]) -> u32 {
         let (id, new) = self.store.intern(b);
         if new {
-            let mut node = Node::fresh();
-            node.upper = self.upper.base(b);
-            self.nodes.push(node);
-            self.on_path.push(false);
-            self.active.push(true);
-            self.n_active += 1;
+            let upper = self.upper.base(b);
+            self.push_node(upper);
         }
         id.0
+    }
+
+    /// Adds the node of the belief just interned, unexpanded and active,
+    /// with `upper` (its corner and FIB value): a valid upper value at once,
+    /// so the lazy max can rank it before its sawtooth scan.
+    fn push_node(&mut self, upper: f64) {
+        let mut node = Node::fresh();
+        node.upper = upper;
+        self.nodes.push(node);
+        self.on_path.push(false);
+        self.active.push(true);
+        self.n_active += 1;
     }
 
     fn upper_backup(&mut self, n: u32) {
