@@ -6,25 +6,15 @@
 //! the loose corners must have fallen, and stay above the certified lower
 //! bound there.
 
-use std::sync::Arc;
+mod common;
+
 use std::time::Duration;
 
-use pomcheck::model::load::load_model;
-use pomcheck::pipeline;
-use pomcheck::product::ProductConfig;
-use pomcheck::solver::{self, SolverConfig, SolverKind, StateBounds};
+use pomcheck::solver::{self, SolverConfig, SolverKind};
 
 #[test]
 fn corner_trials_lower_the_corner_values_and_stay_certified() {
-    let model = load_model("gridworld:3").expect("built-in model");
-    let prepared =
-        pipeline::prepare(&model, "!C U A & !C U B", &ProductConfig::default()).expect("product");
-    let p = prepared.problem;
-    let bounds = StateBounds {
-        upper: Some(p.state_upper.clone()),
-        lower: Some(p.state_lower.clone()),
-    };
-    let pomdp = Arc::new(p.pomdp);
+    let (pomdp, bounds) = common::reachability_problem("gridworld:3", "!C U A & !C U B");
     let config = SolverConfig {
         precision: 1e-4,
         max_backups: Some(10_000),

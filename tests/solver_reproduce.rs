@@ -4,25 +4,16 @@
 //! slice per unit of work) and whatever the machine's speed. A work budget
 //! (`max_backups`) stops every variant at the same point.
 
+mod common;
+
+use common::reachability_problem as problem;
+
 use std::sync::Arc;
 use std::time::Duration;
 
 use pomcheck::model::load::load_model;
 use pomcheck::pipeline;
-use pomcheck::product::ProductConfig;
 use pomcheck::solver::{self, AlphaPolicy, Progress, SolverConfig, SolverKind, StateBounds};
-
-/// The reachability problem of `formula` on the built-in `spec`.
-fn problem(spec: &str, formula: &str) -> (Arc<pomcheck::model::Pomdp>, StateBounds) {
-    let model = load_model(spec).expect("built-in model");
-    let prepared = pipeline::prepare(&model, formula, &ProductConfig::default()).expect("product");
-    let p = prepared.problem;
-    let bounds = StateBounds {
-        upper: Some(p.state_upper.clone()),
-        lower: Some(p.state_lower.clone()),
-    };
-    (Arc::new(p.pomdp), bounds)
-}
 
 /// Steps a solver with the slice budgets `slices` (cycled) until it stops.
 fn run(

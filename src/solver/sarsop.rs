@@ -80,8 +80,8 @@
 //! values, sound at `e_s`, become corner values at geometrically spaced
 //! backup counts ([`UpperBound::lower_corners`]: each time every cached
 //! node value is rescanned once). `gridworld:3` φ1 after 60 s: root gap
-//! 1.76e-3 against 2.6e-3 without; `gridworld:10` φ1 at 1e-3: 10.4 s
-//! against 30.8 s. The lower bound
+//! 1.69e-3 against 2.6e-3 without; `gridworld:10` φ1 at 1e-3: 9.8 s
+//! against 30.8 s (docs/results.md, fourth round). The lower bound
 //! starts from a memoryless plan ([`super::lower::memoryless`]), and at
 //! geometrically spaced backup counts takes the graph's own policy as a
 //! plan (`graph_plan.rs`); a backup adds a vector only when it gains
@@ -204,8 +204,8 @@ struct Corners {
     /// The node of `e_s`, once created (`u32::MAX` before).
     node: Vec<u32>,
     /// The gap at `e_s` as last seen (the corner value minus the best
-    /// α-vector's entry, at first), times `weight`: which corner the next
-    /// trial takes, and whether one is worth taking at all.
+    /// α-vector's entry, at first): with `weight` and `occupancy`, which
+    /// corner the next trial takes, and whether one is worth taking at all.
     gap: Vec<f64>,
     /// Halved after each trial that did not lower the corner's upper value
     /// (a corner whose gap is the lower bound's, as on drone \[5,5\] where
@@ -988,9 +988,9 @@ impl Sarsop {
         self.guide.is_some() && (self.corners.backups as f64) < CORNER_SHARE * self.backups as f64
     }
 
-    /// One trial from the corner belief with the largest gap; its node's
+    /// One trial from the corner belief of the highest priority; its node's
     /// upper value becomes a corner value candidate. Returns `false` when
-    /// every corner is closed.
+    /// no corner's priority is worth a trial.
     fn corner_trial(&mut self) -> bool {
         let n_states = self.prep.pomdp.n_states();
         if self.corners.gap.is_empty() {
@@ -1001,12 +1001,13 @@ impl Sarsop {
                 .collect();
             self.corners.weight = vec![1.0; n_states];
         }
-        // A corner's priority: its (weighted) gap times the share of the
+        // A corner's priority: its weighted gap times the share of the
         // graph's belief mass on its state. Worth a trial while the best
         // one exceeds `CORNER_CUT` of the root gap.
         let root_gap = (self.nodes[0].upper - self.nodes[0].lower).max(0.0);
         let total = self.n_expanded.max(1) as f64;
-        let priority = |s: usize| self.corners.gap[s] * self.corners.occupancy[s] / total;
+        let c = &self.corners;
+        let priority = |s: usize| c.gap[s] * c.weight[s] * c.occupancy[s] / total;
         let Some(s) = (0..n_states)
             .filter(|&s| priority(s) > CORNER_CUT * root_gap)
             .max_by(|&x, &y| priority(x).total_cmp(&priority(y)).then(y.cmp(&x)))
@@ -1028,11 +1029,11 @@ impl Sarsop {
         let slack = l1_distance(self.store.get(BeliefId(r)), &[(s as u32, 1.0)]);
         let value = up(node.upper + self.prep.mags.value * slack);
         let old = self.corners.values[s];
-        if value >= old - 1e-3 * self.corners.gap[s] / self.corners.weight[s] {
+        if value >= old - 1e-3 * self.corners.gap[s] {
             self.corners.weight[s] *= 0.5;
         }
         self.corners.values[s] = old.min(value);
-        self.corners.gap[s] = (self.corners.values[s] - node.lower) * self.corners.weight[s];
+        self.corners.gap[s] = self.corners.values[s] - node.lower;
         true
     }
 

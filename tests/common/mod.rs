@@ -22,6 +22,26 @@ pub fn read_shared(relative: &str) -> String {
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
 }
 
+/// The reachability POMDP of `formula` on the built-in model `spec`, with its sound state upper
+/// bounds and the MDP's lower ones (what `check` hands the solver).
+pub fn reachability_problem(
+    spec: &str,
+    formula: &str,
+) -> (
+    std::sync::Arc<pomcheck::model::Pomdp>,
+    pomcheck::solver::StateBounds,
+) {
+    let model = pomcheck::model::load::load_model(spec).expect("built-in model");
+    let config = pomcheck::product::ProductConfig::default();
+    let prepared = pomcheck::pipeline::prepare(&model, formula, &config).expect("product");
+    let p = prepared.problem;
+    let bounds = pomcheck::solver::StateBounds {
+        upper: Some(p.state_upper.clone()),
+        lower: Some(p.state_lower.clone()),
+    };
+    (std::sync::Arc::new(p.pomdp), bounds)
+}
+
 /// Kaelbling, Littman and Cassandra's Tiger (discount 0.95), built in code.
 pub fn tiger() -> pomcheck::model::Pomdp {
     let stay = pomcheck::model::SparseMatrix::identity(2);
