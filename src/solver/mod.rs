@@ -54,6 +54,7 @@ mod problem;
 pub mod rounding;
 mod run;
 pub mod sarsop;
+pub mod settle;
 pub mod upper;
 
 pub use alpha::{AlphaPolicy, AlphaVector};
@@ -212,6 +213,10 @@ pub struct SolverConfig {
     /// (checked between units of work, so the count may overshoot by one
     /// trial's path).
     pub max_backups: Option<u64>,
+    /// Whether the solvers give the settled states one observation of their
+    /// own (default true): the value is the same, the bounds close faster
+    /// ([`settle`]). Off only to measure what it does.
+    pub reveal_settled: bool,
 }
 
 /// The default of [`SolverConfig::max_grid_points`].
@@ -226,6 +231,7 @@ impl Default for SolverConfig {
             max_grid_points: DEFAULT_MAX_GRID_POINTS,
             seed: 0,
             max_backups: None,
+            reveal_settled: true,
         }
     }
 }

@@ -10,13 +10,19 @@ use web_time::{Duration, Instant};
 
 use super::lower::{self, LowerBound};
 use super::rounding::Magnitudes;
+use super::settle;
 use super::upper;
 use super::{SolverConfig, SolverError, StateBounds};
 use crate::model::Pomdp;
 
 /// A checked problem with its initial bounds.
 pub(crate) struct Prepared {
+    /// The model solved: the one given, with its settled states revealed
+    /// ([`super::settle`]; same states and values).
     pub pomdp: Arc<Pomdp>,
+    /// The number of observations of the model given (the solved one may
+    /// have one more, `settled`, that the policy never sees).
+    pub observations: usize,
     pub config: SolverConfig,
     pub mags: Magnitudes,
     pub start: Instant,
@@ -205,6 +211,12 @@ pub(crate) fn prepare(
 ) -> Result<Prepared, SolverError> {
     let start = Instant::now();
     check(&pomdp, &bounds, &config)?;
+    let observations = pomdp.n_observations();
+    let revealed = config
+        .reveal_settled
+        .then(|| settle::reveal(&pomdp))
+        .flatten();
+    let pomdp = revealed.map_or(pomdp, Arc::new);
     let deadline = config
         .timeout
         .map(|t| start + Duration::from_secs_f64(t.min(1e9)));
@@ -264,6 +276,7 @@ pub(crate) fn prepare(
     mags.value = mags.value.max(qmax).max(amax).max(floor);
     Ok(Prepared {
         pomdp,
+        observations,
         config,
         mags,
         start,

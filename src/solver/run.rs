@@ -201,7 +201,14 @@ impl<M: Method> Solver for Run<M> {
     }
 
     fn policy(&self) -> AlphaPolicy {
-        self.method.policy()
+        // The solved model may have one more observation than the one given
+        // (`settled`, see `super::settle`); the given model never emits it.
+        let mut policy = self.method.policy();
+        let observations = self.method.prepared().observations;
+        for next in policy.successors.iter_mut().flatten() {
+            next.truncate(observations);
+        }
+        policy
     }
 
     fn upper_at(&self, b: &[(u32, f64)]) -> f64 {

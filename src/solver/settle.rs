@@ -1,0 +1,188 @@
+//! Settled states: where the agent's actions no longer matter, what it
+//! observes does not matter either, so the solvers let those states announce
+//! themselves with one observation of their own.
+//!
+//! **The fact.** Call a set `D` of states *settled* when it is closed (every
+//! action keeps it inside) and *action-blind*: in each of its states every
+//! action has the same reward and the same successor distribution. From
+//! `D` the future no longer depends on the agent, so the value of a belief
+//! splits as `V*(b) = Σ_{s∈D} b(s)·v(s) + V*_U(b restricted to U)`, `U` the
+//! other states: the reward a history-dependent policy collects while in `U`
+//! depends only on its choices after histories that never left `U`, and those
+//! histories are made of the observations of `U`'s states. So replacing
+//! every observation made on entering `D` by one fresh observation,
+//! `settled`, leaves the optimal value of every belief unchanged, and every
+//! plan's value at every state unchanged too (a plan executed in the
+//! original model receives other observations only once it is in `D`, where
+//! nothing it does counts).
+//!
+//! **Why.** The product's `Prob0` states (φ already violated), its success
+//! states (reward 1 next) and `done` are settled, but in the product they keep
+//! the model's observations; a belief that carries mass on them after, say,
+//! the grid world's agent may have stepped on `C` mixes a decided part into
+//! the undecided one. With `settled` revealed, the posterior after any other
+//! observation lies on `U` alone: two histories that differ only in how much
+//! mass has already been decided reach the same belief, every sawtooth point
+//! and α-vector serves both, and the settled child's value is exact (its
+//! corners are the exact `v(s)`).
+//!
+//! **Cost.** A pass over the transition rows per removal round (the set is a
+//! greatest fixpoint), run once when a solver is created; the model is
+//! copied only when some state is settled.
+//!
+//! *Alternative rejected*: merging the settled states into one or two
+//! absorbing states. That changes the state space (so the policy, the bounds
+//! at a user's belief and the plans would have to be mapped back) and sums
+//! transition probabilities in floating point, which perturbs the values by
+//! rounding; revealing needs no arithmetic at all.
+
+use crate::model::{Pomdp, SparseMatrix};
+
+/// The settled states of `pomdp` (see the module doc): the greatest closed
+/// set in whose states every action has the same reward and successor row.
+pub fn settled_states(pomdp: &Pomdp) -> Vec<bool> {
+    let n = pomdp.n_states();
+    let mut settled: Vec<bool> = (0..n).map(|s| action_blind(pomdp, s)).collect();
+    loop {
+        let mut changed = false;
+        for s in 0..n {
+            if settled[s] {
+                // Action-blind, so action 0's row is every action's row.
+                let row = pomdp.transitions[0].row(s);
+                if row.cols.iter().any(|&t| !settled[t as usize]) {
+                    settled[s] = false;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            return settled;
+        }
+    }
+}
+
+/// Whether every action of `s` has action 0's reward and successor row.
+fn action_blind(pomdp: &Pomdp, s: usize) -> bool {
+    let first = pomdp.transitions[0].row(s);
+    let reward = pomdp.rewards[0][s];
+    (1..pomdp.n_actions())
+        .all(|a| pomdp.transitions[a].row(s) == first && pomdp.rewards[a][s] == reward)
+}
+
+/// `pomdp` with every observation made on entering a settled state replaced
+/// by one new observation `settled`, or `None` when no state is settled.
+/// Same states, actions, transitions, rewards and initial belief.
+pub fn reveal(pomdp: &Pomdp) -> Option<Pomdp> {
+    let settled = settled_states(pomdp);
+    if !settled.iter().any(|&d| d) {
+        return None;
+    }
+    let n_o = pomdp.n_observations();
+    let new_obs = n_o as u32;
+    let mut observation_probs = Vec::with_capacity(pomdp.n_actions());
+    for o in &pomdp.observation_probs {
+        let mut m = SparseMatrix::with_cols(n_o + 1);
+        for (s, row) in o.rows().enumerate() {
+            if settled[s] {
+                m.push_row(&mut [(new_obs, 1.0)]);
+            } else {
+                let mut entries: Vec<(u32, f64)> = row.iter().collect();
+                m.push_row(&mut entries);
+            }
+        }
+        observation_probs.push(m);
+    }
+    let mut observations = pomdp.observations.clone();
+    let mut name = String::from("settled");
+    while observations.contains(&name) {
+        name.push('\'');
+    }
+    observations.push(name);
+    Some(Pomdp {
+        observations,
+        observation_probs,
+        ..pomdp.clone()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two undecided states 0, 1; state 2 absorbing (reward 0), state 3
+    /// pays 1 on every action and moves to 2; state 4 pays 1 on one action
+    /// only (a real choice, so not settled).
+    fn example() -> Pomdp {
+        let rows = |r: Vec<Vec<(u32, f64)>>| SparseMatrix::from_rows(5, r);
+        let t0 = rows(vec![
+            vec![(1, 0.5), (3, 0.5)],
+            vec![(0, 0.5), (2, 0.5)],
+            vec![(2, 1.0)],
+            vec![(2, 1.0)],
+            vec![(2, 1.0)],
+        ]);
+        let t1 = rows(vec![
+            vec![(0, 1.0)],
+            vec![(4, 1.0)],
+            vec![(2, 1.0)],
+            vec![(2, 1.0)],
+            vec![(2, 1.0)],
+        ]);
+        let obs = SparseMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 5]);
+        Pomdp {
+            states: (0..5).map(|s| format!("s{s}")).collect(),
+            actions: vec!["a".into(), "b".into()],
+            observations: vec!["x".into(), "settled".into()],
+            discount: 1.0,
+            transitions: vec![t0, t1],
+            observation_probs: vec![obs.clone(), obs],
+            rewards: vec![vec![0.0, 0.0, 0.0, 1.0, 1.0], vec![0.0, 0.0, 0.0, 1.0, 0.0]],
+            initial: vec![(0, 1.0)],
+            ..Pomdp::default()
+        }
+    }
+
+    #[test]
+    fn settled_states_are_closed_and_action_blind() {
+        assert_eq!(
+            settled_states(&example()),
+            vec![false, false, true, true, false]
+        );
+    }
+
+    #[test]
+    fn a_blind_state_leading_out_of_the_set_is_not_settled() {
+        let mut m = example();
+        // State 3 now moves back to 0 on every action.
+        let rows = |r: Vec<Vec<(u32, f64)>>| SparseMatrix::from_rows(5, r);
+        for a in 0..2 {
+            let mut r: Vec<Vec<(u32, f64)>> = m.transitions[a]
+                .rows()
+                .map(|row| row.iter().collect())
+                .collect();
+            r[3] = vec![(0, 1.0)];
+            m.transitions[a] = rows(r);
+        }
+        assert_eq!(settled_states(&m), vec![false, false, true, false, false]);
+    }
+
+    #[test]
+    fn reveal_gives_settled_states_a_fresh_observation_only() {
+        let m = example();
+        let r = reveal(&m).expect("two settled states");
+        assert_eq!(r.observations, vec!["x", "settled", "settled'"]);
+        for a in 0..2 {
+            for s in 0..5 {
+                let row: Vec<(u32, f64)> = r.observation_probs[a].row(s).iter().collect();
+                if s == 2 || s == 3 {
+                    assert_eq!(row, vec![(2, 1.0)]);
+                } else {
+                    assert_eq!(row, vec![(0, 0.5), (1, 0.5)]);
+                }
+            }
+        }
+        assert_eq!(r.transitions, m.transitions);
+        assert_eq!(r.rewards, m.rewards);
+        assert_eq!(r.initial, m.initial);
+    }
+}
