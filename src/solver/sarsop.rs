@@ -191,6 +191,8 @@ pub struct Sarsop {
     fixpoint: Fixpoint,
     /// The backup count at which the next graph-plan pass runs (γ = 1).
     next_graph_plan: u64,
+    /// The graph-plan pass in progress, if any (γ = 1).
+    graph_plan: Option<GraphPlanPass>,
     /// Trials from the corner beliefs (γ = 1).
     corners: Corners,
 }
@@ -290,13 +292,17 @@ const SWEEP_CHUNK: u32 = 1024;
 
 /// The first graph-plan pass runs after this many backups, the next one
 /// after twice as many as the last ran at (γ = 1; see
-/// [`Sarsop::graph_plan_pass`]): passes at geometrically spaced counts take
+/// [`Sarsop::graph_plan_step`]): passes at geometrically spaced counts take
 /// a bounded share of the work and add at most a logarithmic number of
 /// families.
 const GRAPH_PLAN_FIRST: u64 = 256;
 
 /// The most term evaluations one graph-plan evaluation may take.
 const GRAPH_PLAN_WORK: u64 = 100_000_000;
+
+/// The α entries (vectors scanned times belief support) a graph-plan walk
+/// scans per unit of work before it goes on at the next unit (about 50 ms).
+const GRAPH_PLAN_CHUNK: u64 = 50_000_000;
 
 /// The α pruning pass starts when the set has grown by this factor since
 /// the last one (γ < 1, γ = 1). At γ = 1 a pass removes little, since kept
@@ -393,6 +399,7 @@ impl Sarsop {
             prune_pass: None,
             fixpoint: Fixpoint::new(&pomdp),
             next_graph_plan: GRAPH_PLAN_FIRST,
+            graph_plan: None,
             corners: Corners {
                 node: Vec::new(),
                 gap: Vec::new(),
@@ -432,6 +439,23 @@ impl Sarsop {
     }
 
     /// Brings a node's best α up to date.
+    /// [`Sarsop::refresh_lower`], returning the α entries it scanned.
+    fn refresh_lower_counted(&mut self, n: u32) -> u64 {
+        let node = &self.nodes[n as usize];
+        let gone = node
+            .alpha
+            .is_none_or(|(id, _)| self.lower.get(id).is_none());
+        let since = if gone { 0 } else { node.alpha_stamp };
+        let support = self.store.get(BeliefId(n)).len() as u64;
+        let scanned = if node.alpha_stamp < self.lower.stamp() || gone {
+            self.lower.count_since(since) as u64
+        } else {
+            0
+        };
+        self.refresh_lower(n);
+        1 + scanned * support
+    }
+
     fn refresh_lower(&mut self, n: u32) {
         let node = &mut self.nodes[n as usize];
         // A cached vector may have been pruned since (a node that was
@@ -832,9 +856,12 @@ impl Sarsop {
             self.corners.next_apply = 2 * self.backups;
             self.upper.lower_corners(&self.store, &self.corners.values);
         }
-        if self.backups >= self.next_graph_plan {
-            self.graph_plan_pass();
-            self.next_graph_plan = 2 * self.backups;
+        if self.graph_plan.is_some() || self.backups >= self.next_graph_plan {
+            let started = self.graph_plan.is_none();
+            if started {
+                self.next_graph_plan = 2 * self.backups;
+            }
+            self.graph_plan_step();
         }
         let due = self.backups >= self.last_sweep + self.n_expanded as u64 / SWEEP_EVERY;
         if self.sweep_next.is_none() && due {
@@ -877,20 +904,30 @@ impl Sarsop {
     /// ([`super::graph_plan`]). Members are the expanded nodes reached from
     /// the root along the controller's actions, in breadth-first order, up
     /// to [`graph_plan::MAX_ENTRIES`] dense entries; further children are
-    /// leaves.
-    fn graph_plan_pass(&mut self) {
+    /// leaves. The walk goes on over units of work, [`GRAPH_PLAN_CHUNK`]
+    /// scanned α entries at a time (choosing each member's action refreshes
+    /// the lower value of every child, and on `gridworld:3` one whole walk
+    /// at 130,000 backups took 6 s); the evaluation runs in the unit that
+    /// ends the walk. Returns whether the pass is finished.
+    fn graph_plan_step(&mut self) -> bool {
         let n_states = self.prep.pomdp.n_states();
         let n_obs = self.prep.pomdp.n_observations();
         let cap = (graph_plan::MAX_ENTRIES / n_states.max(1)).max(1);
-        let mut member_of = vec![u32::MAX; self.nodes.len()];
-        let mut order: Vec<u32> = vec![0];
-        member_of[0] = 0;
-        let mut members: Vec<graph_plan::Member> = Vec::new();
-        let mut i = 0;
-        while i < order.len() {
-            let n = order[i];
-            i += 1;
-            self.refresh_lower(n);
+        let mut pass = self.graph_plan.take().unwrap_or_else(|| GraphPlanPass {
+            order: vec![0],
+            member_of: vec![0],
+            members: Vec::new(),
+            leaves: Vec::new(),
+        });
+        pass.member_of.resize(self.nodes.len(), u32::MAX);
+        let mut work = 0u64;
+        while pass.members.len() < pass.order.len() {
+            if work >= GRAPH_PLAN_CHUNK {
+                self.graph_plan = Some(pass);
+                return false;
+            }
+            let n = pass.order[pass.members.len()];
+            work += self.refresh_lower_counted(n);
             let own = self.nodes[n as usize].alpha.expect("refreshed").0;
             let edges = self.nodes[n as usize]
                 .edges
@@ -900,33 +937,69 @@ impl Sarsop {
             for (a, e) in edges.iter().enumerate() {
                 let mut lo = e.reward;
                 for c in &e.children {
-                    self.refresh_lower(c.node);
+                    work += self.refresh_lower_counted(c.node);
                     lo += c.probability * self.nodes[c.node as usize].lower;
                 }
                 if lo > best.1 {
                     best = (a, lo);
                 }
             }
+            let k = pass.members.len() as u32;
             let mut links = vec![Link::Vector(own); n_obs];
+            pass.leaves.push((k, None, n, own));
             for c in &edges[best.0].children {
                 let child = c.node as usize;
                 let expanded = self.nodes[child].edges.is_some();
-                if member_of[child] == u32::MAX && expanded && order.len() < cap {
-                    member_of[child] = order.len() as u32;
-                    order.push(c.node);
+                if pass.member_of[child] == u32::MAX && expanded && pass.order.len() < cap {
+                    pass.member_of[child] = pass.order.len() as u32;
+                    pass.order.push(c.node);
                 }
-                links[c.observation as usize] = if member_of[child] != u32::MAX {
-                    Link::Member(member_of[child])
+                links[c.observation as usize] = if pass.member_of[child] != u32::MAX {
+                    Link::Member(pass.member_of[child])
                 } else {
-                    Link::Vector(self.nodes[child].alpha.expect("refreshed").0)
+                    let id = self.nodes[child].alpha.expect("refreshed").0;
+                    pass.leaves.push((k, Some(c.observation), c.node, id));
+                    Link::Vector(id)
                 };
             }
             self.nodes[n as usize].edges = Some(edges);
-            members.push(graph_plan::Member {
+            pass.members.push(graph_plan::Member {
                 support: Vec::new(),
                 action: best.0 as u32,
                 links,
             });
+        }
+        self.finish_graph_plan(pass);
+        true
+    }
+
+    /// The end of a graph-plan pass: links to vectors pruned while the walk
+    /// went on are renewed (the child's best vector now: any vector in the
+    /// set is a valid plan after that observation, since the value is
+    /// computed below), then the controller is evaluated and added where it
+    /// raises a member's value.
+    fn finish_graph_plan(&mut self, pass: GraphPlanPass) {
+        let GraphPlanPass {
+            order,
+            mut members,
+            leaves,
+            ..
+        } = pass;
+        for &(k, observation, node, id) in &leaves {
+            if self.lower.get(id).is_some() {
+                continue;
+            }
+            self.refresh_lower(node);
+            let renewed = Link::Vector(self.nodes[node as usize].alpha.expect("refreshed").0);
+            let links = &mut members[k as usize].links;
+            match observation {
+                Some(o) => links[o as usize] = renewed,
+                None => {
+                    for link in links.iter_mut().filter(|l| **l == Link::Vector(id)) {
+                        *link = renewed;
+                    }
+                }
+            }
         }
         // Entries where the controller can be: each member's own belief, and
         // every (member, state) reachable from the root's.
@@ -1171,6 +1244,19 @@ impl Sarsop {
             .filter(|&n| self.active[n] && self.nodes[n].edges.is_some())
             .count();
     }
+}
+
+/// A graph-plan pass in progress ([`Sarsop::graph_plan_step`]): the nodes
+/// reached so far in breadth-first order (the first `members.len()` of them
+/// are done), each node's index there (`u32::MAX` if none), and the links to
+/// vectors, as (member, observation or `None` for the member's own default,
+/// node whose vector it is, vector), to renew at the end if pruned meanwhile.
+#[derive(Clone, Debug)]
+struct GraphPlanPass {
+    order: Vec<u32>,
+    member_of: Vec<u32>,
+    members: Vec<graph_plan::Member>,
+    leaves: Vec<(u32, Option<u32>, u32, u64)>,
 }
 
 /// An α-vector pruning pass in progress: the next node to take a witness
