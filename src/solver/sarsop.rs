@@ -917,7 +917,6 @@ impl Sarsop {
             order: vec![0],
             member_of: vec![0],
             members: Vec::new(),
-            leaves: Vec::new(),
         });
         pass.member_of.resize(self.nodes.len(), u32::MAX);
         let mut work = 0u64;
@@ -944,9 +943,7 @@ impl Sarsop {
                     best = (a, lo);
                 }
             }
-            let k = pass.members.len() as u32;
             let mut links = vec![Link::Vector(own); n_obs];
-            pass.leaves.push((k, None, n, own));
             for c in &edges[best.0].children {
                 let child = c.node as usize;
                 let expanded = self.nodes[child].edges.is_some();
@@ -957,9 +954,7 @@ impl Sarsop {
                 links[c.observation as usize] = if pass.member_of[child] != u32::MAX {
                     Link::Member(pass.member_of[child])
                 } else {
-                    let id = self.nodes[child].alpha.expect("refreshed").0;
-                    pass.leaves.push((k, Some(c.observation), c.node, id));
-                    Link::Vector(id)
+                    Link::Vector(self.nodes[child].alpha.expect("refreshed").0)
                 };
             }
             self.nodes[n as usize].edges = Some(edges);
@@ -973,34 +968,13 @@ impl Sarsop {
         true
     }
 
-    /// The end of a graph-plan pass: links to vectors pruned while the walk
-    /// went on are renewed (the child's best vector now: any vector in the
-    /// set is a valid plan after that observation, since the value is
-    /// computed below), then the controller is evaluated and added where it
-    /// raises a member's value.
+    /// The end of a graph-plan pass: the controller is evaluated and added
+    /// where it raises a member's value. (No vector it links to was pruned
+    /// while the walk went on: [`Sarsop::prune`] waits for the walk.)
     fn finish_graph_plan(&mut self, pass: GraphPlanPass) {
         let GraphPlanPass {
-            order,
-            mut members,
-            leaves,
-            ..
+            order, mut members, ..
         } = pass;
-        for &(k, observation, node, id) in &leaves {
-            if self.lower.get(id).is_some() {
-                continue;
-            }
-            self.refresh_lower(node);
-            let renewed = Link::Vector(self.nodes[node as usize].alpha.expect("refreshed").0);
-            let links = &mut members[k as usize].links;
-            match observation {
-                Some(o) => links[o as usize] = renewed,
-                None => {
-                    for link in links.iter_mut().filter(|l| **l == Link::Vector(id)) {
-                        *link = renewed;
-                    }
-                }
-            }
-        }
         // Entries where the controller can be: each member's own belief, and
         // every (member, state) reachable from the root's.
         let starts: Vec<(u32, u32)> = order
@@ -1148,9 +1122,10 @@ impl Sarsop {
     /// bounded share of the work), marks the beliefs reachable from the root
     /// through actions the bounds do not rule out; when the α set grew by
     /// `PRUNE_GROWTH`, keeps only the vectors that are best at some active
-    /// belief (or newer than the pass). The witness pass is resumable: it takes at most [`PRUNE_CHUNK`] nodes per
-    /// call (a count, not a time, so the result never depends on the
-    /// machine) and goes on at the next call.
+    /// belief (or newer than the pass). The witness pass is resumable: it
+    /// takes at most [`PRUNE_CHUNK`] nodes per call (a count, not a time, so
+    /// the result never depends on the machine) and goes on at the next
+    /// call; it removes nothing while a graph-plan walk is under way.
     fn prune(&mut self) {
         if self.prune_pass.is_none() {
             let growth = if self.gamma() < 1.0 {
@@ -1190,6 +1165,12 @@ impl Sarsop {
                 pass.witnesses
                     .push(self.nodes[n as usize].alpha.expect("refreshed").0);
             }
+        }
+        if self.graph_plan.is_some() {
+            // The graph-plan walk links to vectors by id: none may go
+            // before it is evaluated (a unit or a few later).
+            self.prune_pass = Some(pass);
+            return;
         }
         pass.witnesses.sort_unstable();
         pass.witnesses.dedup();
@@ -1248,15 +1229,12 @@ impl Sarsop {
 
 /// A graph-plan pass in progress ([`Sarsop::graph_plan_step`]): the nodes
 /// reached so far in breadth-first order (the first `members.len()` of them
-/// are done), each node's index there (`u32::MAX` if none), and the links to
-/// vectors, as (member, observation or `None` for the member's own default,
-/// node whose vector it is, vector), to renew at the end if pruned meanwhile.
+/// are done) and each node's index there (`u32::MAX` if none).
 #[derive(Clone, Debug)]
 struct GraphPlanPass {
     order: Vec<u32>,
     member_of: Vec<u32>,
     members: Vec<graph_plan::Member>,
-    leaves: Vec<(u32, Option<u32>, u32, u64)>,
 }
 
 /// An α-vector pruning pass in progress: the next node to take a witness
