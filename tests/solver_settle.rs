@@ -29,7 +29,7 @@ fn run(reveal_settled: bool) -> Progress {
     let (pomdp, bounds) = common::reachability_problem("gridworld:3", "!C U A & !C U B");
     let config = SolverConfig {
         precision: 1e-5,
-        max_backups: Some(5_000),
+        max_backups: Some(20_000),
         reveal_settled,
         ..SolverConfig::default()
     };

@@ -269,12 +269,6 @@ impl LowerBound {
         self.columns.iter().map(|c| c[i]).collect()
     }
 
-    /// The number of vectors with id ≥ `since` (what [`LowerBound::best_since`]
-    /// scans).
-    pub fn count_since(&self, since: u64) -> usize {
-        self.vectors.len() - self.vectors.partition_point(|x| x.id < since)
-    }
-
     /// The best vector at `b` among those with id ≥ `since`, starting from
     /// the cached `(id, value)`; a full scan when the cached vector is gone.
     /// Ties keep the older vector.

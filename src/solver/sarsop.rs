@@ -84,11 +84,18 @@
 //! against 30.8 s (docs/results.md, fourth round). The lower bound
 //! starts from a memoryless plan ([`super::lower::memoryless`]), and at
 //! geometrically spaced backup counts takes the graph's own policy as a
-//! plan (`graph_plan.rs`); a backup adds a vector only when it gains
-//! `MIN_GAIN` of the node's gap, and trials stop at `MAX_DEPTH`.
+//! plan (`graph_plan.rs`; the walk that reads it goes on over units of
+//! work, `GRAPH_PLAN_CHUNK` refreshed nodes each: one whole walk on
+//! `gridworld:3` at 130,000 backups took 6.3 s); a backup adds a vector only
+//! when it gains `MIN_GAIN` of the node's gap, and trials stop at
+//! `MAX_DEPTH`. The model solved has its settled states revealed
+//! ([`super::settle`]): on `gridworld:3` φ1 that takes the 60 s gap from
+//! 1.69e-3 to 1.39e-3 and `gridworld:10` φ1 at 1e-3 from 9.8 s to 5.1 s
+//! (docs/results.md, fifth round).
 //!
-//! **Runs reproduce.** A trial, its backups, the upkeep and a bounded chunk
-//! of the pruning pass form one unit of work (`run.rs`); nothing here
+//! **Runs reproduce.** A trial, its backups, the upkeep and bounded chunks
+//! of the pruning pass, the sweep and the graph-plan walk form one unit of
+//! work (`run.rs`); nothing here
 //! reads the clock, so the same seed gives the same run however it is
 //! sliced.
 //!
@@ -300,9 +307,13 @@ const GRAPH_PLAN_FIRST: u64 = 256;
 /// The most term evaluations one graph-plan evaluation may take.
 const GRAPH_PLAN_WORK: u64 = 100_000_000;
 
-/// The α entries (vectors scanned times belief support) a graph-plan walk
-/// scans per unit of work before it goes on at the next unit (about 50 ms).
-const GRAPH_PLAN_CHUNK: u64 = 50_000_000;
+/// The nodes whose lower value a graph-plan walk refreshes per unit of work
+/// before it goes on at the next unit (about 100 members, 50 to 100 ms on
+/// `gridworld:3` at 100,000 backups). A count of nodes, not of the α
+/// entries scanned: how many a refresh scans depends on when the node was
+/// last refreshed, which the root's refresh at every slice's end changes,
+/// so a count of entries made the run depend on the slicing.
+const GRAPH_PLAN_CHUNK: u64 = 4096;
 
 /// The α pruning pass starts when the set has grown by this factor since
 /// the last one (γ < 1, γ = 1). At γ = 1 a pass removes little, since kept
@@ -439,23 +450,6 @@ impl Sarsop {
     }
 
     /// Brings a node's best α up to date.
-    /// [`Sarsop::refresh_lower`], returning the α entries it scanned.
-    fn refresh_lower_counted(&mut self, n: u32) -> u64 {
-        let node = &self.nodes[n as usize];
-        let gone = node
-            .alpha
-            .is_none_or(|(id, _)| self.lower.get(id).is_none());
-        let since = if gone { 0 } else { node.alpha_stamp };
-        let support = self.store.get(BeliefId(n)).len() as u64;
-        let scanned = if node.alpha_stamp < self.lower.stamp() || gone {
-            self.lower.count_since(since) as u64
-        } else {
-            0
-        };
-        self.refresh_lower(n);
-        1 + scanned * support
-    }
-
     fn refresh_lower(&mut self, n: u32) {
         let node = &mut self.nodes[n as usize];
         // A cached vector may have been pruned since (a node that was
@@ -905,7 +899,7 @@ impl Sarsop {
     /// the root along the controller's actions, in breadth-first order, up
     /// to [`graph_plan::MAX_ENTRIES`] dense entries; further children are
     /// leaves. The walk goes on over units of work, [`GRAPH_PLAN_CHUNK`]
-    /// scanned α entries at a time (choosing each member's action refreshes
+    /// refreshed nodes at a time (choosing each member's action refreshes
     /// the lower value of every child, and on `gridworld:3` one whole walk
     /// at 130,000 backups took 6 s); the evaluation runs in the unit that
     /// ends the walk. Returns whether the pass is finished.
@@ -926,7 +920,8 @@ impl Sarsop {
                 return false;
             }
             let n = pass.order[pass.members.len()];
-            work += self.refresh_lower_counted(n);
+            self.refresh_lower(n);
+            work += 1;
             let own = self.nodes[n as usize].alpha.expect("refreshed").0;
             let edges = self.nodes[n as usize]
                 .edges
@@ -936,7 +931,8 @@ impl Sarsop {
             for (a, e) in edges.iter().enumerate() {
                 let mut lo = e.reward;
                 for c in &e.children {
-                    work += self.refresh_lower_counted(c.node);
+                    self.refresh_lower(c.node);
+                    work += 1;
                     lo += c.probability * self.nodes[c.node as usize].lower;
                 }
                 if lo > best.1 {

@@ -3,8 +3,13 @@
 //! themselves with one observation of their own.
 //!
 //! **The fact.** Call a set `D` of states *settled* when it is closed (every
-//! action keeps it inside) and *action-blind*: in each of its states every
-//! action has the same reward and the same successor distribution. From
+//! action keeps it inside) and the value of each of its states is the same
+//! under every policy. We take the states where every action has the same
+//! reward and successor row, closed (*blind*: the product's `Prob0` states,
+//! its success states and `done`), and the states one step before them
+//! whose every action has one reward and leads only to blind states of one
+//! known value with the same exact mass (checked in dyadic arithmetic, so
+//! no rounding decides it). From
 //! `D` the future no longer depends on the agent, so the value of a belief
 //! splits as `V*(b) = Σ_{s∈D} b(s)·v(s) + V*_U(b restricted to U)`, `U` the
 //! other states: the reward a history-dependent policy collects while in `U`
@@ -26,8 +31,9 @@
 //! and α-vector serves both, and the settled child's value is exact (its
 //! corners are the exact `v(s)`).
 //!
-//! **Cost.** A pass over the transition rows per removal round (the set is a
-//! greatest fixpoint), run once when a solver is created; the model is
+//! **Cost.** A pass over the transition rows per removal round (the blind
+//! set is a greatest fixpoint) and one more for the states before it, run
+//! once when a solver is created; the model is
 //! copied only when some state is settled.
 //!
 //! *Alternative rejected*: merging the settled states into one or two
@@ -36,29 +42,122 @@
 //! transition probabilities in floating point, which perturbs the values by
 //! rounding; revealing needs no arithmetic at all.
 
+use std::cmp::Ordering;
+
+use super::dyadic::Dyadic;
 use crate::model::{Pomdp, SparseMatrix};
 
 /// The settled states of `pomdp` (see the module doc): the greatest closed
-/// set in whose states every action has the same reward and successor row.
+/// set in whose states every action has the same reward and successor row
+/// ([`blind_states`]), and the states one step before it whose value is the
+/// same under every action (each action has one reward and leads only to
+/// blind states of one known value, with the same exact mass).
 pub fn settled_states(pomdp: &Pomdp) -> Vec<bool> {
+    let blind = blind_states(pomdp);
+    let value = known_values(pomdp, &blind);
+    let mut settled = blind.clone();
+    for (s, d) in settled.iter_mut().enumerate() {
+        *d = *d || one_step_before(pomdp, &value, s);
+    }
+    settled
+}
+
+/// The greatest closed set in whose states every action has the same reward
+/// and successor row: from there nothing the agent does matters.
+pub fn blind_states(pomdp: &Pomdp) -> Vec<bool> {
     let n = pomdp.n_states();
-    let mut settled: Vec<bool> = (0..n).map(|s| action_blind(pomdp, s)).collect();
+    let mut blind: Vec<bool> = (0..n).map(|s| action_blind(pomdp, s)).collect();
+    // Action-blind, so action 0's row is every action's row.
+    remove_leaks(pomdp, &mut blind);
+    blind
+}
+
+/// Removes from `set` every state with a successor (under action 0) outside
+/// it, until none is left: the greatest subset closed under action 0.
+fn remove_leaks(pomdp: &Pomdp, set: &mut [bool]) {
     loop {
         let mut changed = false;
-        for s in 0..n {
-            if settled[s] {
-                // Action-blind, so action 0's row is every action's row.
-                let row = pomdp.transitions[0].row(s);
-                if row.cols.iter().any(|&t| !settled[t as usize]) {
-                    settled[s] = false;
-                    changed = true;
-                }
+        for s in 0..set.len() {
+            if set[s]
+                && pomdp.transitions[0]
+                    .row(s)
+                    .cols
+                    .iter()
+                    .any(|&t| !set[t as usize])
+            {
+                set[s] = false;
+                changed = true;
             }
         }
         if !changed {
-            return settled;
+            return;
         }
     }
+}
+
+/// The exactly known values on the blind states: 0 on the greatest closed
+/// set of zero-reward blind states, `r` on a blind state with reward `r`
+/// whose successors are all there (the product's success states: 1);
+/// `None` elsewhere (a value that would need a sum of probabilities, which
+/// floating point cannot give exactly).
+fn known_values(pomdp: &Pomdp, blind: &[bool]) -> Vec<Option<f64>> {
+    let mut zero: Vec<bool> = (0..blind.len())
+        .map(|s| blind[s] && pomdp.rewards[0][s] == 0.0)
+        .collect();
+    remove_leaks(pomdp, &mut zero);
+    (0..blind.len())
+        .map(|s| {
+            if zero[s] {
+                Some(0.0)
+            } else if blind[s]
+                && pomdp.transitions[0]
+                    .row(s)
+                    .cols
+                    .iter()
+                    .all(|&t| zero[t as usize])
+            {
+                Some(pomdp.rewards[0][s])
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// Whether every action of `s` has one reward `r` and leads only to blind
+/// states of one known value `c`, with the same exact (dyadic) sum of
+/// probabilities `σ`: then every action is worth `r + γ·c·σ`, and nothing
+/// done at `s` matters either (the automaton product's state that reads the
+/// goal label one step before the success state).
+fn one_step_before(pomdp: &Pomdp, value: &[Option<f64>], s: usize) -> bool {
+    let reward = pomdp.rewards[0][s];
+    let mut common: Option<f64> = None;
+    let mut mass: Option<Dyadic> = None;
+    for a in 0..pomdp.n_actions() {
+        if pomdp.rewards[a][s] != reward {
+            return false;
+        }
+        let row = pomdp.transitions[a].row(s);
+        if row.is_empty() {
+            return false;
+        }
+        let mut sum = Dyadic::zero();
+        for (t, p) in row.iter() {
+            let Some(c) = value[t as usize] else {
+                return false;
+            };
+            if *common.get_or_insert(c) != c {
+                return false;
+            }
+            sum.add(&Dyadic::of(p));
+        }
+        match &mass {
+            Some(m) if m.compare(&sum) != Ordering::Equal => return false,
+            Some(_) => {}
+            None => mass = Some(sum),
+        }
+    }
+    true
 }
 
 /// Whether every action of `s` has action 0's reward and successor row.
@@ -164,6 +263,74 @@ mod tests {
             m.transitions[a] = rows(r);
         }
         assert_eq!(settled_states(&m), vec![false, false, true, false, false]);
+    }
+
+    /// State 0 has two actions, to two different states that pay 1 and
+    /// stop; state 1 the same, but its rows sum to `0.1 + 0.2` and `0.3`,
+    /// which differ as exact numbers.
+    fn one_step_example() -> Pomdp {
+        let rows = |r: Vec<Vec<(u32, f64)>>| SparseMatrix::from_rows(5, r);
+        let t0 = rows(vec![
+            vec![(2, 1.0)],
+            vec![(2, 0.1), (3, 0.2), (4, 0.7)],
+            vec![(4, 1.0)],
+            vec![(4, 1.0)],
+            vec![(4, 1.0)],
+        ]);
+        let t1 = rows(vec![
+            vec![(3, 1.0)],
+            vec![(2, 0.3), (4, 0.7)],
+            vec![(4, 1.0)],
+            vec![(4, 1.0)],
+            vec![(4, 1.0)],
+        ]);
+        let obs = SparseMatrix::from_rows(1, vec![vec![(0, 1.0)]; 5]);
+        let r = vec![0.0, 0.0, 1.0, 1.0, 0.0];
+        Pomdp {
+            states: (0..5).map(|s| format!("s{s}")).collect(),
+            actions: vec!["a".into(), "b".into()],
+            observations: vec!["o".into()],
+            discount: 1.0,
+            transitions: vec![t0, t1],
+            observation_probs: vec![obs.clone(), obs],
+            rewards: vec![r.clone(), r],
+            initial: vec![(0, 0.5), (1, 0.5)],
+            ..Pomdp::default()
+        }
+    }
+
+    #[test]
+    fn a_state_whose_every_action_leads_to_equal_known_values_is_settled() {
+        let m = one_step_example();
+        assert_eq!(blind_states(&m), vec![false, false, true, true, true]);
+        // State 1's successors under action 0 include the zero-valued
+        // state 4, so their values differ (1 and 0): not settled either way;
+        // state 0 reaches value 1 with mass 1 under both actions.
+        assert_eq!(settled_states(&m), vec![true, false, true, true, true]);
+    }
+
+    #[test]
+    fn equal_values_need_equal_exact_masses() {
+        let mut m = one_step_example();
+        // State 1 now leads to value-1 states only, with masses
+        // 0.1 + 0.2 under one action and 0.3 under the other.
+        let rows = |r: Vec<Vec<(u32, f64)>>| SparseMatrix::from_rows(5, r);
+        let mut r0: Vec<Vec<(u32, f64)>> = m.transitions[0]
+            .rows()
+            .map(|r| r.iter().collect())
+            .collect();
+        let mut r1: Vec<Vec<(u32, f64)>> = m.transitions[1]
+            .rows()
+            .map(|r| r.iter().collect())
+            .collect();
+        r0[1] = vec![(2, 0.1), (3, 0.2)];
+        r1[1] = vec![(2, 0.3)];
+        m.transitions = vec![rows(r0.clone()), rows(r1)];
+        assert!(!settled_states(&m)[1], "0.1 + 0.2 is not 0.3");
+        let r1 = r0.clone();
+        r0[1] = vec![(2, 0.2), (3, 0.1)];
+        m.transitions = vec![rows(r0), rows(r1)];
+        assert!(settled_states(&m)[1], "the same masses, in another order");
     }
 
     #[test]
