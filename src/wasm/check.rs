@@ -34,8 +34,12 @@ pub struct Check {
 /// Product sizes and timings, as the page shows them.
 #[derive(Clone, Debug, Serialize)]
 pub struct ProductReply {
-    /// Automaton states.
+    /// Automaton states (of the automaton drawn, also when the product
+    /// did not need it).
     pub automaton_states: usize,
+    /// Whether the pure reachability shortcut built the problem (no
+    /// product with the automaton: `stay U goal`, `F goal`).
+    pub shortcut: bool,
     /// Explored product states.
     pub product_states: usize,
     /// States of the reachability POMDP (with `done`).
@@ -73,10 +77,24 @@ pub struct Product {
 }
 
 impl Product {
-    /// The product of `model` with `dra`, the automaton of `formula`.
-    pub fn build(model: &Pomdp, formula: &str, dra: Dra) -> Result<Product, ErrorReply> {
-        let problem = product::build(model, &dra, &ProductConfig::default())
-            .map_err(|e| ErrorReply::new("product", e))?;
+    /// The reachability problem of `formula` (parsed: `parsed`) on `model`,
+    /// as the command line builds it: the pure reachability shortcut when it
+    /// applies ([`product::reduce`]), else the product with `dra`, its
+    /// automaton. So the page solves the same problem as `pomcheck check`,
+    /// and the same settings give the same numbers; `dra` is kept for the
+    /// drawing, the rollouts' automaton states and the certificates.
+    pub fn build(
+        model: &Pomdp,
+        formula: &str,
+        parsed: &crate::ltl::Formula,
+        dra: Dra,
+    ) -> Result<Product, ErrorReply> {
+        let config = ProductConfig::default();
+        let problem = if parsed.as_reachability().is_some() {
+            product::reduce(model, parsed, &config).map_err(|e| ErrorReply::new("product", e))?
+        } else {
+            product::build(model, &dra, &config).map_err(|e| ErrorReply::new("product", e))?
+        };
         Ok(Product {
             formula: formula.to_string(),
             pomdp: Arc::new(problem.pomdp.clone()),
@@ -156,7 +174,8 @@ impl Check {
     pub fn product_reply(&self) -> ProductReply {
         let s = &self.problem.stats;
         ProductReply {
-            automaton_states: s.automaton_states,
+            automaton_states: self.dra.n_states,
+            shortcut: s.shortcut,
             product_states: s.product_states,
             pomdp_states: self.problem.pomdp.n_states(),
             mecs: s.mecs,

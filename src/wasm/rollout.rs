@@ -14,6 +14,7 @@ use crate::chain::{self, ChainConfig};
 use crate::controller::Controller;
 use crate::model::Pomdp;
 use crate::policy::{self, ControllerRunner, SimulationConfig, Z95};
+use crate::product::build::{LabelKinds, Letters};
 
 /// One step of an episode.
 #[derive(Clone, Debug, Serialize)]
@@ -86,6 +87,30 @@ fn marginal(check: &Check, b: &[(u32, f64)]) -> Vec<(u32, f64)> {
     m.into_iter().filter(|&(_, p)| p > 1e-9).collect()
 }
 
+/// The automaton state at each step of a run through `states` with
+/// `actions`: the product's own when it has one; on the pure reachability
+/// shortcut (no automaton in the product) the automaton's run on the
+/// letters read, as the product would have it (a state's automaton state
+/// has read the letters before it, `q_{t+1} = δ(q_t, L(s_t, a_t))`).
+fn automaton_states(check: &Check, states: &[u32], actions: &[u32]) -> Vec<Option<u32>> {
+    let origin = |s: u32| check.problem.origin.get(s as usize).copied().flatten();
+    if !check.problem.stats.shortcut {
+        return states.iter().map(|&s| origin(s).map(|(_, q)| q)).collect();
+    }
+    let Ok(letters) = Letters::new(&check.problem.pomdp, &check.dra.aps, LabelKinds::Both) else {
+        return vec![None; states.len()];
+    };
+    let mut q = check.dra.initial;
+    let mut out = Vec::with_capacity(states.len());
+    for (t, &s) in states.iter().enumerate() {
+        out.push(Some(q));
+        if let Some(&a) = actions.get(t) {
+            q = check.dra.step(q, letters.read(s, a));
+        }
+    }
+    out
+}
+
 /// One episode of `check`'s policy.
 pub fn simulate(check: &Check, seed: u64, max_steps: usize) -> Episode {
     let config = SimulationConfig {
@@ -94,6 +119,7 @@ pub fn simulate(check: &Check, seed: u64, max_steps: usize) -> Episode {
         record: true,
     };
     let ep = policy::simulate(&check.problem, &check.policy(), &config);
+    let automaton = automaton_states(check, &ep.states, &ep.actions);
     let steps = ep
         .states
         .iter()
@@ -104,7 +130,7 @@ pub fn simulate(check: &Check, seed: u64, max_steps: usize) -> Episode {
             EpisodeStep {
                 state: s,
                 model_state: origin.map(|(m, _)| m),
-                automaton_state: origin.map(|(_, q)| q),
+                automaton_state: origin.and(automaton[t]),
                 action: ep.actions.get(t).copied(),
                 observation: t
                     .checked_sub(1)

@@ -267,7 +267,7 @@ impl Session {
                     let automaton = automaton_reply(&dra);
                     timings.automaton_view_ms = ms_since(t);
                     let t = Instant::now();
-                    let product = Product::build(&model.pomdp, &formula, dra)?;
+                    let product = Product::build(&model.pomdp, &formula, &f, dra)?;
                     timings.product_ms = ms_since(t);
                     self.product = Some((automaton, product));
                 }

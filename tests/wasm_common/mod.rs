@@ -402,3 +402,48 @@ fn a_check_on_a_prism_model_avoids_the_sink_then_certifies_and_evaluates() {
         "{evaluated}"
     );
 }
+
+#[wasm_bindgen_test]
+fn a_reachability_formula_is_solved_as_the_command_line_does_and_rollouts_show_automaton_states() {
+    let mut s = Session::new();
+    ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "builtin", "spec": "drone:5"}}),
+    )
+    .unwrap();
+    let started = ask(
+        &mut s,
+        json!({"kind": "check", "formula": "!det U b", "precision": 1e-2, "max_backups": 300, "timeout_ms": 600000}),
+    )
+    .unwrap();
+    // `stay U goal`: the pure reachability shortcut, as in `pomcheck check` (its 578 states are
+    // the model's reachable states and `done`), with the automaton still drawn.
+    let product = &started["product"];
+    assert_eq!(product["shortcut"], true, "{product}");
+    assert_eq!(product["pomdp_states"], 578, "{product}");
+    let n_q = product["automaton_states"].as_u64().unwrap();
+    assert!(n_q >= 2, "{product}");
+    for _ in 0..200 {
+        if ask(&mut s, json!({"kind": "step", "budget_ms": 20})).unwrap()["done"] == true {
+            break;
+        }
+    }
+    let episode = ask(
+        &mut s,
+        json!({"kind": "simulate", "seed": 1, "max_steps": 60}),
+    )
+    .unwrap();
+    let steps = episode["steps"].as_array().unwrap();
+    assert!(steps.len() >= 2, "{episode}");
+    for step in steps {
+        if step["model_state"].is_null() {
+            continue;
+        }
+        // The automaton's run on the letters read (the shortcut's product has no automaton
+        // states of its own).
+        let q = step["automaton_state"]
+            .as_u64()
+            .expect("an automaton state");
+        assert!(q < n_q, "{step}");
+    }
+}
