@@ -415,7 +415,7 @@ function showFacts(started, progress) {
   }
   if (p) {
     setFact('automaton states', String(p.automaton_states));
-    setFact('product states', p.shortcut ? `${p.product_states} (reachability shortcut: the model's states)` : String(p.product_states));
+    setFact('product states', p.shortcut ? `${p.product_states} (shortcut)` : String(p.product_states));
     setFact('MECs', String(p.mecs));
     setFact('success states', String(p.success_states));
     setFact('product + MEC time', `${(p.product_seconds + p.mec_seconds).toFixed(3)} s`);
