@@ -89,9 +89,9 @@
 //! `gridworld:3` at 130,000 backups took 6.3 s); a backup adds a vector only
 //! when it gains `MIN_GAIN` of the node's gap, and trials stop at
 //! `MAX_DEPTH`. The model solved has its settled states revealed
-//! ([`super::settle`]): on `gridworld:3` φ1 that takes the 60 s gap from
-//! 1.69e-3 to 1.39e-3 and `gridworld:10` φ1 at 1e-3 from 9.8 s to 5.1 s
-//! (docs/results.md, fifth round).
+//! ([`super::settle`]): on `gridworld:3` φ1 the 60 s gap goes from
+//! 1.69e-3 to 1.40e-3, and `gridworld:10` φ1 at 1e-3 converges in 3.8 s
+//! instead of 9.8 s (docs/results.md, fifth round).
 //!
 //! **Runs reproduce.** A trial, its backups, the upkeep and bounded chunks
 //! of the pruning pass, the sweep and the graph-plan walk form one unit of
@@ -312,7 +312,7 @@ const GRAPH_PLAN_WORK: u64 = 100_000_000;
 /// `gridworld:3` at 100,000 backups). A count of nodes, not of the α
 /// entries scanned: how many a refresh scans depends on when the node was
 /// last refreshed, which the root's refresh at every slice's end changes,
-/// so a count of entries made the run depend on the slicing.
+/// so a count of entries could make the run depend on the slicing.
 const GRAPH_PLAN_CHUNK: u64 = 4096;
 
 /// The α pruning pass starts when the set has grown by this factor since
@@ -851,8 +851,7 @@ impl Sarsop {
             self.upper.lower_corners(&self.store, &self.corners.values);
         }
         if self.graph_plan.is_some() || self.backups >= self.next_graph_plan {
-            let started = self.graph_plan.is_none();
-            if started {
+            if self.graph_plan.is_none() {
                 self.next_graph_plan = 2 * self.backups;
             }
             self.graph_plan_step();
@@ -902,8 +901,8 @@ impl Sarsop {
     /// refreshed nodes at a time (choosing each member's action refreshes
     /// the lower value of every child, and on `gridworld:3` one whole walk
     /// at 130,000 backups took 6 s); the evaluation runs in the unit that
-    /// ends the walk. Returns whether the pass is finished.
-    fn graph_plan_step(&mut self) -> bool {
+    /// ends the walk.
+    fn graph_plan_step(&mut self) {
         let n_states = self.prep.pomdp.n_states();
         let n_obs = self.prep.pomdp.n_observations();
         let cap = (graph_plan::MAX_ENTRIES / n_states.max(1)).max(1);
@@ -917,7 +916,7 @@ impl Sarsop {
         while pass.members.len() < pass.order.len() {
             if work >= GRAPH_PLAN_CHUNK {
                 self.graph_plan = Some(pass);
-                return false;
+                return;
             }
             let n = pass.order[pass.members.len()];
             self.refresh_lower(n);
@@ -961,7 +960,6 @@ impl Sarsop {
             });
         }
         self.finish_graph_plan(pass);
-        true
     }
 
     /// The end of a graph-plan pass: the controller is evaluated and added
