@@ -31,10 +31,9 @@
 //! and α-vector serves both, and the settled child's value is exact (its
 //! corners are the exact `v(s)`).
 //!
-//! **Cost.** A pass over the transition rows per removal round (the blind
-//! set is a greatest fixpoint) and one more for the states before it, run
-//! once when a solver is created; the model is
-//! copied only when some state is settled.
+//! **Cost.** Linear in the transition rows (the closed sets by backward
+//! reachability on one action's graph, [`prob0_max`]), once when a solver
+//! is created; the model is copied only when some state is settled.
 //!
 //! *Alternative rejected*: merging the settled states into one or two
 //! absorbing states. That changes the state space (so the policy, the bounds
@@ -45,6 +44,7 @@
 use std::cmp::Ordering;
 
 use super::dyadic::Dyadic;
+use crate::graph::{prob0_max, Mdp};
 use crate::model::{Pomdp, SparseMatrix};
 
 /// The settled states of `pomdp` (see the module doc): the greatest closed
@@ -53,8 +53,9 @@ use crate::model::{Pomdp, SparseMatrix};
 /// same under every action (each action has one reward and leads only to
 /// blind states of one known value, with the same exact mass).
 pub fn settled_states(pomdp: &Pomdp) -> Vec<bool> {
-    let blind = blind_states(pomdp);
-    let value = known_values(pomdp, &blind);
+    let first = first_action(pomdp);
+    let blind = blind_in(pomdp, &first);
+    let value = known_values(pomdp, &first, &blind);
     let mut settled = blind.clone();
     for (s, d) in settled.iter_mut().enumerate() {
         *d = *d || one_step_before(pomdp, &value, s);
@@ -65,34 +66,26 @@ pub fn settled_states(pomdp: &Pomdp) -> Vec<bool> {
 /// The greatest closed set in whose states every action has the same reward
 /// and successor row: from there nothing the agent does matters.
 pub fn blind_states(pomdp: &Pomdp) -> Vec<bool> {
-    let n = pomdp.n_states();
-    let mut blind: Vec<bool> = (0..n).map(|s| action_blind(pomdp, s)).collect();
-    // Action-blind, so action 0's row is every action's row.
-    remove_leaks(pomdp, &mut blind);
-    blind
+    blind_in(pomdp, &first_action(pomdp))
 }
 
-/// Removes from `set` every state with a successor (under action 0) outside
-/// it, until none is left: the greatest subset closed under action 0.
-fn remove_leaks(pomdp: &Pomdp, set: &mut [bool]) {
-    loop {
-        let mut changed = false;
-        for s in 0..set.len() {
-            if set[s]
-                && pomdp.transitions[0]
-                    .row(s)
-                    .cols
-                    .iter()
-                    .any(|&t| !set[t as usize])
-            {
-                set[s] = false;
-                changed = true;
-            }
-        }
-        if !changed {
-            return;
-        }
-    }
+/// [`blind_states`], with `first` the graph of action 0 (on blind states
+/// every action's).
+fn blind_in(pomdp: &Pomdp, first: &Mdp) -> Vec<bool> {
+    closed_part(first, (0..pomdp.n_states()).map(|s| action_blind(pomdp, s)))
+}
+
+/// The graph of action 0 alone.
+fn first_action(pomdp: &Pomdp) -> Mdp {
+    Mdp::from_transitions(std::slice::from_ref(&pomdp.transitions[0]))
+}
+
+/// The greatest subset of `set` that `first` (one action's graph) never
+/// leaves: the states with no path out of it, by backward reachability
+/// ([`prob0_max`] of the states outside), in linear time.
+fn closed_part(first: &Mdp, set: impl Iterator<Item = bool>) -> Vec<bool> {
+    let outside: Vec<bool> = set.map(|x| !x).collect();
+    prob0_max(first, &outside)
 }
 
 /// The exactly known values on the blind states: 0 on the greatest closed
@@ -100,11 +93,12 @@ fn remove_leaks(pomdp: &Pomdp, set: &mut [bool]) {
 /// whose successors are all there (the product's success states: 1);
 /// `None` elsewhere (a value that would need a sum of probabilities, which
 /// floating point cannot give exactly).
-fn known_values(pomdp: &Pomdp, blind: &[bool]) -> Vec<Option<f64>> {
-    let mut zero: Vec<bool> = (0..blind.len())
-        .map(|s| blind[s] && pomdp.rewards[0][s] == 0.0)
-        .collect();
-    remove_leaks(pomdp, &mut zero);
+fn known_values(pomdp: &Pomdp, first: &Mdp, blind: &[bool]) -> Vec<Option<f64>> {
+    // Blind states: action 0's row is every action's row.
+    let zero = closed_part(
+        first,
+        (0..blind.len()).map(|s| blind[s] && pomdp.rewards[0][s] == 0.0),
+    );
     (0..blind.len())
         .map(|s| {
             if zero[s] {

@@ -437,9 +437,9 @@ impl UpperBound {
     /// be `≥ V*(e_s)`: a backup of this bound at `e_s`, say) and restates
     /// every point's `c · b_i`, so that every term uses the new corners.
     /// Cached values stay valid (the old corners were sound too); the log's
-    /// `RESTART` entry makes the next refresh of each a full scan. Returns whether
-    /// a corner changed.
-    pub fn lower_corners(&mut self, store: &BeliefStore, values: &[f64]) -> bool {
+    /// `RESTART` entry makes the next refresh of each a full scan; nothing
+    /// happens when no corner is lower.
+    pub fn lower_corners(&mut self, store: &BeliefStore, values: &[f64]) {
         let mut changed = false;
         for (c, &v) in self.corners.iter_mut().zip(values) {
             if v < *c {
@@ -448,7 +448,7 @@ impl UpperBound {
             }
         }
         if !changed {
-            return false;
+            return;
         }
         for p in &mut self.points {
             let b = store.get(p.belief);
@@ -457,7 +457,6 @@ impl UpperBound {
         }
         self.log.push(RESTART);
         self.restart_at = self.log.len();
-        true
     }
 
     /// The margin to add to a backed-up value at a belief of L1 norm `l1`.
