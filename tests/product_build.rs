@@ -86,15 +86,16 @@ fn eventually_goal_on_the_gamble() {
     let s = &p.stats;
     assert!(!s.shortcut);
     assert_eq!(s.automaton_states, 2);
-    // start_q0, detour_q0, goal_q0, trap_q0, goal_q1.
-    assert_eq!(s.product_states, 5);
+    // start_q0, goal_q1, trap_q0, detour_q0: each state reads its own
+    // label on entry, so `goal` is entered in q1 (as the shortcut's 4 states).
+    assert_eq!(s.product_states, 4);
     // {start_q0, detour_q0}, {trap_q0}, {goal_q1}.
     assert_eq!(s.mecs, 3);
     assert_eq!(s.success_states, 1);
     assert_eq!(s.prob0, 1);
-    assert_eq!(s.prob1, 2);
+    assert_eq!(s.prob1, 1);
     assert!(s.mdp_converged);
-    assert_eq!(p.pomdp.n_states(), 6);
+    assert_eq!(p.pomdp.n_states(), 5);
     let goal = state(&p, "goal_q1");
     assert!(p.success[goal]);
     assert_eq!(p.origin[goal], Some((2, 1)));
@@ -256,7 +257,7 @@ fn exploration_records_origins_in_breadth_first_order() {
     )
     .unwrap();
     assert_eq!(p.initial, vec![(0, 1.0)]);
-    assert_eq!(p.model_state, vec![0, 2, 3, 1, 2]);
-    assert_eq!(p.aut_state, vec![0, 0, 0, 0, 1]);
-    assert_eq!(p.mdp.n_choices(), 5 * 2);
+    assert_eq!(p.model_state, vec![0, 2, 3, 1]);
+    assert_eq!(p.aut_state, vec![0, 1, 0, 0]);
+    assert_eq!(p.mdp.n_choices(), 4 * 2);
 }

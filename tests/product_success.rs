@@ -36,19 +36,20 @@ fn the_whole_mec_rule_misses_an_accepting_end_component_inside_a_mec() {
     let model = stay_or_go();
     let dra = fg_dra("p");
     let product = explore(&model, &dra, &ProductConfig::default()).unwrap();
-    // x_q0, x_q1, y_q1, all in one MEC that meets Fin {q0} and Inf {q1}.
-    assert_eq!(product.model_state, vec![0, 0, 1]);
-    assert_eq!(product.aut_state, vec![0, 1, 1]);
+    // x_q1, y_q0 (each state reads its own label on entry), in one MEC
+    // that meets Fin {q0} and Inf {q1}.
+    assert_eq!(product.model_state, vec![0, 1]);
+    assert_eq!(product.aut_state, vec![1, 0]);
     let n = product.mdp.n_states();
     let mecs = maximal_end_components(&product.mdp, &vec![true; n]);
     assert_eq!(mecs.count, 1);
     assert!(mecs.component.iter().all(|&c| c != Mecs::NONE));
 
     let reference = whole_mec_rule(&product, &dra);
-    assert_eq!(reference, vec![false, false, false]);
+    assert_eq!(reference, vec![false, false]);
     let ours = success_states(&product.mdp, &product.aut_state, &dra);
     // Only (x, q1), with `stay`: the end component avoiding Fin.
-    assert_eq!(ours.success, vec![false, true, false]);
+    assert_eq!(ours.success, vec![true, false]);
     assert_eq!(ours.mecs, 1);
 
     // The value: 1 (stay at x forever); the reference rule would give 0.

@@ -89,7 +89,7 @@ fn pbvi_and_lovejoy_runs_do_not_depend_on_slicing() {
         SolverKind::Lovejoy { resolution: 2 },
         "gridworld:3",
         "!C U A & !C U B",
-        3000,
+        2000,
     );
 }
 

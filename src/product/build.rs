@@ -3,7 +3,9 @@
 //! problem.
 //!
 //! Product states are numbered in discovery order: the initial states
-//! `(s, q0)` first, in the order of the initial belief, then breadth first.
+//! (`(s, δ(q0, L(s)))`, or `(s, q0)` where the automaton reads a
+//! state–action label) first, in the order of the initial belief, then
+//! breadth first.
 //! Every product state has one choice per model action, in action order, so
 //! choice `p · |A| + a` is action `a` of product state `p`. See the module
 //! doc of [`crate::product`] for the label semantics.
@@ -173,6 +175,13 @@ impl Letters {
         })
     }
 
+    /// Whether a product state reads its own letter on entry: when no
+    /// proposition is a state–action label (the module doc of
+    /// [`crate::product`]).
+    pub(crate) fn on_entry(&self) -> bool {
+        self.state_action.is_none()
+    }
+
     /// `L(s) ∪ L(s, a)`.
     pub(crate) fn read(&self, s: u32, a: u32) -> Letter {
         let l = self.state[s as usize];
@@ -329,9 +338,17 @@ pub fn explore(pomdp: &Pomdp, dra: &Dra, config: &ProductConfig) -> Result<Produ
     let costs = state_costs(pomdp);
     let index = Index::new(pomdp.n_states(), dra.n_states, config);
     let mut states = States::new(index, &costs, config);
+    let on_entry = letters.on_entry();
+    let enter = |q: u32, s: u32| {
+        if on_entry {
+            dra.step(q, letters.state[s as usize])
+        } else {
+            q
+        }
+    };
     let mut initial = Distribution::new();
     for &(s, p) in &pomdp.initial {
-        initial.push((states.intern(s, dra.initial)?, p));
+        initial.push((states.intern(s, enter(dra.initial, s))?, p));
     }
     let mut b = MdpBuilder::new();
     let mut buf: Vec<(u32, f64)> = Vec::new();
@@ -339,10 +356,14 @@ pub fn explore(pomdp: &Pomdp, dra: &Dra, config: &ProductConfig) -> Result<Produ
     while next < states.model_state.len() {
         let (s, q) = (states.model_state[next], states.aut_state[next]);
         for a in 0..pomdp.n_actions() as u32 {
-            let q2 = dra.step(q, letters.read(s, a));
+            let q2 = if on_entry {
+                q
+            } else {
+                dra.step(q, letters.read(s, a))
+            };
             buf.clear();
             for (t, prob) in pomdp.transitions[a as usize].row(s as usize).iter() {
-                buf.push((states.intern(t, q2)?, prob));
+                buf.push((states.intern(t, enter(q2, t))?, prob));
             }
             b.push_choice(a, buf.iter().copied());
         }

@@ -23,26 +23,38 @@
 //! and translates to an automaton when the shortcut does not apply.
 //! [`fixtures`] holds tiny hand-built models with known values for tests.
 //!
-//! ## Label semantics and the first step
+//! ## Label semantics: a state reads its letter on entry
 //!
 //! The letter read at step `t` is `L(s_t) ∪ L(s_t, a_t)`: the state's labels
 //! plus the state–action labels of the action taken (RockSample's `good` and
-//! `bad` hold on `sample`). A product state `(s, q)` holds the automaton
-//! state *after the letters before step t*: the initial product states are
-//! `(s, q0)` for `s ∈ supp(b0)`, and
-//! `(s, q) --a--> (s', δ(q, L(s) ∪ L(s, a)))` with probability `T(s' | s, a)`.
-//! So the automaton components of a product path `(s_0, q_0) (s_1, q_1) …`
-//! are exactly the automaton's run on the word `L(s_0, a_0) L(s_1, a_1) …`,
-//! and the path is accepted exactly when that run is.
+//! `bad` hold on `sample`). Where no proposition of the automaton is a
+//! state–action label, a product state reads its own letter on entry, as in
+//! the paper: the initial product states are `(s, δ(q0, L(s)))` for
+//! `s ∈ supp(b0)`, and `(s, q) --a--> (s', δ(q, L(s')))` with probability
+//! `T(s' | s, a)`; so a product state's automaton state has read the letters
+//! up to and including its own, `q_t = δ*(q0, L(s_0) … L(s_t))`.
 //!
-//! The paper instead starts in `(s, δ(q0, L(s)))` and reads `L(s')` on
-//! entering `s'`, one letter earlier; that convention cannot read a
-//! state–action label, whose action is not chosen yet. The effect of ours on
-//! the first step: the initial states carry `q0`, not `δ(q0, L(s0))`, so the
-//! product has one more layer of states, and an already satisfied co-safety
-//! formula reaches its success states one step later (with probability 1 if
-//! it is satisfied by every continuation). Acceptance is on infinite runs, so
-//! no run changes verdict and no value changes.
+//! A state–action label cannot be read on entry (the action is not chosen
+//! yet), so where the automaton reads one the product reads each letter on
+//! leaving: the initial states are `(s, q0)` and
+//! `(s, q) --a--> (s', δ(q, L(s) ∪ L(s, a)))`, `q_t` having read the letters
+//! before step `t`. That product has one more layer of states, and a
+//! co-safety formula satisfied at step `t` reaches its success states one
+//! step later.
+//!
+//! Either way the automaton components of a product path
+//! `(s_0, q_0) (s_1, q_1) …` are the automaton's run on the word
+//! `L(s_0, a_0) L(s_1, a_1) …` (shifted by one letter on entry), and the path
+//! is accepted exactly when that run is: acceptance is on infinite runs, so
+//! no run changes verdict and no value changes. Reading on entry is the
+//! smaller product: `(s, q) ↦ (s, δ(q, L(s)))` maps the other one onto it,
+//! and states it merges (the grid world's agent on `A`, whether or not it
+//! had been there before) would otherwise be distinct states with one
+//! future, which the solvers would see as distinct beliefs (`gridworld:3`
+//! with `!C U A & !C U B`: 39 product states instead of 46, a reachability
+//! problem of 25 states instead of 34). The other analyses that build their
+//! own products of a model and the automaton (`crate::chain`,
+//! `crate::support`) read on leaving; their values are the same.
 //!
 //! The automaton is complete (a dense table), so no automaton edge is
 //! missing. A model state without a transition for some action (an action not

@@ -90,8 +90,10 @@ fn marginal(check: &Check, b: &[(u32, f64)]) -> Vec<(u32, f64)> {
 /// The automaton state at each step of a run through `states` with
 /// `actions`: the product's own when it has one; on the pure reachability
 /// shortcut (no automaton in the product) the automaton's run on the
-/// letters read, as the product would have it (a state's automaton state
-/// has read the letters before it, `q_{t+1} = δ(q_t, L(s_t, a_t))`).
+/// letters read, as the product would have it (module doc of
+/// [`crate::product`]): a state reads its own letter on entry,
+/// `q_t = δ(q_{t-1}, L(s_t))`, unless some proposition is a state–action
+/// label, when `q_{t+1} = δ(q_t, L(s_t, a_t))`.
 fn automaton_states(check: &Check, states: &[u32], actions: &[u32]) -> Vec<Option<u32>> {
     let origin = |s: u32| check.problem.origin.get(s as usize).copied().flatten();
     if !check.problem.stats.shortcut {
@@ -100,11 +102,15 @@ fn automaton_states(check: &Check, states: &[u32], actions: &[u32]) -> Vec<Optio
     let Ok(letters) = Letters::new(&check.problem.pomdp, &check.dra.aps, LabelKinds::Both) else {
         return vec![None; states.len()];
     };
+    let on_entry = letters.on_entry();
     let mut q = check.dra.initial;
     let mut out = Vec::with_capacity(states.len());
     for (t, &s) in states.iter().enumerate() {
+        if on_entry {
+            q = check.dra.step(q, letters.state[s as usize]);
+        }
         out.push(Some(q));
-        if let Some(&a) = actions.get(t) {
+        if let (false, Some(&a)) = (on_entry, actions.get(t)) {
             q = check.dra.step(q, letters.read(s, a));
         }
     }
