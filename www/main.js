@@ -554,7 +554,9 @@ async function certify(progress) {
     const lb = floorTo(Math.max(0, cert.lower), 6);
     const proxy = floorTo(Math.max(0, cert.proxy_lower), 6);
     let text;
-    if (cert.proxy_exact) {
+    if (cert.proxy_exact && cert.source.includes('disabled actions replaced')) {
+      text = `The lower bound ${lb} is certified on φ: it is the value of the solver's plan (${cert.source}), and reaching a success state satisfies φ as long as no disabled action is played, which this controller never does (the observation tells which actions are enabled).`;
+    } else if (cert.proxy_exact) {
       text = `The lower bound ${lb} is certified on φ: it is the value of the solver's plan (${cert.source}), and reaching a success state satisfies φ whatever happens next.`;
     } else if (cert.source === 'none') {
       text = `No controller could be certified (see the candidates), so the certified lower bound on φ is ${lb}; the reachability proxy's lower bound ${proxy} is not a bound on φ here.`;

@@ -18,7 +18,9 @@
 //! - a user's file in the `pomcheck-fsc/1` JSON format ([`fsc`],
 //!   documented in `docs/controller-format.md`);
 //! - a greedy α-vector policy with no plan links (a SARSOP `.policy`), by
-//!   exploring the beliefs it reaches ([`greedy`](fn@greedy)).
+//!   exploring the beliefs it reaches ([`greedy`](fn@greedy));
+//! - any of these with PRISM's disabled actions replaced by enabled ones
+//!   ([`avoid_disabled`], where the agent sees which are disabled).
 //!
 //! The controller acts on the *model*: its actions and observations are the
 //! model's (the reachability problem's extra `done` observation never occurs
@@ -30,10 +32,12 @@
 //! `1e-9`, then renormalised), and every successor index is in range.
 
 pub mod alpha_file;
+pub mod enabled;
 pub mod fsc;
 pub mod greedy;
 pub mod view;
 
+pub use enabled::avoid_disabled;
 pub use greedy::greedy;
 pub use view::{view, ControllerView};
 

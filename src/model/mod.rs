@@ -7,6 +7,8 @@
 //! - [`memory`]: size estimates checked before anything large is allocated.
 //! - [`cassandra`], [`json`]: the `.pomdp` and JSON formats.
 //! - [`labels`]: label sidecars and `--label` flags for `.pomdp` models.
+//! - [`disabled`]: the actions that lead to PRISM's sink for disabled
+//!   actions, and whether the agent always sees which they are.
 //! - [`domains`]: generators for the paper's grid world, RockSample and drone
 //!   surveillance, and their drawing layouts.
 //! - [`load`]: one entry point from a spec (`rocksample:5:3`) or a path.
@@ -15,6 +17,7 @@
 //! labels are plain proposition names.
 
 pub mod cassandra;
+pub mod disabled;
 pub mod domains;
 pub mod drn;
 pub mod json;
@@ -26,6 +29,7 @@ pub mod prism;
 pub mod sparse;
 pub mod validate;
 
+pub use disabled::DisabledActions;
 pub use pomdp::{Distribution, Labels, Pomdp};
 pub use sparse::{Row, SparseMatrix};
 pub use validate::{check_atoms, validate, ModelError, RowKind, Warning};

@@ -10,7 +10,12 @@
 //!
 //! - when the proxy is exact, takes the proxy's lower bound (the plan's
 //!   value; reaching success is satisfying φ) — no chain is built, so
-//!   Table 1 stays as cheap as it was;
+//!   Table 1 stays as cheap as it was. On PRISM models, whose formulas carry
+//!   `G !"__disabled"`, the proxy is exact among the enabled actions when
+//!   the agent sees which are disabled ([`ReachabilityProblem::avoid_disabled`]);
+//!   the named controller is then the plan with disabled actions replaced
+//!   (`proxy plan, disabled actions replaced`: [`controller::avoid_disabled`]
+//!   says why it is worth at least the plan's value);
 //! - otherwise evaluates, with [`crate::chain`], the controllers
 //!   1. `plan`: the solver's plan from `b0` (α-vector links; a greedy
 //!      policy's explored belief controller when there are none),
@@ -199,8 +204,21 @@ pub fn certify(
     };
     if exact {
         cert.lower = proxy_lower.max(0.0);
-        cert.source = "proxy plan".into();
-        cert.controller = plan.clone();
+        match &problem.avoid_disabled {
+            // Exact among the enabled actions only: the named controller is
+            // the plan with disabled actions replaced, worth at least as
+            // much (`controller::enabled`).
+            Some(disabled) if dra.is_some() => {
+                cert.source = "proxy plan, disabled actions replaced".into();
+                cert.controller = plan
+                    .as_ref()
+                    .map(|c| controller::avoid_disabled(c, disabled));
+            }
+            _ => {
+                cert.source = "proxy plan".into();
+                cert.controller = plan.clone();
+            }
+        }
     }
     let Some(dra) = dra else {
         cert.seconds = start.elapsed().as_secs_f64();

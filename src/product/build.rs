@@ -19,7 +19,7 @@ use super::success::{closed_accepting, success_states};
 use super::{ProductConfig, ProductError, ReachabilityProblem};
 use crate::automaton::{Dra, Letter, MAX_APS};
 use crate::graph::{Mdp, MdpBuilder};
-use crate::model::{Distribution, Pomdp};
+use crate::model::{DisabledActions, Distribution, Pomdp};
 
 /// The explored product, before the reduction to reachability: its MDP and
 /// where each state comes from.
@@ -52,8 +52,7 @@ pub fn build(
 
     let start = Instant::now();
     let success = success_states(&raw.mdp, &raw.aut_state, dra);
-    let closed = closed_accepting(&raw.mdp, &raw.aut_state, dra);
-    let proxy_exact = success.success.iter().zip(&closed).all(|(&s, &c)| !s || c);
+    let (proxy_exact, avoid_disabled) = exactness(pomdp, &raw, dra, &success.success);
     let mec_seconds = start.elapsed().as_secs_f64();
     let partial = Partial {
         automaton_states: dra.n_states,
@@ -62,6 +61,7 @@ pub fn build(
         mec_seconds,
         shortcut: false,
         proxy_exact,
+        avoid_disabled,
     };
     Ok(assemble(
         pomdp,
@@ -71,6 +71,50 @@ pub fn build(
         partial,
         config,
     ))
+}
+
+/// Whether reaching success implies φ ("the proxy is exact"): when every
+/// success state lies in a closed accepting set
+/// ([`closed_accepting`]), for every continuation; failing that, when the
+/// model has PRISM's sink for disabled actions, the agent sees them
+/// ([`DisabledActions`]), no success state is the sink's, and every success
+/// state lies in a set closed under the *enabled* actions, for every
+/// continuation that avoids the disabled ones. Then the second value is the
+/// disabled actions, which the plan's controller must replace
+/// ([`crate::controller::avoid_disabled`]: it reaches success at least as
+/// often and never enters the sink).
+fn exactness(
+    pomdp: &Pomdp,
+    raw: &Product,
+    dra: &Dra,
+    success: &[bool],
+) -> (bool, Option<DisabledActions>) {
+    let covered = |closed: &[bool]| success.iter().zip(closed).all(|(&s, &c)| !s || c);
+    if covered(&closed_accepting(&raw.mdp, &raw.aut_state, dra, &[])) {
+        return (true, None);
+    }
+    let Some(disabled) = DisabledActions::of(pomdp) else {
+        return (false, None);
+    };
+    let sink_succeeds = raw
+        .model_state
+        .iter()
+        .zip(success)
+        .any(|(&m, &s)| s && m == disabled.sink);
+    if sink_succeeds {
+        return (false, None);
+    }
+    // Choice `p · |A| + a` is action `a` of product state `p`.
+    let skip: Vec<bool> = raw
+        .model_state
+        .iter()
+        .flat_map(|&m| disabled.of_state[m as usize].iter().copied())
+        .collect();
+    if covered(&closed_accepting(&raw.mdp, &raw.aut_state, dra, &skip)) {
+        (true, Some(disabled))
+    } else {
+        (false, None)
+    }
 }
 
 /// Checks the automaton's table against its sizes.

@@ -25,7 +25,7 @@ use web_time::Instant;
 use super::build::Product;
 use super::ProductConfig;
 use crate::graph::{interval_iteration, prob0_max, prob1_max, sound_expectation, Mdp};
-use crate::model::{Distribution, Labels, Pomdp, SparseMatrix};
+use crate::model::{DisabledActions, Distribution, Labels, Pomdp, SparseMatrix};
 
 /// The reachability problem: what the solvers read.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,6 +50,11 @@ pub struct ReachabilityProblem {
     /// reachability problem's lower bound is a lower bound on `Pr^max(φ)`;
     /// otherwise it bounds nothing about φ, only the upper bound does.
     pub proxy_exact: bool,
+    /// The disabled actions, when `proxy_exact` holds only for controllers
+    /// that never play them (PRISM's sink, seen by the agent: the module
+    /// doc of [`crate::model::disabled`]); the plan's controller is then
+    /// made to replace them ([`crate::controller::avoid_disabled`]).
+    pub avoid_disabled: Option<DisabledActions>,
     /// Sizes and timings.
     pub stats: ProductStats,
 }
@@ -120,6 +125,7 @@ pub(crate) struct Partial {
     pub mec_seconds: f64,
     pub shortcut: bool,
     pub proxy_exact: bool,
+    pub avoid_disabled: Option<DisabledActions>,
 }
 
 /// Builds the reachability problem from an explored product.
@@ -284,6 +290,7 @@ pub(crate) fn assemble(
         origin,
         success: new_success,
         proxy_exact: partial.proxy_exact,
+        avoid_disabled: partial.avoid_disabled,
         stats,
     }
 }

@@ -96,6 +96,7 @@ pub fn build_reachability(
         mec_seconds: 0.0,
         shortcut: true,
         proxy_exact: true,
+        avoid_disabled: None,
     };
     Ok(assemble(
         pomdp,

@@ -82,8 +82,14 @@ pub fn success_states(mdp: &Mdp, aut_state: &[u32], dra: &Dra) -> Success {
 /// `Pr^max(φ)` too ("the proxy is exact"). Co-safety formulas, whose
 /// accepting states are absorbing sinks, are the common instance; the
 /// success states of the paper's three domains are of this kind.
-/// Cost: one backward pass per pair.
-pub fn closed_accepting(mdp: &Mdp, aut_state: &[u32], dra: &Dra) -> Vec<bool> {
+///
+/// Choices `c` with `skip[c]` (an empty `skip` skips none) are left out:
+/// the sets are then closed under the other choices only, and every run
+/// that enters one and never takes a skipped choice is accepted
+/// ([`super::build()`] skips PRISM's disabled actions where the agent sees
+/// them). Cost: one backward pass per pair.
+pub fn closed_accepting(mdp: &Mdp, aut_state: &[u32], dra: &Dra, skip: &[bool]) -> Vec<bool> {
+    let skipped = |c: usize| skip.get(c).copied().unwrap_or(false);
     let n = mdp.n_states();
     let mut any = vec![false; n];
     for pair in &dra.pairs {
@@ -99,9 +105,9 @@ pub fn closed_accepting(mdp: &Mdp, aut_state: &[u32], dra: &Dra) -> Vec<bool> {
         let mut queue: Vec<u32> = (0..n)
             .filter(|&p| {
                 inside[p]
-                    && mdp
-                        .choices(p)
-                        .any(|c| mdp.successors(c).iter().any(|&t| !inside[t as usize]))
+                    && mdp.choices(p).any(|c| {
+                        !skipped(c) && mdp.successors(c).iter().any(|&t| !inside[t as usize])
+                    })
             })
             .map(|p| p as u32)
             .collect();
@@ -110,6 +116,9 @@ pub fn closed_accepting(mdp: &Mdp, aut_state: &[u32], dra: &Dra) -> Vec<bool> {
         }
         while let Some(t) = queue.pop() {
             for &c in mdp.predecessors(t as usize) {
+                if skipped(c as usize) {
+                    continue;
+                }
                 let p = mdp.state_of(c as usize) as usize;
                 if inside[p] {
                     inside[p] = false;

@@ -172,6 +172,7 @@ pub fn winning_support_problem(
         mec_seconds: 0.0,
         shortcut: false,
         proxy_exact: false,
+        avoid_disabled: None,
     };
     Ok(Some(assemble(
         &aug,

@@ -11,6 +11,9 @@
 //! changes nothing for policies that avoid it; `props` conjoins
 //! `G !"__disabled"` to each formula so that no policy gains by entering it,
 //! whatever the formula (a sink with no labels would satisfy `G !"bad"`).
+//! Since the agent sees which actions are disabled, a controller can always
+//! avoid the sink: [`crate::model::disabled`] and
+//! [`crate::controller::avoid_disabled`] use that to keep the proxy exact.
 //! Rejected alternative: a self-loop for a disabled action, which can help
 //! safety objectives and so overstates `Pr^max`.
 //!
