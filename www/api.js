@@ -4,7 +4,9 @@
 // rejects with {stage, message, column?, caret?}). If the worker dies (a Rust panic, out of memory,
 // a load failure), every pending request is rejected with a readable message and a fresh worker is
 // started for the next one. `stop()` asks the running check to stop; if the worker does not answer
-// within STOP_GRACE_MS it is terminated, and the check resolves with its last progress.
+// within STOP_GRACE_MS it is terminated, and the check resolves with its last progress. Any other
+// request still pending then (a certification, which runs in one piece) is rejected with stage
+// `stopped`: Stop always ends what the worker is doing.
 
 const STOP_GRACE_MS = 150;
 let worker = null;
@@ -87,15 +89,17 @@ export function request(kind, fields = {}, onProgress = null) {
 }
 
 /**
- * Stops the running check. Resolves once it has answered: with its own final message if the worker
- * answers within STOP_GRACE_MS, otherwise after terminating the worker, the check resolving with
- * its last progress marked `stopped` and `restarted` (the solver is then gone).
+ * Stops the running check, or whatever else the worker is busy with. Resolves once it has answered:
+ * with its own final message if the worker answers within STOP_GRACE_MS, otherwise after
+ * terminating the worker, a check resolving with its last progress marked `stopped` and
+ * `restarted` (the solver is then gone), any other pending request rejected with stage `stopped`.
  */
 export function stop() {
-  const checks = [...pending.entries()].filter(([, e]) => e.kind === 'check');
-  if (checks.length === 0) return Promise.resolve();
+  const running = [...pending.entries()].filter(([, e]) => e.kind !== 'warm_up');
+  const checks = running.filter(([, e]) => e.kind === 'check');
+  if (running.length === 0) return Promise.resolve();
   worker.postMessage({ kind: 'stop' });
-  const settled = checks.map(([, entry]) => new Promise((ok) => {
+  const settled = running.map(([, entry]) => new Promise((ok) => {
     const { resolve, reject } = entry;
     entry.resolve = (v) => { resolve(v); ok(); };
     entry.reject = (e) => { reject(e); ok(); };
@@ -106,6 +110,11 @@ export function stop() {
       pending.delete(id);
       const started = entry.started ?? {};
       entry.resolve({ ...started, progress: entry.last, stopped: true, restarted: true });
+    }
+    for (const [id, entry] of running) {
+      if (!pending.has(id)) continue;
+      pending.delete(id);
+      entry.reject({ stage: 'stopped', message: `${entry.kind.replace(/_/g, ' ')} stopped: it cannot stop by itself, so the solver worker was replaced (its model and check are gone)` });
     }
     for (const entry of pending.values()) entry.reject({ stage: 'worker', message: 'cancelled by stop' });
     pending.clear();

@@ -425,7 +425,20 @@ function showFacts(started, progress) {
 
 function showBounds(lower, upper) {
   ui.lower.textContent = floorTo(Math.max(0, lower), 6);
+  ui.lower.title = '';
   ui.upper.textContent = ceilTo(Math.min(1, upper), 6);
+}
+
+/**
+ * The solver's bounds in the headline. Where the proxy is not exact its lower bound is no bound on
+ * φ, so the headline waits for the certificate's.
+ */
+function showSolverBounds(started, progress) {
+  showBounds(progress.lower, progress.upper);
+  if (started?.product?.proxy_exact === false) {
+    ui.lower.textContent = '…';
+    ui.lower.title = 'the solver\'s lower bound is on the reachability proxy, not on φ: the certified one comes with the certificate';
+  }
 }
 
 async function check() {
@@ -495,7 +508,7 @@ async function check() {
           frame = setTimeout(() => requestAnimationFrame(() => {
             frame = 0;
             if (!latest) return;
-            showBounds(latest.lower, latest.upper);
+            showSolverBounds(started, latest);
             showFacts(started, latest);
           }), 200);
         }
@@ -504,12 +517,12 @@ async function check() {
     latest = null;
     state.result = result;
     const p = result.progress;
-    if (p) { showBounds(p.lower, p.upper); showFacts(result.product ? result : started, p); }
+    if (p) { showSolverBounds(result.product ? result : started, p); showFacts(result.product ? result : started, p); }
     ui.runState.textContent = result.stopped ? (result.restarted ? 'stopped (worker restarted)' : 'stopped') : (p?.reason ?? 'done');
     ui.runState.className = result.stopped ? 'badge stopped' : 'badge';
     if (!started && result.automaton) drawAutomaton(result.automaton);
     drawPlaceholder(ui.canvas, result.restarted ? 'the solver was stopped hard: check again for a policy' : 'press “New episode” to simulate the policy');
-    if (!result.restarted && p) await certify(p);
+    if (!result.restarted && p) await certify(p, (result.product ?? started?.product)?.proxy_exact !== false);
   } catch (e) {
     ui.lower.textContent = '—';
     ui.upper.textContent = '—';
@@ -543,7 +556,7 @@ function clearController(text) {
  * exactly when the reachability proxy is not exact), shows which controller achieved it, says in
  * words when the proxy overstates φ, and draws that controller.
  */
-async function certify(progress) {
+async function certify(progress, proxyExact) {
   const badge = ui.runState.textContent;
   ui.runState.textContent = 'certifying';
   ui.certificate.textContent = 'certifying the lower bound on φ…';
@@ -589,9 +602,16 @@ async function certify(progress) {
     if (cert.controller) drawController(cert.controller, `The controller “${cert.source}”`);
     else clearController('no controller is behind the lower bound (nothing was certified)');
   } catch (e) {
-    ui.certificate.textContent = '';
-    ui.runState.textContent = badge;
-    showError(e);
+    // Stopped (the worker was replaced) or failed: only what is certified without the certificate
+    // stays in the headline.
+    if (proxyExact) {
+      ui.certificate.textContent = `The certificate did not finish (${e.message}); the lower bound is the value of the solver's plan, a bound on φ since reaching a success state satisfies φ.`;
+    } else {
+      showBounds(0, progress.upper);
+      ui.certificate.textContent = `The certificate did not finish (${e.message}), so the certified lower bound on φ is the trivial 0: the solver's ${floorTo(Math.max(0, progress.lower), 6)} is on the reachability proxy, which need not bound φ here.`;
+    }
+    ui.runState.textContent = e.stage === 'stopped' ? 'stopped (worker restarted)' : badge;
+    if (e.stage !== 'stopped') showError(e);
   }
 }
 

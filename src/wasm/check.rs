@@ -60,6 +60,9 @@ pub struct ProductReply {
     pub mdp_seconds: f64,
     /// The fully observable MDP's value bounds at b0.
     pub mdp_value: (f64, f64),
+    /// Whether the solver's lower bound is one on φ itself (the proxy is exact); otherwise the
+    /// bound on φ comes with the certificate (`certify`).
+    pub proxy_exact: bool,
 }
 
 /// The automaton and product of one formula on the loaded model. A new check of the same formula
@@ -186,6 +189,7 @@ impl Check {
             mec_seconds: s.mec_seconds,
             mdp_seconds: s.mdp_seconds,
             mdp_value: self.problem.mdp_value(),
+            proxy_exact: self.problem.proxy_exact || s.shortcut,
         }
     }
 

@@ -113,6 +113,13 @@ pub enum Request {
     /// Test hook: panics deliberately, so the tests can check that a crash reaches the page and a
     /// fresh worker takes over. Not reachable from the page's controls.
     DebugPanic,
+    /// Test hook: keeps the worker busy for `ms` milliseconds without answering anything else, as
+    /// a long certification does, so the tests can check that Stop replaces a worker that cannot
+    /// stop by itself. Not reachable from the page's controls.
+    DebugBusy {
+        /// How long, in milliseconds (at most 60,000).
+        ms: f64,
+    },
 }
 
 fn default_solver() -> String {

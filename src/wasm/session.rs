@@ -230,6 +230,14 @@ impl Session {
                 super::debug_panic();
                 Ok(JsValue::NULL)
             }
+            Request::DebugBusy { ms } => {
+                let until = ms.clamp(0.0, 60_000.0) / 1000.0;
+                let start = Instant::now();
+                while start.elapsed().as_secs_f64() < until {
+                    std::hint::spin_loop();
+                }
+                Ok(JsValue::NULL)
+            }
             Request::Check {
                 formula,
                 solver,

@@ -1,5 +1,6 @@
 // The worker protocol through the page's api.js: a Rust panic is reported as a readable error and
-// a fresh worker answers the next request; a malformed request is an error, not a crash; the
+// a fresh worker answers the next request; Stop replaces a worker busy with a request that cannot
+// stop by itself; a malformed request is an error, not a crash; the
 // core's warm-up is answered once and does not get in the way of a check.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -26,6 +27,28 @@ test('a worker panic is reported and the next request works', async () => {
   assert.match(out.version, /^\d+\.\d+\.\d+/);
   // The only console errors are the panic's own report.
   assert.ok(page.errors.every((e) => /debug_panic|panicked|unreachable/i.test(e)), page.errors.join('\n'));
+  await page.close();
+});
+
+test('Stop ends a request that cannot stop by itself: the worker is replaced and answers again', async () => {
+  const page = await openPage(session);
+  await page.getByTestId('core-status').filter({ hasText: 'pomcheck' }).waitFor({ timeout: 20000 });
+  const out = await within(30000, page.evaluate(async () => {
+    const { request, stop } = window.pomcheck;
+    // 60 s of work in one piece, as a long certification is; stopped after 300 ms.
+    const busy = request('debug_busy', { ms: 60000 }).then(() => null, (e) => e);
+    await new Promise((ok) => setTimeout(ok, 300));
+    const t0 = performance.now();
+    await stop();
+    const error = await busy;
+    const stopMs = performance.now() - t0;
+    return { error, stopMs, version: await request('version') };
+  }), 'stop a busy worker');
+  // Rejected as stopped, not answered: the request did not run its 60 s.
+  assert.equal(out.error?.stage, 'stopped', JSON.stringify(out.error));
+  assert.match(out.error.message, /debug busy stopped/);
+  assert.match(out.version, /^\d+\.\d+\.\d+/);
+  console.log(`# stop ended the busy worker in ${out.stopMs.toFixed(0)} ms`);
   await page.close();
 });
 
