@@ -4,9 +4,9 @@
 // rejects with {stage, message, column?, caret?}). If the worker dies (a Rust panic, out of memory,
 // a load failure), every pending request is rejected with a readable message and a fresh worker is
 // started for the next one. `stop()` asks the running check to stop; if the worker does not answer
-// within STOP_GRACE_MS it is terminated, and the check resolves with its last progress. Any other
-// request still pending then (a certification, which runs in one piece) is rejected with stage
-// `stopped`: Stop always ends what the worker is doing.
+// within STOP_GRACE_MS it is terminated, and the check resolves with its last progress. With no
+// check running, Stop ends the pending requests the same way (a certification runs in one piece),
+// rejecting them with stage `stopped`: Stop always ends what the worker is doing.
 
 const STOP_GRACE_MS = 150;
 let worker = null;
@@ -89,14 +89,19 @@ export function request(kind, fields = {}, onProgress = null) {
 }
 
 /**
- * Stops the running check, or whatever else the worker is busy with. Resolves once it has answered:
+ * Stops the running check, or, when there is none, whatever else the worker is busy with. Resolves
+ * once it has answered:
  * with its own final message if the worker answers within STOP_GRACE_MS, otherwise after
  * terminating the worker, a check resolving with its last progress marked `stopped` and
  * `restarted` (the solver is then gone), any other pending request rejected with stage `stopped`.
  */
 export function stop() {
-  const running = [...pending.entries()].filter(([, e]) => e.kind !== 'warm_up');
-  const checks = running.filter(([, e]) => e.kind === 'check');
+  // A running check is what Stop is for; only when there is none does it end the other requests
+  // (a certification), so a quick request that happens to be pending beside a check that stops in
+  // time never costs the worker.
+  const all = [...pending.entries()].filter(([, e]) => e.kind !== 'warm_up');
+  const checks = all.filter(([, e]) => e.kind === 'check');
+  const running = checks.length > 0 ? checks : all;
   if (running.length === 0) return Promise.resolve();
   worker.postMessage({ kind: 'stop' });
   const settled = running.map(([, entry]) => new Promise((ok) => {
