@@ -68,18 +68,28 @@ impl DisabledActions {
             return None;
         }
         let initial = one_set(pomdp.initial.iter().map(|&(s, _)| s), &of_state, n_a)?;
-        let mut emitters: Vec<Vec<u32>> = vec![Vec::new(); pomdp.n_observations()];
+        // One state per observation that can emit it; every other emitter
+        // must disable the same actions.
+        let mut emitter: Vec<Option<usize>> = vec![None; pomdp.n_observations()];
         for obs in &pomdp.observation_probs {
-            for (s, list) in emitters_by_state(obs, n) {
-                for z in list {
-                    emitters[z as usize].push(s);
+            for s in 0..n {
+                let row = obs.row(s);
+                for (&z, &p) in row.cols.iter().zip(row.vals) {
+                    if p <= 0.0 {
+                        continue;
+                    }
+                    match emitter[z as usize] {
+                        None => emitter[z as usize] = Some(s),
+                        Some(e) if of_state[e] != of_state[s] => return None,
+                        Some(_) => {}
+                    }
                 }
             }
         }
-        let of_observation = emitters
-            .into_iter()
-            .map(|states| one_set(states.into_iter(), &of_state, n_a))
-            .collect::<Option<Vec<_>>>()?;
+        let of_observation = emitter
+            .iter()
+            .map(|e| e.map_or_else(|| vec![false; n_a], |e| of_state[e].clone()))
+            .collect();
         Some(DisabledActions {
             sink,
             of_state,
@@ -87,24 +97,6 @@ impl DisabledActions {
             initial,
         })
     }
-}
-
-/// The observations state `s` can emit under one action's observation rows.
-fn emitters_by_state(
-    obs: &super::SparseMatrix,
-    n: usize,
-) -> impl Iterator<Item = (u32, Vec<u32>)> + '_ {
-    (0..n).map(move |s| {
-        let row = obs.row(s);
-        let zs = row
-            .cols
-            .iter()
-            .zip(row.vals)
-            .filter(|&(_, &p)| p > 0.0)
-            .map(|(&z, _)| z)
-            .collect();
-        (s as u32, zs)
-    })
 }
 
 /// The one disabled set all of `states` share (all `false` for none), or

@@ -208,7 +208,7 @@ pub fn certify(
             // Exact among the enabled actions only: the named controller is
             // the plan with disabled actions replaced, worth at least as
             // much (`controller::enabled`).
-            Some(disabled) if dra.is_some() => {
+            Some(disabled) => {
                 cert.source = "proxy plan, disabled actions replaced".into();
                 cert.controller = plan
                     .as_ref()

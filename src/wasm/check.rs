@@ -189,7 +189,7 @@ impl Check {
             mec_seconds: s.mec_seconds,
             mdp_seconds: s.mdp_seconds,
             mdp_value: self.problem.mdp_value(),
-            proxy_exact: self.problem.proxy_exact || s.shortcut,
+            proxy_exact: self.problem.proxy_exact,
         }
     }
 

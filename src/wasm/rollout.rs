@@ -110,8 +110,10 @@ fn automaton_states(check: &Check, states: &[u32], actions: &[u32]) -> Vec<Optio
             q = check.dra.step(q, letters.state[s as usize]);
         }
         out.push(Some(q));
-        if let (false, Some(&a)) = (on_entry, actions.get(t)) {
-            q = check.dra.step(q, letters.read(s, a));
+        if !on_entry {
+            if let Some(&a) = actions.get(t) {
+                q = check.dra.step(q, letters.read(s, a));
+            }
         }
     }
     out
