@@ -147,6 +147,32 @@ fn planning_towards_a_winning_support_finds_the_sensing_action() {
 }
 
 #[test]
+fn the_plan_and_the_supports_meet_the_same_automaton_states() {
+    // Drone [5,5], "patrol b for ever, detected only finitely often": the
+    // drone reaches B undetected and hovers there (the agent cannot enter
+    // B), so the value is that of `!det U b`. The proxy plan reaches success
+    // on entering B; the supports must read that letter on entry too, or the
+    // support just entered is still in the automaton's `Fin` state, no
+    // winning support is ever met, and the plan alone wanders into the agent
+    // (0.0015 when the supports read on leaving).
+    let m = load_model("drone:5").unwrap();
+    let config = CheckConfig {
+        precision: 1e-2,
+        timeout: None,
+        max_backups: Some(3_000),
+        ..CheckConfig::default()
+    };
+    let c = pipeline::check_full(&m, "GF b & FG !det", &config).unwrap();
+    let r = &c.report;
+    assert!(!r.proxy_exact);
+    assert_eq!(r.lower_source, "plan+supports", "{r:?}");
+    assert!(r.lower > 0.98 && r.lower <= r.upper, "{r:?}");
+    // Whatever the plan, no controller beats the stronger formula's bound.
+    let strong = pipeline::check_full(&m, "GF b & G !det", &config).unwrap();
+    assert!(strong.report.lower <= r.upper);
+}
+
+#[test]
 fn a_controller_file_agrees_with_its_monte_carlo_run() {
     let m = model("alternate.json");
     let text = std::fs::read_to_string(data("alternate-always-a.fsc.json")).unwrap();

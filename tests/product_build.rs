@@ -197,12 +197,13 @@ fn unknown_propositions_are_errors() {
     assert_eq!(
         err,
         ProductError::UnknownProposition {
-            name: "gold".to_string()
+            name: "gold".to_string(),
+            known: vec!["bad".to_string(), "home".to_string()],
         }
     );
     assert_eq!(
         err.to_string(),
-        "proposition `gold` is not a label of the model"
+        "proposition `gold` is not a label of the model (its labels: bad, home)"
     );
 }
 

@@ -13,21 +13,24 @@
 //!    state, automaton state, controller node — from `(s, q0, n0)`,
 //!    `s ∈ supp b0`, with
 //!    `P((s,q,n) → (s',q',n')) = Σ_a act(n)(a) · T(s'|s,a) · Σ_{z: η(n,a,z)=n'} O(z|s',a)`
-//!    and `q' = δ(q, L(s) ∪ L(s, a))` (the product's labelling convention,
-//!    [`crate::product`]).
+//!    and `q0`, `q'` by the product's labelling convention ([`crate::product`]:
+//!    `q' = δ(q, L(s'))` where states read their letter on entry, and
+//!    `δ(q, L(s) ∪ L(s, a))` where a proposition is a state–action label).
 //! 2. Its bottom SCCs ([`crate::graph::scc`]); a BSCC is accepting iff for
 //!    some Rabin pair it meets `K_i` and misses `L_i`. Almost every run ends
 //!    in a BSCC and visits all of it infinitely often, so `Pr^C(φ)` is the
 //!    probability of reaching accepting BSCCs.
-//! 3. [`solve`] computes it by interval iteration
-//!    ([`crate::graph::interval_iteration`]: `Prob0`/`Prob1` by graph search,
-//!    then two monotone sequences with outward rounding). A chain has no end
-//!    components besides its BSCCs, which are fixed at 0 or 1, so the two
-//!    sequences converge to the one solution; the bracket is sound at every
-//!    sweep, so a capped run still gives a certified (wider) interval.
+//! 3. [`solve`] computes it by interval iteration, one SCC at a time in
+//!    reverse topological order ([`topological`]: the states that cannot
+//!    reach an accepting BSCC fixed at 0 by graph search, then two monotone
+//!    sequences with the outward rounding of [`crate::graph::interval`]). A
+//!    chain has no end components besides its BSCCs, which are fixed at 0 or
+//!    1, so the two sequences converge to the one solution; the bracket is
+//!    sound at every sweep, so a capped run still gives a certified (wider)
+//!    interval.
 //!
-//! Cost: `O(states · |act| · successors · observations)` to build,
-//! `O(edges)` per sweep. Sizes are checked while exploring
+//! Cost: `O(states · |act| · successors · observations)` to build; to solve,
+//! one SCC decomposition and per component its sweeps times its edges. Sizes are checked while exploring
 //! ([`ChainConfig::max_states`], [`ChainConfig::max_bytes`]): a chain over
 //! the limit is an error, and the caller prints the best bound it *did*
 //! certify, never an uncertified one.
@@ -43,6 +46,7 @@
 //! sees a model and an automaton together.
 
 pub mod exact;
+mod topological;
 
 pub use exact::{exact_value, Fraction};
 
@@ -53,8 +57,7 @@ use web_time::Instant;
 use crate::automaton::Dra;
 use crate::controller::{Controller, ControllerError};
 use crate::graph::{
-    interval_iteration, sound_expectation, strongly_connected_components, Digraph, IntervalConfig,
-    Mdp, MdpBuilder,
+    sound_expectation, strongly_connected_components, IntervalConfig, Mdp, MdpBuilder,
 };
 use crate::model::Pomdp;
 use crate::product::build::{check_model, LabelKinds, Letters};
@@ -235,7 +238,7 @@ pub fn build(
     let mut initial: Vec<(u32, f64)> = Vec::new();
     for &(s, p) in &model.initial {
         let i = intern(
-            (s, dra.initial, controller.initial),
+            (s, letters.start(dra, s), controller.initial),
             &mut triple,
             &mut bytes,
         )?;
@@ -251,9 +254,9 @@ pub fn build(
         row.clear();
         let node = &controller.nodes[n as usize];
         for &(a, pa) in &node.act {
-            let q2 = dra.step(q, letters.read(s, a));
             let obs = &model.observation_probs[a as usize];
             for (s2, pt) in model.transitions[a as usize].row(s as usize).iter() {
+                let q2 = letters.after(dra, q, s, a, s2);
                 for (z, po) in obs.row(s2 as usize).iter() {
                     let n2 = node.next[a as usize * n_o + z as usize];
                     used.insert((n, a, z));
@@ -306,16 +309,7 @@ fn classify(
     dra: &Dra,
 ) -> (Vec<bool>, Vec<bool>, usize, usize) {
     let n = mdp.n_states();
-    let mut offsets = Vec::with_capacity(n + 1);
-    let mut targets = Vec::with_capacity(mdp.n_edges());
-    offsets.push(0);
-    for s in 0..n {
-        for c in mdp.choices(s) {
-            targets.extend_from_slice(mdp.successors(c));
-        }
-        offsets.push(targets.len());
-    }
-    let graph = Digraph { offsets, targets };
+    let graph = topological::digraph(mdp);
     let sccs = strongly_connected_components(&graph, &vec![true; n]);
     let k = sccs.count;
     let mut leaves = vec![false; k];
@@ -369,13 +363,13 @@ fn classify(
 /// initial distribution.
 pub fn solve(chain: &Chain, config: &ChainConfig) -> Evaluation {
     let start = Instant::now();
-    let edges = chain.mdp.n_edges().max(1) as u64;
-    let sweeps = (config.max_work / edges).max(100) as usize;
-    let interval = IntervalConfig {
-        max_iterations: config.interval.max_iterations.min(sweeps),
-        ..config.interval.clone()
-    };
-    let bounds = interval_iteration(&chain.mdp, &chain.accepting, &interval);
+    let bounds = topological::reach_bounds(
+        &chain.mdp,
+        &chain.accepting,
+        config.interval.epsilon,
+        config.interval.max_iterations,
+        config.max_work,
+    );
     let (lower, upper) = sound_expectation(&chain.initial, &bounds.lower, &bounds.upper);
     Evaluation {
         lower: lower.max(0.0),

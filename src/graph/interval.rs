@@ -188,7 +188,7 @@ pub fn sound_expectation(b: &[(u32, f64)], lower: &[f64], upper: &[f64]) -> (f64
 }
 
 /// The error bound `|S̃ − 1| + 3 γ_k max(1, S̃)`, rounded up.
-fn error_bound(k: usize, sum: f64) -> f64 {
+pub(crate) fn error_bound(k: usize, sum: f64) -> f64 {
     let u = f64::EPSILON / 2.0;
     let ku = k as f64 * u;
     let gamma = ku / (1.0 - ku);

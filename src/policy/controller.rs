@@ -93,7 +93,7 @@ impl<'a> ControllerRunner<'a> {
             ep.ending = Ending::BeliefLost;
             return ep;
         };
-        let (mut q, mut n) = (self.dra.initial, self.controller.initial);
+        let (mut q, mut n) = (self.letters.start(self.dra, s), self.controller.initial);
         loop {
             if config.record {
                 ep.states.push(s);
@@ -131,7 +131,7 @@ impl<'a> ControllerRunner<'a> {
                 ep.ending = Ending::BeliefLost;
                 break;
             };
-            q = self.dra.step(q, self.letters.read(s, a));
+            q = self.letters.after(self.dra, q, s, a, s2);
             n = self.controller.successor(n, a, z);
             s = s2;
             ep.steps += 1;

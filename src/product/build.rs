@@ -200,7 +200,10 @@ impl Letters {
             }
             let st = pomdp.labels.state.get(name);
             if st.is_none() && sa.is_none() {
-                return Err(ProductError::UnknownProposition { name: name.clone() });
+                return Err(ProductError::UnknownProposition {
+                    name: name.clone(),
+                    known: pomdp.labels.names().into_iter().map(String::from).collect(),
+                });
             }
             for &s in st.into_iter().flatten() {
                 state[s as usize] |= bit;
@@ -224,6 +227,30 @@ impl Letters {
     /// [`crate::product`]).
     pub(crate) fn on_entry(&self) -> bool {
         self.state_action.is_none()
+    }
+
+    /// The automaton state of a run that starts in `s`: `δ(q0, L(s))` when
+    /// states read their letter on entry, `q0` otherwise. With
+    /// [`Letters::after`] this is the one place the convention lives: the
+    /// product, the supports, their planning problem, the chains and the
+    /// simulations all step the automaton through these two, so a plan made
+    /// on one meets the same automaton states in the others.
+    pub(crate) fn start(&self, dra: &Dra, s: u32) -> u32 {
+        if self.on_entry() {
+            dra.step(dra.initial, self.state[s as usize])
+        } else {
+            dra.initial
+        }
+    }
+
+    /// The automaton state after the move `s --a--> t` from `q`:
+    /// `δ(q, L(t))` on entry, `δ(q, L(s) ∪ L(s, a))` otherwise.
+    pub(crate) fn after(&self, dra: &Dra, q: u32, s: u32, a: u32, t: u32) -> u32 {
+        if self.on_entry() {
+            dra.step(q, self.state[t as usize])
+        } else {
+            dra.step(q, self.read(s, a))
+        }
     }
 
     /// `L(s) ∪ L(s, a)`.
@@ -382,17 +409,9 @@ pub fn explore(pomdp: &Pomdp, dra: &Dra, config: &ProductConfig) -> Result<Produ
     let costs = state_costs(pomdp);
     let index = Index::new(pomdp.n_states(), dra.n_states, config);
     let mut states = States::new(index, &costs, config);
-    let on_entry = letters.on_entry();
-    let enter = |q: u32, s: u32| {
-        if on_entry {
-            dra.step(q, letters.state[s as usize])
-        } else {
-            q
-        }
-    };
     let mut initial = Distribution::new();
     for &(s, p) in &pomdp.initial {
-        initial.push((states.intern(s, enter(dra.initial, s))?, p));
+        initial.push((states.intern(s, letters.start(dra, s))?, p));
     }
     let mut b = MdpBuilder::new();
     let mut buf: Vec<(u32, f64)> = Vec::new();
@@ -400,14 +419,9 @@ pub fn explore(pomdp: &Pomdp, dra: &Dra, config: &ProductConfig) -> Result<Produ
     while next < states.model_state.len() {
         let (s, q) = (states.model_state[next], states.aut_state[next]);
         for a in 0..pomdp.n_actions() as u32 {
-            let q2 = if on_entry {
-                q
-            } else {
-                dra.step(q, letters.read(s, a))
-            };
             buf.clear();
             for (t, prob) in pomdp.transitions[a as usize].row(s as usize).iter() {
-                buf.push((states.intern(t, enter(q2, t))?, prob));
+                buf.push((states.intern(t, letters.after(dra, q, s, a, t))?, prob));
             }
             b.push_choice(a, buf.iter().copied());
         }

@@ -117,14 +117,25 @@ impl Default for ProductConfig {
     }
 }
 
+/// "its labels: a, b" or "it has no labels", for [`ProductError::UnknownProposition`].
+fn known_labels(known: &[String]) -> String {
+    if known.is_empty() {
+        "it has no labels".to_string()
+    } else {
+        format!("its labels: {}", known.join(", "))
+    }
+}
+
 /// Why a product or reachability problem could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ProductError {
     /// A proposition of the formula is not a label of the model.
-    #[error("proposition `{name}` is not a label of the model")]
+    #[error("proposition `{name}` is not a label of the model ({})", known_labels(.known))]
     UnknownProposition {
         /// The proposition.
         name: String,
+        /// The model's labels, sorted, so the message can say what exists.
+        known: Vec<String>,
     },
     /// The pure reachability shortcut reads labels of states only; this
     /// proposition is a state–action label, so the caller must use the

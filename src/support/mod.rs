@@ -54,9 +54,9 @@ use crate::product::ProductError;
 /// Caps of the support exploration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SupportConfig {
-    /// The most supports to build (default 5,000).
+    /// The most supports to build (default 50,000).
     pub max_supports: usize,
-    /// The most product states over all supports (default 250,000): each
+    /// The most product states over all supports (default 2,500,000): each
     /// fixpoint round walks every entry's moves, so this bounds its cost.
     pub max_entries: usize,
     /// The most nodes of a combined controller (default 200,000).
@@ -66,8 +66,8 @@ pub struct SupportConfig {
 impl Default for SupportConfig {
     fn default() -> SupportConfig {
         SupportConfig {
-            max_supports: 5_000,
-            max_entries: 250_000,
+            max_supports: 50_000,
+            max_entries: 2_500_000,
             max_nodes: 200_000,
         }
     }
@@ -262,7 +262,7 @@ pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Suppo
     let mut b0: Vec<u32> = model
         .initial
         .iter()
-        .map(|&(s, _)| intern_state(s, dra.initial, &mut states))
+        .map(|&(s, _)| intern_state(s, letters.start(dra, s), &mut states))
         .collect();
     b0.sort_unstable();
     b0.dedup();
@@ -279,8 +279,8 @@ pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Suppo
             let obs = &model.observation_probs[a];
             for &p in &members[next] {
                 let (s, q) = states[p as usize];
-                let q2 = dra.step(q, letters.read(s, a as u32));
                 for (s2, _) in model.transitions[a].row(s as usize).iter() {
+                    let q2 = letters.after(dra, q, s, a as u32, s2);
                     let id = intern_state(s2, q2, &mut states);
                     for (z, _) in obs.row(s2 as usize).iter() {
                         buckets[z as usize].push(id);
@@ -433,9 +433,9 @@ fn fixpoint(g: &Explored<'_>, fin: &[bool], inf: &[bool]) -> Vec<Vec<u32>> {
                 if !allowed[b * n_a + a] {
                     continue;
                 }
-                let q2 = dra.step(q, letters.read(s, a as u32));
                 let obs = &model.observation_probs[a];
                 for (s2, _) in model.transitions[a].row(s as usize).iter() {
+                    let q2 = letters.after(dra, q, s, a as u32, s2);
                     for (z, _) in obs.row(s2 as usize).iter() {
                         let t = succ[b][a * n_o + z as usize] as usize;
                         let p2 = state_index[&(s2, q2)];

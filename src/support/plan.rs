@@ -75,7 +75,7 @@ pub fn winning_support_problem(
     let mut initial: Distribution = Vec::new();
     for &(s, p) in &model.initial {
         let id = supports
-            .states_index(s, dra.initial)
+            .states_index(s, letters.start(dra, s))
             .expect("initial state in support 0");
         match intern((id, 0, 0), &mut states, &mut target) {
             Some(i) => initial.push((i, p)),
@@ -98,8 +98,8 @@ pub fn winning_support_problem(
                 per_action.push(row);
                 continue;
             }
-            let q2 = dra.step(q, letters.read(s, a as u32));
             for (s2, pt) in model.transitions[a].row(s as usize).iter() {
+                let q2 = letters.after(dra, q, s, a as u32, s2);
                 for (z, po) in model.observation_probs[a].row(s2 as usize).iter() {
                     let b2 = supports.succ[b as usize][a * n_o + z as usize];
                     let t = if b2 == OVER || b2 == EMPTY {

@@ -102,19 +102,20 @@ fn automaton_states(check: &Check, states: &[u32], actions: &[u32]) -> Vec<Optio
     let Ok(letters) = Letters::new(&check.problem.pomdp, &check.dra.aps, LabelKinds::Both) else {
         return vec![None; states.len()];
     };
-    let on_entry = letters.on_entry();
-    let mut q = check.dra.initial;
+    let dra = &check.dra;
     let mut out = Vec::with_capacity(states.len());
-    for (t, &s) in states.iter().enumerate() {
-        if on_entry {
-            q = check.dra.step(q, letters.state[s as usize]);
-        }
+    let Some(&first) = states.first() else {
+        return out;
+    };
+    let mut q = letters.start(dra, first);
+    out.push(Some(q));
+    for (t, w) in states.windows(2).enumerate() {
+        let Some(&a) = actions.get(t) else {
+            out.push(None);
+            continue;
+        };
+        q = letters.after(dra, q, w[0], a, w[1]);
         out.push(Some(q));
-        if !on_entry {
-            if let Some(&a) = actions.get(t) {
-                q = check.dra.step(q, letters.read(s, a));
-            }
-        }
     }
     out
 }
