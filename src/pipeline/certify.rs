@@ -30,7 +30,9 @@
 //!
 //!   cheapest first; `plan` only when `plan+supports` could not be evaluated
 //!   (it is never worse), and `support plan` (a solver run) only when the
-//!   others fall short of the proxy's own lower bound,
+//!   others fall short of the proxy's own lower bound; nothing after the
+//!   memoryless ones once one of them meets the MDP's upper bound at `b0`
+//!   (no controller can do better),
 //!
 //!   and reports the best certified value and which controller achieved it.
 //!   A controller whose chain exceeds the limits is skipped with its error
@@ -279,6 +281,15 @@ pub fn certify(
                 &mut cert,
             );
         }
+    }
+    // No controller beats the MDP's upper bound: once one meets it, the
+    // search ends (gridworld:10 `GF A & GF B`: `uniform` is optimal, and the
+    // support exploration and the plan's chain cost seconds for nothing).
+    // (Within 1e-9: both are outward rounded, and stopping decides only what
+    // else is tried, never what is claimed.)
+    if cert.lower >= problem.mdp_value().1 - 1e-9 {
+        cert.seconds = start.elapsed().as_secs_f64();
+        return cert;
     }
     // The plan with the support strategy once winning: never worse than the
     // plan alone (the support strategy wins surely where it takes over), so

@@ -54,9 +54,9 @@ use crate::product::ProductError;
 /// Caps of the support exploration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SupportConfig {
-    /// The most supports to build (default 50,000).
+    /// The most supports to build (default 10,000).
     pub max_supports: usize,
-    /// The most product states over all supports (default 2,500,000): each
+    /// The most product states over all supports (default 500,000): each
     /// fixpoint round walks every entry's moves, so this bounds its cost.
     pub max_entries: usize,
     /// The most nodes of a combined controller (default 200,000).
@@ -66,8 +66,8 @@ pub struct SupportConfig {
 impl Default for SupportConfig {
     fn default() -> SupportConfig {
         SupportConfig {
-            max_supports: 50_000,
-            max_entries: 2_500_000,
+            max_supports: 10_000,
+            max_entries: 500_000,
             max_nodes: 200_000,
         }
     }
