@@ -21,7 +21,7 @@
 //!    in a BSCC and visits all of it infinitely often, so `Pr^C(φ)` is the
 //!    probability of reaching accepting BSCCs.
 //! 3. [`solve`] computes it by interval iteration, one SCC at a time in
-//!    reverse topological order ([`topological`]: the states that cannot
+//!    reverse topological order (`topological.rs`: the states that cannot
 //!    reach an accepting BSCC fixed at 0 by graph search, then two monotone
 //!    sequences with the outward rounding of [`crate::graph::interval`]). A
 //!    chain has no end components besides its BSCCs, which are fixed at 0 or
