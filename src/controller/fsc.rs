@@ -19,7 +19,7 @@
 //! common successor of each played action, so a plan's controller stays short.
 //! Cost: linear in the text and in `nodes × |A| × |O|`.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 
 use serde_json::Value;
@@ -104,21 +104,31 @@ pub fn parse(text: &str, model: &Pomdp) -> Result<Controller, ControllerError> {
         None => 0,
     };
     let (n_a, n_o) = (model.n_actions(), model.n_observations());
-    let action_index =
-        |field: &str, name: &str| {
-            model.actions.iter().position(|a| a == name).ok_or_else(|| {
-                ControllerError::UnknownName {
-                    field: field.to_string(),
-                    name: name.to_string(),
-                    kind: "an action",
-                }
+    // Names to indices by hash (a PRISM model has thousands of
+    // observations, and every node names some of them); the first of
+    // duplicate names wins, as a linear search would have it.
+    let names = |list: &[String]| -> HashMap<String, usize> {
+        let mut map = HashMap::with_capacity(list.len());
+        for (i, name) in list.iter().enumerate() {
+            map.entry(name.clone()).or_insert(i);
+        }
+        map
+    };
+    let (actions, observations) = (names(&model.actions), names(&model.observations));
+    let action_index = |field: &str, name: &str| {
+        actions
+            .get(name)
+            .copied()
+            .ok_or_else(|| ControllerError::UnknownName {
+                field: field.to_string(),
+                name: name.to_string(),
+                kind: "an action",
             })
-        };
+    };
     let obs_index = |field: &str, name: &str| {
-        model
-            .observations
-            .iter()
-            .position(|o| o == name)
+        observations
+            .get(name)
+            .copied()
             .ok_or_else(|| ControllerError::UnknownName {
                 field: field.to_string(),
                 name: name.to_string(),
