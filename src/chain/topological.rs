@@ -34,7 +34,7 @@
 //! sweeps times its edges, within [`super::ChainConfig::max_work`] edge
 //! visits in all; past the budget each remaining component gets one sweep.
 
-use crate::graph::interval::{error_bound, next_down, next_up};
+use crate::graph::interval::{error_bound, next_down, next_up, tighten};
 use crate::graph::{strongly_connected_components, Digraph, Mdp};
 
 /// Per-state bounds on the probability of reaching an accepting state.
@@ -166,16 +166,8 @@ fn sweep(mdp: &Mdp, states: &[u32], error: &[f64], lo: &mut [f64], hi: &mut [f64
             sl += p * lo[t as usize];
             sh += p * hi[t as usize];
         }
-        let new_lo = next_down(sl - error[s]).clamp(0.0, 1.0);
-        let new_hi = next_up(sh + error[s]).clamp(0.0, 1.0);
-        if new_lo > lo[s] {
-            lo[s] = new_lo;
-            changed = true;
-        }
-        if new_hi < hi[s] {
-            hi[s] = new_hi;
-            changed = true;
-        }
+        let (new_lo, new_hi) = (next_down(sl - error[s]), next_up(sh + error[s]));
+        changed |= tighten(&mut lo[s], &mut hi[s], new_lo, new_hi);
         width = width.max(hi[s] - lo[s]);
     }
     (changed, width)

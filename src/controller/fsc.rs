@@ -115,26 +115,17 @@ pub fn parse(text: &str, model: &Pomdp) -> Result<Controller, ControllerError> {
         map
     };
     let (actions, observations) = (names(&model.actions), names(&model.observations));
-    let action_index = |field: &str, name: &str| {
-        actions
-            .get(name)
+    let lookup = |map: &HashMap<String, usize>, kind: &'static str, field: &str, name: &str| {
+        map.get(name)
             .copied()
             .ok_or_else(|| ControllerError::UnknownName {
                 field: field.to_string(),
                 name: name.to_string(),
-                kind: "an action",
+                kind,
             })
     };
-    let obs_index = |field: &str, name: &str| {
-        observations
-            .get(name)
-            .copied()
-            .ok_or_else(|| ControllerError::UnknownName {
-                field: field.to_string(),
-                name: name.to_string(),
-                kind: "an observation",
-            })
-    };
+    let action_index = |field: &str, name: &str| lookup(&actions, "an action", field, name);
+    let obs_index = |field: &str, name: &str| lookup(&observations, "an observation", field, name);
     let mut out = Vec::with_capacity(n_nodes);
     for (i, node) in nodes.iter().enumerate() {
         let here = format!("nodes[{i}]");

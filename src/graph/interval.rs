@@ -120,16 +120,7 @@ pub fn interval_iteration(mdp: &Mdp, target: &[bool], config: &IntervalConfig) -
                 best_lo = best_lo.max(next_down(sl - e));
                 best_hi = best_hi.max(next_up(sh + e));
             }
-            let new_lo = best_lo.clamp(0.0, 1.0);
-            let new_hi = best_hi.clamp(0.0, 1.0);
-            if new_lo > lo[x] {
-                lo[x] = new_lo;
-                changed = true;
-            }
-            if new_hi < hi[x] {
-                hi[x] = new_hi;
-                changed = true;
-            }
+            changed |= tighten(&mut lo[x], &mut hi[x], best_lo, best_hi);
             width = width.max(hi[x] - lo[x]);
         }
         converged = width <= config.epsilon;
@@ -185,6 +176,22 @@ pub fn sound_expectation(b: &[(u32, f64)], lower: &[f64], upper: &[f64]) -> (f64
         next_up(sh + e).clamp(0.0, 1.0)
     };
     (lo, hi)
+}
+
+/// Moves `[lo, hi]` to the backed-up `[new_lo, new_hi]` (clamped to
+/// `[0, 1]`) where that is narrower, never backwards: whether it moved.
+pub(crate) fn tighten(lo: &mut f64, hi: &mut f64, new_lo: f64, new_hi: f64) -> bool {
+    let (new_lo, new_hi) = (new_lo.clamp(0.0, 1.0), new_hi.clamp(0.0, 1.0));
+    let mut moved = false;
+    if new_lo > *lo {
+        *lo = new_lo;
+        moved = true;
+    }
+    if new_hi < *hi {
+        *hi = new_hi;
+        moved = true;
+    }
+    moved
 }
 
 /// The error bound `|S̃ − 1| + 3 γ_k max(1, S̃)`, rounded up.
