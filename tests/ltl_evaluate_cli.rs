@@ -151,3 +151,32 @@ fn bad_policies_are_errors_not_panics() {
     assert!(!ok, "a policy of another model must be refused");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn a_support_cap_that_bites_is_reported_and_max_supports_raises_it() {
+    // Drone [5,5], `G !det & GF b`: the initial support is almost-surely
+    // winning, which the exploration sees only once it has all 3,363
+    // supports; at 100 it stops early, says so, and certifies less.
+    let run = |cap: &str| {
+        let (ok, out, err) = pomcheck(&[
+            "check",
+            "drone:5",
+            "G !det & GF b",
+            "--max-backups",
+            "500",
+            "--max-supports",
+            cap,
+        ]);
+        assert!(ok, "{err}");
+        let lower: f64 = out.split_whitespace().next().unwrap().parse().unwrap();
+        (lower, out)
+    };
+    let (capped, out) = run("100");
+    assert!(
+        out.contains("the exploration stopped at its cap (100 supports"),
+        "{out}"
+    );
+    let (full, out) = run("10000");
+    assert!(!out.contains("stopped at its cap"), "{out}");
+    assert!(full > 0.999 && capped < full, "{capped} vs {full}");
+}

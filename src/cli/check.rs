@@ -42,13 +42,19 @@ pub struct SolveOptions {
     /// bounds, policy and backups) is the same on every machine.
     #[arg(long, value_name = "N")]
     pub max_backups: Option<u64>,
+    /// The most belief supports the certificate explores for a formula whose
+    /// proxy is not exact (default 10,000; their product states are capped at
+    /// 50·N). Beyond it supports count as not winning: raise it when the
+    /// report says `truncated` (drone:7 `G !det & GF b` needs 73,262).
+    #[arg(long, value_name = "N")]
+    pub max_supports: Option<usize>,
 }
 
 impl SolveOptions {
     /// The check configuration these options describe.
     pub fn config(&self) -> Result<CheckConfig, CliError> {
         let solver: SolverKind = self.solver.parse()?;
-        Ok(CheckConfig {
+        let mut config = CheckConfig {
             solver,
             precision: self.precision,
             timeout: self.timeout,
@@ -56,7 +62,13 @@ impl SolveOptions {
             max_grid_points: self.max_grid_points,
             max_backups: self.max_backups,
             ..CheckConfig::default()
-        })
+        };
+        if let Some(n) = self.max_supports {
+            let supports = &mut config.certify.supports;
+            supports.max_supports = n;
+            supports.max_entries = n.saturating_mul(50);
+        }
+        Ok(config)
     }
 }
 
@@ -269,6 +281,21 @@ fn controller_dot(checked: &Checked) -> Result<String, CliError> {
     Ok(controller::view::to_dot(&v, None))
 }
 
+/// What the support exploration found, when it hit its cap (the certificate
+/// may then be weaker than it could be: `--max-supports` raises the cap).
+pub fn supports_line(cert: &Certificate) -> Option<String> {
+    let s = cert.supports.as_ref()?;
+    if !s.truncated {
+        return None;
+    }
+    let winning: usize = s.winning.iter().sum();
+    Some(format!(
+        "belief supports: the exploration stopped at its cap ({} supports, {} winning); \
+         beyond it none counts as winning, so --max-supports N may raise the lower bound",
+        s.supports, winning
+    ))
+}
+
 /// The human-readable report lines.
 pub fn report_lines(r: &CheckReport) -> Vec<String> {
     let value = if r.discount < 1.0 {
@@ -392,6 +419,9 @@ pub fn run(args: Args) -> CliResult {
                 println!("{}: {}", q.name, q.ltl);
             }
             for line in report_lines(&c.report) {
+                println!("{line}");
+            }
+            if let Some(line) = supports_line(&c.certificate) {
                 println!("{line}");
             }
         }
