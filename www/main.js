@@ -584,6 +584,10 @@ async function certify(progress, proxyExact) {
     if (others.length) {
       text += ` Also tried: ${others.map((c) => (c.value ? `${c.name} ≥ ${floorTo(Math.max(0, c.value[0]), 4)}` : `${c.name} (${c.error ?? 'not evaluated'})`)).join(', ')}.`;
     }
+    if (cert.supports_capped) {
+      text += ` The belief-support analysis stopped at its cap of ${cert.supports_capped} supports; beyond it no support`
+        + ' counts as winning, so this bound may be weaker than the model allows (the command line\'s `check --max-supports N` raises the cap).';
+    }
     ui.certificate.textContent = text;
     ui.certificate.dataset.source = cert.source;
     ui.certificate.dataset.overstated = String(cert.overstated);

@@ -496,6 +496,10 @@ pub struct CertifyReply {
     pub seconds: f64,
     /// Every controller evaluated.
     pub candidates: Vec<CandidateReply>,
+    /// The supports explored when the belief-support analysis stopped at its cap (beyond it
+    /// no support counts as winning, so the bound may be weaker than the model allows); `None`
+    /// when it did not run or saw every support.
+    pub supports_capped: Option<usize>,
     /// The controller behind `lower`, drawn; `None` when nothing was certified.
     pub controller: Option<ControllerReply>,
 }

@@ -441,6 +441,11 @@ impl Session {
                     error: c.error,
                 })
                 .collect(),
+            supports_capped: cert
+                .supports
+                .as_ref()
+                .filter(|s| s.truncated)
+                .map(|s| s.supports),
             controller: self
                 .controller
                 .as_ref()

@@ -121,3 +121,18 @@ test('when the reachability proxy overstates φ the page says so, and the certif
   assert.deepEqual(page.errors, []);
   await page.close();
 });
+
+test('when the belief-support analysis stops at its cap the certificate says so', async () => {
+  const page = await freshPage();
+  await page.getByTestId('model-select').selectOption('drone:7:unrestricted');
+  await page.getByTestId('model-info').filter({ hasText: 'drone:7' }).waitFor({ timeout: 30000 });
+  await page.getByTestId('formula-input').fill('G !det & GF b');
+  await page.getByTestId('max-backups-input').fill('500');
+  await page.getByTestId('check-button').click();
+  await waitIdle(page);
+  const el = page.getByTestId('certificate');
+  await el.filter({ hasText: 'stopped at its cap' }).waitFor({ timeout: 60000 });
+  assert.match(await el.textContent(), /stopped at its cap of 10000 supports/);
+  assert.deepEqual(page.errors, []);
+  await page.close();
+});
