@@ -332,10 +332,12 @@ pub fn report_lines(r: &CheckReport) -> Vec<String> {
         format!(
             "gap {:.3e} ({}; solver stopped: {}), solver {}, {} backups",
             r.gap,
-            if r.converged {
-                "converged"
-            } else {
-                "not converged"
+            match (r.converged, r.stop) {
+                (true, _) => "converged",
+                // The solver closed the proxy's gap; the certified lower
+                // bound on φ is below the proxy's.
+                (false, "converged") => "open on φ: the proxy's gap closed, not φ's",
+                (false, _) => "not converged",
             },
             r.stop,
             r.solver,
