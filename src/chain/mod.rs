@@ -309,7 +309,7 @@ fn classify(
     dra: &Dra,
 ) -> (Vec<bool>, Vec<bool>, usize, usize) {
     let n = mdp.n_states();
-    let graph = topological::digraph(mdp);
+    let graph = mdp.digraph();
     let sccs = strongly_connected_components(&graph, &vec![true; n]);
     let k = sccs.count;
     let mut leaves = vec![false; k];

@@ -13,7 +13,7 @@
 //! and a cycle iterates only its own states.
 //!
 //! **Soundness.** The states in an accepting BSCC are fixed at 1, and the
-//! states that cannot reach one (graph search) at 0, exactly. Every other
+//! states that cannot reach one ([`crate::graph::prob0_max`]) at 0, exactly. Every other
 //! state keeps an interval `[lo, hi]`, from `[0, 1]`, updated only by the
 //! outward-rounded backup of [`crate::graph::interval`] (`next_down(x − e)`,
 //! `next_up(x + e)` with the same error bound `e` of the row's length and
@@ -35,7 +35,7 @@
 //! visits in all; past the budget each remaining component gets one sweep.
 
 use crate::graph::interval::{error_bound, next_down, next_up, tighten};
-use crate::graph::{strongly_connected_components, Digraph, Mdp};
+use crate::graph::{prob0_max, strongly_connected_components, Mdp};
 
 /// Per-state bounds on the probability of reaching an accepting state.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,21 +46,6 @@ pub(crate) struct ChainBounds {
     pub upper: Vec<f64>,
     /// Whether every state's width reached the precision.
     pub converged: bool,
-}
-
-/// The successor graph of a chain (one choice per state).
-pub(crate) fn digraph(mdp: &Mdp) -> Digraph {
-    let n = mdp.n_states();
-    let mut offsets = Vec::with_capacity(n + 1);
-    let mut targets = Vec::with_capacity(mdp.n_edges());
-    offsets.push(0);
-    for s in 0..n {
-        for c in mdp.choices(s) {
-            targets.extend_from_slice(mdp.successors(c));
-        }
-        offsets.push(targets.len());
-    }
-    Digraph { offsets, targets }
 }
 
 /// Bounds on the probability of reaching a state with `accepting[s]` from
@@ -75,30 +60,15 @@ pub(crate) fn reach_bounds(
     max_work: u64,
 ) -> ChainBounds {
     let n = mdp.n_states();
-    let graph = digraph(mdp);
-    let reaches = can_reach(mdp, accepting);
+    let prob0 = prob0_max(mdp, accepting);
+    // Accepting states are fixed at 1, those that cannot reach one at 0.
     let mut lo: Vec<f64> = (0..n).map(|s| f64::from(u8::from(accepting[s]))).collect();
-    let mut hi = lo.clone();
+    let mut hi: Vec<f64> = (0..n).map(|s| f64::from(u8::from(!prob0[s]))).collect();
     // The states still to solve, grouped by component, lowest first.
-    let open: Vec<bool> = (0..n).map(|s| reaches[s] && !accepting[s]).collect();
-    let sccs = strongly_connected_components(&graph, &open);
-    let mut start = vec![0usize; sccs.count + 1];
-    for s in (0..n).filter(|&s| open[s]) {
-        start[sccs.component[s] as usize + 1] += 1;
-    }
-    for c in 0..sccs.count {
-        start[c + 1] += start[c];
-    }
-    let mut fill = start.clone();
-    let mut members = vec![0u32; start[sccs.count]];
-    for s in (0..n).filter(|&s| open[s]) {
-        let c = sccs.component[s] as usize;
-        members[fill[c]] = s as u32;
-        fill[c] += 1;
-    }
-    for s in (0..n).filter(|&s| open[s]) {
-        hi[s] = 1.0;
-    }
+    let open: Vec<bool> = (0..n).map(|s| !prob0[s] && !accepting[s]).collect();
+    let sccs = strongly_connected_components(&mdp.digraph(), &open);
+    let mut members: Vec<u32> = (0..n as u32).filter(|&s| open[s as usize]).collect();
+    members.sort_by_key(|&s| sccs.component[s as usize]);
     let error: Vec<f64> = (0..n)
         .map(|s| {
             let c = mdp.choices(s).start;
@@ -108,8 +78,10 @@ pub(crate) fn reach_bounds(
         .collect();
     let mut work = 0u64;
     let mut converged = true;
-    for c in 0..sccs.count {
-        let states = &members[start[c]..start[c + 1]];
+    for states in
+        members.chunk_by(|&s, &t| sccs.component[s as usize] == sccs.component[t as usize])
+    {
+        let c = sccs.component[states[0] as usize];
         let cyclic = states.len() > 1 || {
             let s = states[0] as usize;
             mdp.successors(mdp.choices(s).start).contains(&(s as u32))
@@ -120,7 +92,7 @@ pub(crate) fn reach_bounds(
         if cyclic {
             for &s in states {
                 for &t in mdp.successors(mdp.choices(s as usize).start) {
-                    if sccs.component[t as usize] != c as u32 {
+                    if sccs.component[t as usize] != c {
                         floor = floor.max(hi[t as usize] - lo[t as usize]);
                     }
                 }
@@ -171,24 +143,6 @@ fn sweep(mdp: &Mdp, states: &[u32], error: &[f64], lo: &mut [f64], hi: &mut [f64
         width = width.max(hi[s] - lo[s]);
     }
     (changed, width)
-}
-
-/// The states with a path to an accepting state (backward search).
-fn can_reach(mdp: &Mdp, accepting: &[bool]) -> Vec<bool> {
-    let mut seen = accepting.to_vec();
-    let mut stack: Vec<u32> = (0..mdp.n_states() as u32)
-        .filter(|&s| accepting[s as usize])
-        .collect();
-    while let Some(t) = stack.pop() {
-        for &c in mdp.predecessors(t as usize) {
-            let s = mdp.state_of(c as usize);
-            if !seen[s as usize] {
-                seen[s as usize] = true;
-                stack.push(s);
-            }
-        }
-    }
-    seen
 }
 
 #[cfg(test)]

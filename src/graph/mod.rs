@@ -207,6 +207,21 @@ impl Mdp {
     pub fn predecessors(&self, s: usize) -> &[u32] {
         &self.pred_choice[self.pred_offsets[s]..self.pred_offsets[s + 1]]
     }
+
+    /// The graph of every edge, over all choices of each state.
+    pub fn digraph(&self) -> Digraph {
+        let n = self.n_states();
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut targets = Vec::with_capacity(self.n_edges());
+        offsets.push(0);
+        for s in 0..n {
+            for c in self.choices(s) {
+                targets.extend_from_slice(self.successors(c));
+            }
+            offsets.push(targets.len());
+        }
+        Digraph { offsets, targets }
+    }
 }
 
 #[cfg(test)]
