@@ -146,6 +146,25 @@ pub struct Certificate {
     pub supports: Option<SupportStats>,
 }
 
+impl Certificate {
+    /// The certificate of a discounted check: the bounds are on the discounted success value,
+    /// the proxy's plan value is the lower bound asked for, and φ itself is not what is bounded.
+    pub fn discounted(proxy_lower: f64, proxy_exact: bool) -> Certificate {
+        Certificate {
+            lower: proxy_lower,
+            source: "proxy plan (discounted)".into(),
+            proxy_lower,
+            proxy_exact,
+            controller: None,
+            used: Vec::new(),
+            chain_states: 0,
+            seconds: 0.0,
+            candidates: Vec::new(),
+            supports: None,
+        }
+    }
+}
+
 /// The plan's controller: α-vector links from the best vector at `b0`, or
 /// the greedy policy's explored beliefs.
 pub fn plan_controller(

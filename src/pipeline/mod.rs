@@ -1,16 +1,17 @@
-//! The whole pipeline as one call: model + formula → product → solver → bounds and policy.
+//! The whole pipeline: model + formula → product → solver → certified bounds and policy.
 //!
-//! `cli check`, the web worker and the benchmark runner all go through here, so they cannot
-//! disagree on what a check is. Two stages:
+//! `cli check`, `bench`, `table`, the figures and the web worker all go through here, so they
+//! cannot disagree on what a check is. Two stages:
 //!
 //! 1. [`prepare`]: parse the formula (Spot syntax, errors rendered with a caret), then
 //!    [`crate::product::reduce`](fn@crate::product::reduce): the pure reachability shortcut for `F p` / `p U q` with
 //!    propositional `p`, `q` over state labels, else translation to a Rabin automaton, product,
 //!    maximal end components and success states. The result is the reachability problem at
-//!    discount 1 with sound per-state MDP bounds.
-//! 2. [`solve_prepared`] (or [`check`] for both): runs the chosen solver with those state bounds
-//!    until `upper − lower ≤ precision` at `b0` or the timeout, and returns a [`CheckReport`]
-//!    (plain data) and the lower-bound α-vector policy.
+//!    discount 1 with sound per-state MDP bounds; it does not depend on the solver's settings,
+//!    so callers keep it for the next check of the same formula.
+//! 2. A [`Check`] on it ([`check`](mod@check)): the solver stepped until it stops, then the certified
+//!    lower bound on φ ([`certify`](fn@certify)), then a [`CheckReport`] (plain data). [`solve_prepared`],
+//!    [`check_full`] and [`check`](fn@check) run one to its end.
 //!
 //! Cost: that of the stages; the solver dominates except on the large RockSample products,
 //! where the MEC decomposition is a visible share (the report times each stage).
@@ -23,14 +24,15 @@
 //! bound on `Pr^max(b0 ⊨ φ)`.
 
 use std::sync::Arc;
-use std::time::Duration;
 
 use web_time::Instant;
 
 pub mod certify;
+pub mod check;
 pub mod evaluate;
 
 pub use certify::{certify, Candidate, Certificate, CertifyConfig, SupportStats};
+pub use check::{Check, CheckProgress, Stage};
 pub use evaluate::{evaluate, EvaluateConfig, EvaluateReport, Evaluated, PolicyKind};
 
 use crate::automaton::Dra;
@@ -38,7 +40,7 @@ use crate::ltl::{self, Formula, ParseError};
 use crate::model::Pomdp;
 use crate::product::reduce::{reduce_with_automaton, ReduceError};
 use crate::product::{ProductConfig, ReachabilityProblem};
-use crate::solver::{self, AlphaPolicy, SolverConfig, SolverError, SolverKind, StateBounds};
+use crate::solver::{AlphaPolicy, SolverConfig, SolverError, SolverKind};
 
 /// Settings of a full check.
 #[derive(Clone, Debug, PartialEq)]
@@ -64,6 +66,20 @@ pub struct CheckConfig {
     pub max_backups: Option<u64>,
     /// Limits of the certified lower bound on φ ([`certify`](fn@certify)).
     pub certify: CertifyConfig,
+}
+
+impl CheckConfig {
+    /// The solver's settings of this check (its timeout is [`Check`]'s to set).
+    pub fn solver_config(&self) -> SolverConfig {
+        SolverConfig {
+            precision: self.precision,
+            timeout: self.timeout,
+            seed: self.seed,
+            max_grid_points: self.max_grid_points,
+            max_backups: self.max_backups,
+            ..SolverConfig::default()
+        }
+    }
 }
 
 impl Default for CheckConfig {
@@ -122,8 +138,20 @@ pub struct Prepared {
     pub dra: Option<Dra>,
     /// The model the problem was built from (controllers act on it).
     pub model: Arc<Pomdp>,
+    /// `problem.pomdp`, shared with the solvers (made once, so checks of the same prepared
+    /// problem with other settings copy nothing).
+    pub pomdp: Arc<Pomdp>,
     /// Seconds spent parsing, translating and building the product.
     pub seconds: f64,
+}
+
+impl Prepared {
+    /// Whether the proxy's lower bound is a lower bound on φ itself (the reachability
+    /// shortcut, or a product whose success states are closed and accepting), so no
+    /// certificate needs to evaluate controllers.
+    pub fn proxy_exact(&self) -> bool {
+        self.problem.proxy_exact || self.dra.is_none()
+    }
 }
 
 /// What a check found (plain data; front ends serialise it).
@@ -192,8 +220,9 @@ pub struct Checked {
     pub certificate: Certificate,
     /// The lower-bound policy, over the states of `prepared.problem.pomdp`.
     pub policy: AlphaPolicy,
-    /// The problem that was solved (with the discount the solver used).
-    pub prepared: Prepared,
+    /// The problem that was solved (at discount 1; the discount the solver used is in the
+    /// report).
+    pub prepared: Arc<Prepared>,
 }
 
 /// Parses `formula_text` and reduces `pomdp` to its reachability problem.
@@ -210,6 +239,7 @@ pub fn prepare(
     let (problem, dra) = reduce_with_automaton(pomdp, &formula, config)?;
     Ok(Prepared {
         formula,
+        pomdp: Arc::new(problem.pomdp.clone()),
         problem,
         dra,
         model: Arc::new(pomdp.clone()),
@@ -218,7 +248,7 @@ pub fn prepare(
 }
 
 /// Checks the settings before any work is done.
-fn validate(config: &CheckConfig) -> Result<(), PipelineError> {
+pub(crate) fn validate(config: &CheckConfig) -> Result<(), PipelineError> {
     if config.precision.is_nan() || config.precision < 0.0 {
         return Err(SolverError::BadPrecision {
             precision: config.precision,
@@ -243,124 +273,9 @@ fn validate(config: &CheckConfig) -> Result<(), PipelineError> {
     Ok(())
 }
 
-/// Runs the solver on a prepared problem.
-pub fn solve_prepared(
-    mut prepared: Prepared,
-    config: &CheckConfig,
-) -> Result<Checked, PipelineError> {
-    validate(config)?;
-    if let Some(g) = config.discount {
-        prepared.problem.pomdp.discount = g;
-    }
-    let problem = &prepared.problem;
-    let bounds = StateBounds {
-        upper: Some(problem.state_upper.clone()),
-        lower: Some(problem.state_lower.clone()),
-    };
-    let solver_config = SolverConfig {
-        precision: config.precision,
-        timeout: config.timeout,
-        seed: config.seed,
-        max_grid_points: config.max_grid_points,
-        max_backups: config.max_backups,
-        ..SolverConfig::default()
-    };
-    let start = Instant::now();
-    let pomdp = Arc::new(problem.pomdp.clone());
-    let mut s = solver::create(config.solver, pomdp, bounds, solver_config.clone())?;
-    let progress = loop {
-        let p = s.step(Duration::from_millis(250));
-        if p.stop.is_some() {
-            break p;
-        }
-    };
-    let policy = s.policy();
-    let solve_seconds = start.elapsed().as_secs_f64();
-    let stats = &problem.stats;
-    let stop = progress.stop.map_or("running", |r| r.name());
-    // The value is a probability (a discounted one when γ < 1), so [0, 1] bounds it: clipping
-    // the certified bounds to it only tightens them (it removes rounding margins below 0 and
-    // above 1, e.g. a printed "-0.000000").
-    let (proxy_lower, upper) = (progress.lower.max(0.0), progress.upper.min(1.0));
-    let certificate = if problem.pomdp.discount < 1.0 {
-        // Bounds on the discounted success value: the proxy's plan value is
-        // the lower bound asked for; φ itself is not what is bounded.
-        Certificate {
-            lower: proxy_lower,
-            source: "proxy plan (discounted)".into(),
-            proxy_lower,
-            proxy_exact: problem.proxy_exact,
-            controller: None,
-            used: Vec::new(),
-            chain_states: 0,
-            seconds: 0.0,
-            candidates: Vec::new(),
-            supports: None,
-        }
-    } else {
-        let mut certify_config = config.certify.clone();
-        if certify_config.planner.is_none() {
-            // Plan towards winning supports with the check's own settings,
-            // capped so that a check with no timeout still ends.
-            // With a work budget the planner gets the same budget and no
-            // clock, so the run reproduces.
-            let timeout = match config.max_backups {
-                Some(_) => config.timeout,
-                None => Some(config.timeout.unwrap_or(10.0).min(30.0)),
-            };
-            certify_config.planner = Some(SolverConfig {
-                timeout,
-                ..solver_config.clone()
-            });
-        }
-        certify(
-            &prepared.model,
-            prepared.dra.as_ref(),
-            problem,
-            &policy,
-            proxy_lower,
-            &certify_config,
-        )
-    };
-    let lower = certificate.lower;
-    debug_assert!(
-        certificate.lower <= upper + 1e-9,
-        "certified lower {} above upper {upper}",
-        certificate.lower
-    );
-    let report = CheckReport {
-        lower,
-        upper,
-        proxy_lower,
-        proxy_exact: certificate.proxy_exact,
-        lower_source: certificate.source.clone(),
-        chain_states: certificate.chain_states,
-        certify_seconds: certificate.seconds,
-        gap: upper - lower,
-        alpha_vectors: progress.alpha_vectors,
-        belief_points: progress.belief_points,
-        automaton_states: stats.automaton_states,
-        product_states: stats.product_states,
-        problem_states: problem.pomdp.n_states(),
-        success_states: stats.success_states,
-        mec_seconds: stats.mec_seconds,
-        prepare_seconds: prepared.seconds,
-        solve_seconds,
-        total_seconds: prepared.seconds + solve_seconds + certificate.seconds,
-        converged: upper - lower <= config.precision,
-        stop,
-        shortcut: stats.shortcut,
-        mdp_upper: problem.mdp_value().1,
-        discount: problem.pomdp.discount,
-        solver: config.solver.to_string(),
-        backups: progress.backups,
-    };
-    Ok(Checked {
-        report,
-        certificate,
-        policy,
-        prepared,
-    })
+/// Runs a [`Check`] on a prepared problem to its end.
+pub fn solve_prepared(prepared: Prepared, config: &CheckConfig) -> Result<Checked, PipelineError> {
+    Ok(Check::new(Arc::new(prepared), config)?.finish())
 }
 
 /// Prepares and solves: the report, the policy and the problem.
