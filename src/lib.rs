@@ -37,6 +37,7 @@ pub mod pipeline;
 pub mod policy;
 pub mod product;
 pub mod props;
+pub mod service;
 pub mod solver;
 pub mod support;
 

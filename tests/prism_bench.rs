@@ -49,6 +49,7 @@ fn rows_for_every_property_and_errors_as_rows() {
     let limits = CheckLimits {
         timeout: 1.0,
         precision: 1e-3,
+        max_backups: None,
     };
     let found: Vec<String> = bench::discover(&dir)
         .iter()
@@ -137,5 +138,41 @@ fn json_rows_have_the_documented_keys() {
         );
     }
     assert!(!Path::new(&dir).join("missing").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Rows with two jobs are the rows with one, in the same order, at the same work budget: each
+/// check is the same deterministic pipeline, only when it runs changes.
+#[test]
+fn two_jobs_give_the_rows_of_one() {
+    let dir = set_up("jobs");
+    let run = |jobs: &str| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_pomcheck"))
+            .args([
+                "bench",
+                dir.to_str().unwrap(),
+                "--timeout",
+                "600",
+                "--precision",
+                "0",
+            ])
+            .args(["--max-backups", "300", "--json", "--jobs", jobs])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        for r in v.as_array_mut().unwrap() {
+            r["seconds"] = serde_json::Value::Null;
+        }
+        v
+    };
+    let one = run("1");
+    assert_eq!(one.as_array().unwrap().len(), 5);
+    assert!(one[1]["lower"].as_f64().is_some(), "{one}");
+    assert_eq!(one, run("2"));
     std::fs::remove_dir_all(&dir).ok();
 }

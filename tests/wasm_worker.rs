@@ -4,4 +4,4 @@
 
 wasm_bindgen_test::wasm_bindgen_test_configure!(run_in_dedicated_worker);
 
-mod wasm_common;
+mod protocol_common;

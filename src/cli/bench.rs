@@ -11,11 +11,21 @@
 //! array of objects with the keys `model`, `states`, `actions`,
 //! `observations`, `product_states`, `lower`, `upper`, `gap`, `seconds`,
 //! `converged`, `error`.
+//!
+//! `--jobs N` checks N models at once, one thread each (a model's
+//! properties stay on its thread, in order); the rows come out in the same
+//! order, and with a work budget (`--max-backups`) they are the same rows as
+//! with one job — each check is the same deterministic [`pipeline::Check`],
+//! only its wall time changes. On a terminal a bar shows the models done and
+//! the time left (`--quiet` hides it).
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use serde::Serialize;
 
+use super::progress::Live;
 use super::CliResult;
 use crate::model::load::load_model;
 use crate::model::prism::PrismModel;
@@ -34,9 +44,19 @@ pub struct Args {
     /// Stop when the gap between the bounds is at most this.
     #[arg(long, default_value_t = 1e-3)]
     pub precision: f64,
+    /// Stop each check's solver after N backups: a budget of work, so the
+    /// rows are the same on every machine and with any `--jobs`.
+    #[arg(long, value_name = "N")]
+    pub max_backups: Option<u64>,
+    /// Check this many models at once (one thread each; default 1).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub jobs: usize,
     /// Print the rows as a JSON array instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Show no progress bar on stderr (it is shown only on a terminal anyway).
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
 }
 
 /// One row of the report.
@@ -105,6 +125,8 @@ pub struct CheckLimits {
     pub timeout: f64,
     /// Target gap.
     pub precision: f64,
+    /// Backups (a work budget), if any.
+    pub max_backups: Option<u64>,
 }
 
 /// Checks `ltl` on `pomdp` through [`crate::pipeline`] (the same code as
@@ -113,6 +135,7 @@ fn check(pomdp: &Pomdp, ltl: &str, limits: CheckLimits) -> Result<Outcome, Check
     let config = CheckConfig {
         precision: limits.precision,
         timeout: Some(limits.timeout),
+        max_backups: limits.max_backups,
         ..CheckConfig::default()
     };
     let prepared = pipeline::prepare(pomdp, ltl, &config.product)
@@ -141,8 +164,21 @@ pub fn run(args: Args) -> CliResult {
     let limits = CheckLimits {
         timeout: args.timeout,
         precision: args.precision,
+        max_backups: args.max_backups,
     };
-    let rows = run_dir(dir, limits, &check);
+    if args.jobs == 0 {
+        return Err("--jobs must be at least 1".into());
+    }
+    let models = discover(dir);
+    let live = Live::bar(models.len() as u64, args.quiet);
+    let done_rows = AtomicUsize::new(0);
+    let on_model = |rows: &[Row]| {
+        let n = done_rows.fetch_add(rows.len(), Ordering::Relaxed) + rows.len();
+        live.message(format!("{n} rows"));
+        live.inc();
+    };
+    let rows = run_models(dir, &models, limits, &check, args.jobs, &on_model);
+    live.finish();
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
@@ -188,94 +224,138 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// Every row of `dir`, checking with `check`.
-pub fn run_dir(
+/// What checks one property: the pipeline in `bench`, a stand-in in tests.
+pub type CheckFn = dyn Fn(&Pomdp, &str, CheckLimits) -> Result<Outcome, CheckFailure> + Sync;
+
+/// Every row of `dir`, checking with `check` on one thread.
+pub fn run_dir(dir: &Path, limits: CheckLimits, check: &CheckFn) -> Vec<Row> {
+    run_models(dir, &discover(dir), limits, check, 1, &|_| {})
+}
+
+/// The rows of `models` (from [`discover`] on `dir`), `jobs` models at a time; `on_model` sees
+/// each model's rows when they are done (in any order); the result is in the order of `models`.
+pub fn run_models(
     dir: &Path,
+    models: &[(PathBuf, PathBuf)],
     limits: CheckLimits,
-    check: &dyn Fn(&Pomdp, &str, CheckLimits) -> Result<Outcome, CheckFailure>,
+    check: &CheckFn,
+    jobs: usize,
+    on_model: &(dyn Fn(&[Row]) + Sync),
+) -> Vec<Row> {
+    let slots: Vec<Mutex<Vec<Row>>> = models.iter().map(|_| Mutex::new(Vec::new())).collect();
+    let next = AtomicUsize::new(0);
+    let work = || loop {
+        let k = next.fetch_add(1, Ordering::Relaxed);
+        let Some((model, props_file)) = models.get(k) else {
+            break;
+        };
+        let rows = model_rows(dir, model, props_file, limits, check);
+        on_model(&rows);
+        if let Ok(mut slot) = slots[k].lock() {
+            *slot = rows;
+        }
+    };
+    std::thread::scope(|scope| {
+        for _ in 1..jobs.min(models.len()).max(1) {
+            scope.spawn(work);
+        }
+        work();
+    });
+    slots
+        .into_iter()
+        .flat_map(|m| m.into_inner().unwrap_or_default())
+        .collect()
+}
+
+/// The rows of one model: one per property of its property file, or one with the error that
+/// stopped it.
+fn model_rows(
+    dir: &Path,
+    model: &Path,
+    props_file: &Path,
+    limits: CheckLimits,
+    check: &CheckFn,
 ) -> Vec<Row> {
     let mut rows = Vec::new();
-    for (model, props_file) in discover(dir) {
-        let rel = model
-            .strip_prefix(dir)
-            .unwrap_or(&model)
-            .display()
-            .to_string();
+    let rel = model
+        .strip_prefix(dir)
+        .unwrap_or(model)
+        .display()
+        .to_string();
+    let start = web_time::Instant::now();
+    let fail = |name: String, e: String, base: &Row| Row {
+        model: name,
+        error: Some(e),
+        seconds: start.elapsed().as_secs_f64(),
+        ..base.clone()
+    };
+    let loaded = read_model(model);
+    let entries = std::fs::read_to_string(props_file)
+        .map_err(|e| format!("cannot read `{}`: {e}", props_file.display()))
+        .and_then(|t| {
+            props::parse_props_file(&t).map_err(|e| format!("{}: {e}", props_file.display()))
+        });
+    let (m, entries) = match (loaded, entries) {
+        (Err(e), _) | (_, Err(e)) => {
+            rows.push(fail(rel, e, &Row::default()));
+            return rows;
+        }
+        (Ok(m), Ok(entries)) => (m, entries),
+    };
+    let base = Row {
+        states: Some(m.pomdp.n_states()),
+        actions: Some(m.pomdp.n_actions()),
+        observations: Some(m.pomdp.n_observations()),
+        ..Row::default()
+    };
+    if entries.is_empty() {
+        rows.push(fail(
+            rel,
+            format!("`{}` has no property", props_file.display()),
+            &base,
+        ));
+        return rows;
+    }
+    let several = entries.len() > 1;
+    for (k, entry) in entries.iter().enumerate() {
+        let name = if several {
+            format!(
+                "{rel}#{}",
+                entry.name.clone().unwrap_or_else(|| (k + 1).to_string())
+            )
+        } else {
+            rel.clone()
+        };
         let start = web_time::Instant::now();
-        let fail = |name: String, e: String, base: &Row| Row {
-            model: name,
-            error: Some(e),
-            seconds: start.elapsed().as_secs_f64(),
-            ..base.clone()
-        };
-        let loaded = read_model(&model);
-        let entries = std::fs::read_to_string(&props_file)
-            .map_err(|e| format!("cannot read `{}`: {e}", props_file.display()))
-            .and_then(|t| {
-                props::parse_props_file(&t).map_err(|e| format!("{}: {e}", props_file.display()))
+        let result = props::parse_property_in(&entry.text, &ModelView::of_prism(&m))
+            .map_err(|e| {
+                CheckFailure::from(format!("{} line {}: {e}", props_file.display(), entry.line))
+            })
+            .and_then(|p| {
+                let mut pomdp = m.pomdp.clone();
+                p.apply_labels(&mut pomdp);
+                check(&pomdp, &p.ltl, limits)
             });
-        let (m, entries) = match (loaded, entries) {
-            (Err(e), _) | (_, Err(e)) => {
-                rows.push(fail(rel, e, &Row::default()));
-                continue;
-            }
-            (Ok(m), Ok(entries)) => (m, entries),
-        };
-        let base = Row {
-            states: Some(m.pomdp.n_states()),
-            actions: Some(m.pomdp.n_actions()),
-            observations: Some(m.pomdp.n_observations()),
-            ..Row::default()
-        };
-        if entries.is_empty() {
-            rows.push(fail(
-                rel,
-                format!("`{}` has no property", props_file.display()),
-                &base,
-            ));
-            continue;
-        }
-        let several = entries.len() > 1;
-        for (k, entry) in entries.iter().enumerate() {
-            let name = if several {
-                format!(
-                    "{rel}#{}",
-                    entry.name.clone().unwrap_or_else(|| (k + 1).to_string())
-                )
-            } else {
-                rel.clone()
-            };
-            let start = web_time::Instant::now();
-            let result = props::parse_property_in(&entry.text, &ModelView::of_prism(&m))
-                .map_err(|e| {
-                    CheckFailure::from(format!("{} line {}: {e}", props_file.display(), entry.line))
-                })
-                .and_then(|p| {
-                    let mut pomdp = m.pomdp.clone();
-                    p.apply_labels(&mut pomdp);
-                    check(&pomdp, &p.ltl, limits)
-                });
-            let seconds = start.elapsed().as_secs_f64();
-            rows.push(match result {
-                Ok(o) => Row {
-                    model: name,
-                    product_states: Some(o.product_states),
-                    lower: Some(o.lower),
-                    upper: Some(o.upper),
-                    gap: Some(o.upper - o.lower),
-                    seconds,
-                    converged: o.converged,
-                    ..base.clone()
-                },
-                Err(e) => Row {
-                    model: name,
-                    seconds,
-                    product_states: e.product_states,
-                    error: Some(e.message),
-                    ..base.clone()
-                },
-            });
-        }
+        let seconds = start.elapsed().as_secs_f64();
+        rows.push(match result {
+            Ok(o) => Row {
+                model: name,
+                product_states: Some(o.product_states),
+                lower: Some(o.lower),
+                upper: Some(o.upper),
+                gap: Some(o.upper - o.lower),
+                seconds,
+                converged: o.converged,
+                ..base.clone()
+            },
+            Err(e) => Row {
+                model: name,
+                seconds,
+                product_states: e.product_states,
+                error: Some(e.message),
+                ..base.clone()
+            },
+        });
     }
     rows
 }

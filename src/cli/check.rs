@@ -10,7 +10,12 @@
 //! `.xml` (over the states of the `.pomdp` that `pomcheck product` writes),
 //! as JSON otherwise.
 
+use std::sync::Arc;
+use std::time::Duration;
+
 use serde_json::{json, Value};
+
+use super::progress::Live;
 
 use super::common::{ModelArgs, PropsArgs, Query};
 use super::{CliError, CliResult};
@@ -48,6 +53,9 @@ pub struct SolveOptions {
     /// report says `truncated` (drone:7 `G !det & GF b` needs 73,262).
     #[arg(long, value_name = "N")]
     pub max_supports: Option<usize>,
+    /// Show no live progress line on stderr (it is shown only on a terminal anyway).
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
 }
 
 impl SolveOptions {
@@ -117,15 +125,29 @@ pub fn run_checks(
     solve: &SolveOptions,
 ) -> Result<Vec<(Query, Checked)>, CliError> {
     let config = solve.config()?;
+    pipeline::validate(&config)?;
     let mut m = model.load()?;
     let queries = props.queries(formula, &model.model, &mut m)?;
-    queries
+    let live = Live::line(solve.quiet);
+    let several = queries.len() > 1;
+    let all = queries
         .into_iter()
         .map(|q| {
-            let checked = pipeline::check_full(&m, &q.ltl, &config)?;
-            Ok((q, checked))
+            let prepared = pipeline::prepare(&m, &q.ltl, &config.product)?;
+            let mut check = pipeline::Check::new(Arc::new(prepared), &config)?;
+            let name = if several { q.name.as_str() } else { "" };
+            loop {
+                let p = check.step(Duration::from_millis(250));
+                live.show(name, &p);
+                if p.done() {
+                    break;
+                }
+            }
+            Ok((q, check.finish()))
         })
-        .collect()
+        .collect();
+    live.finish();
+    all
 }
 
 /// [`run_checks`] for commands that take exactly one query.
@@ -207,27 +229,6 @@ pub fn certificate_json(c: &Certificate) -> Value {
     })
 }
 
-/// The policy as JSON: the problem's state and action names, the vectors and their plan links
-/// (`successors[i][o]`, `null` for a blind vector; absent when the policy is greedy).
-pub fn policy_json(checked: &Checked) -> Value {
-    let p = &checked.prepared.problem.pomdp;
-    let vectors: Vec<Value> = checked
-        .policy
-        .vectors
-        .iter()
-        .map(|v| json!({"action": v.action, "values": v.values}))
-        .collect();
-    let mut out = json!({
-        "states": p.states,
-        "actions": p.actions,
-        "vectors": vectors,
-    });
-    if checked.policy.has_plans() {
-        out["successors"] = json!(checked.policy.successors);
-    }
-    out
-}
-
 /// Whether the lower bound is the solver's own plan (expressible as α-vectors).
 fn lower_is_plan(checked: &Checked) -> bool {
     matches!(
@@ -243,7 +244,7 @@ pub fn write_policy(path: &str, checked: &Checked) -> CliResult {
         if xml {
             policy_xml::write(&checked.policy)
         } else {
-            serde_json::to_string_pretty(&policy_json(checked))?
+            controller::alpha_file::write_json(&checked.policy, &checked.prepared.problem.pomdp)
         }
     } else if xml {
         return Err(format!(

@@ -15,6 +15,7 @@ pub mod figure;
 pub mod info;
 pub mod mdp;
 pub mod product;
+pub mod progress;
 pub mod simulate;
 pub mod solve;
 pub mod table;

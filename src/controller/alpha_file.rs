@@ -1,6 +1,7 @@
-//! Reading α-vector policies from files: the original SARSOP's `.policy`
-//! XML and Pomcheck's own policy JSON (what `pomcheck check --policy-out`
-//! writes), so that `pomcheck evaluate` can turn them into controllers
+//! α-vector policies as files: reading the original SARSOP's `.policy`
+//! XML, and reading and writing Pomcheck's own policy JSON ([`write_json`]:
+//! what `pomcheck check --policy-out` and the page's export write), so that
+//! `pomcheck evaluate` can turn them into controllers
 //! ([`super::from_plan`] when the JSON carries plan links, [`super::greedy`](fn@super::greedy)
 //! otherwise).
 //!
@@ -168,6 +169,33 @@ pub fn parse_json(text: &str) -> Result<AlphaPolicy, ControllerError> {
         vectors: out,
         successors,
     })
+}
+
+/// Writes Pomcheck's policy JSON (what [`parse_json`] reads): the problem's state and action
+/// names, the vectors (`action`, its name `action_name`, `values`) and their plan links
+/// (`successors[i][o]`, `null` for a blind vector; absent when the policy is greedy, so a
+/// reader acts greedily on the vectors).
+pub fn write_json(policy: &AlphaPolicy, problem: &crate::model::Pomdp) -> String {
+    let vectors: Vec<Value> = policy
+        .vectors
+        .iter()
+        .map(|v| {
+            serde_json::json!({
+                "action": v.action,
+                "action_name": problem.actions.get(v.action as usize),
+                "values": v.values,
+            })
+        })
+        .collect();
+    let mut out = serde_json::json!({
+        "states": problem.states,
+        "actions": problem.actions,
+        "vectors": vectors,
+    });
+    if policy.has_plans() {
+        out["successors"] = serde_json::json!(policy.successors);
+    }
+    serde_json::to_string_pretty(&out).unwrap_or_default()
 }
 
 /// Checks that `policy` fits a problem with `n_states` states, `n_actions`

@@ -1,44 +1,59 @@
 //! The session behind the worker: the pipeline's values between requests.
 //!
-//! One `Session` per worker. `load_model` replaces the model (and drops any check); `check`
-//! builds automaton, product and solver and keeps them, so `step`, `simulate`, `monte_carlo` and
+//! One [`Session`] per page (the worker keeps a second one for the batch table). `load_model`
+//! replaces the model (and drops any check); `check` prepares the formula's reachability problem
+//! ([`pipeline::prepare`]) and starts a [`pipeline::Check`] on it, which `step` then steps through
+//! solving and certifying — the same object `pomcheck check` loops, so the page and the command
+//! line solve the same problem with the same rules. `simulate`, `monte_carlo`, `certify` and
 //! `export` work on the last check.
 //!
 //! Two caches, each of one entry: loading the built-in model that is already loaded keeps it
 //! (generating `rocksample:7:8` takes a while, and the page reloads the model it shows after a
 //! crash or a change of mind), and a check of the formula the previous check had, on the same
-//! model, reuses its automaton and product (only the solver's settings changed). Answers say when
-//! a cache was used (`timings.reused`, `timings.reused_product`) and where the core's time went.
+//! model, reuses its prepared problem (only the solver's settings changed). Answers say when a
+//! cache was used (`timings.reused`, `timings.reused_product`) and where the core's time went.
 
-use super::check::{Check, Product, ProductReply, Settings};
+use std::sync::Arc;
+use std::time::Duration;
+
 use super::protocol::{
-    CandidateReply, CatalogEntry, CertifyReply, CheckTimings, ControllerReply, ErrorReply,
-    EvaluateReply, ExportReply, GridView, LabelledCell, LoadTimings, ModelInfo, ModelSource,
-    NamedFormula, Names, ParsedFormula, PropertyReply, PropsReply, Request,
+    AutomatonReply, CandidateReply, CatalogEntry, CertifyReply, CheckTimings, ControllerReply,
+    ErrorReply, EvaluateReply, ExportReply, GridView, LabelledCell, LoadTimings, ModelInfo,
+    ModelSource, NamedFormula, Names, ParsedFormula, ProductReply, PropertyReply, PropsReply,
+    Reply, Request, Started, StepReply,
 };
 use super::rollout;
 use crate::automaton::{self, view::AutomatonView, Dra};
 use crate::chain::ChainConfig;
-use crate::controller::{self, fsc, Controller};
+use crate::controller::{self, alpha_file, fsc, Controller};
 use crate::ltl::{self, Formula};
 use crate::model::{self, domains::GridLayout, prism::PrismModel, Pomdp};
-use crate::pipeline::{self, Certificate, CertifyConfig, EvaluateConfig};
+use crate::pipeline::{self, Certificate, Check, CheckConfig, EvaluateConfig, Prepared, Stage};
 use crate::props::{self, Variables};
-use crate::solver::SolverConfig;
+use crate::solver::SolverKind;
 use serde::Serialize;
-use wasm_bindgen::prelude::*;
 use web_time::Instant;
 
 /// One page's state in the core: the loaded model and the running or finished check.
-#[wasm_bindgen]
 #[derive(Default)]
 pub struct Session {
     model: Option<LoadedModel>,
-    /// The automaton and product of the last check on `model`.
-    product: Option<(AutomatonReply, Product)>,
+    /// The prepared problem of the last check on `model`.
+    prepared: Option<PreparedEntry>,
     check: Option<Check>,
     /// The last controller shown: the certified one of the last check, or an evaluated file's.
     controller: Option<Shown>,
+}
+
+/// A prepared problem and what the page draws of it.
+struct PreparedEntry {
+    /// The formula checked (with `G !"__disabled"` where the model has the sink).
+    formula: String,
+    prepared: Arc<Prepared>,
+    /// The formula's automaton: the product's, or, where the reachability shortcut needed
+    /// none, translated for the drawing and the rollouts' automaton states.
+    dra: Dra,
+    automaton: AutomatonReply,
 }
 
 /// A controller the page shows, with what its drawing and export need.
@@ -67,6 +82,26 @@ fn chain_config() -> ChainConfig {
         max_bytes: 1 << 29,
         ..ChainConfig::default()
     }
+}
+
+/// The check's settings as the page sends them: the command line's defaults, with the page's
+/// chain limits; the solver name and the numbers are checked by [`Check::new`].
+fn check_config(
+    solver: &str,
+    precision: f64,
+    timeout_ms: u64,
+    max_backups: Option<u64>,
+) -> Result<CheckConfig, ErrorReply> {
+    let solver: SolverKind = solver.parse().map_err(|e| ErrorReply::new("solver", e))?;
+    let mut config = CheckConfig {
+        solver,
+        precision,
+        timeout: Some(timeout_ms as f64 / 1000.0),
+        max_backups,
+        ..CheckConfig::default()
+    };
+    config.certify.chain = chain_config();
+    Ok(config)
 }
 
 /// A controller's drawing, of at most `max_nodes` nodes.
@@ -113,37 +148,6 @@ impl OwnedVariables {
     }
 }
 
-#[wasm_bindgen]
-impl Session {
-    /// An empty session.
-    #[wasm_bindgen(constructor)]
-    pub fn new() -> Session {
-        Session::default()
-    }
-
-    /// Answers one protocol request (`{kind, ...}`); throws an `ErrorReply` object on failure.
-    pub fn handle(&mut self, request: JsValue) -> Result<JsValue, JsValue> {
-        let request: Request = serde_wasm_bindgen::from_value(request).map_err(|e| {
-            to_js(&ErrorReply::new(
-                "protocol",
-                format!("malformed request: {e}"),
-            ))
-        })?;
-        self.answer(request).map_err(|e| to_js(&e))
-    }
-}
-
-/// What `check` answers before the solver runs.
-#[derive(Serialize)]
-struct Started<'a> {
-    /// The formula checked: the one asked for, with `G !"__disabled"` conjoined when the model
-    /// has the sink for disabled actions (as `pomcheck check` does).
-    formula: &'a str,
-    automaton: &'a AutomatonReply,
-    product: ProductReply,
-    timings: CheckTimings,
-}
-
 /// Milliseconds since `start`.
 fn ms_since(start: Instant) -> f64 {
     start.elapsed().as_secs_f64() * 1e3
@@ -158,39 +162,25 @@ fn no_check() -> ErrorReply {
 }
 
 impl Session {
+    /// An empty session.
+    pub fn new() -> Session {
+        Session::default()
+    }
+
     fn check_ref(&self) -> Result<&Check, ErrorReply> {
         self.check.as_ref().ok_or_else(no_check)
     }
 
-    fn check_mut(&mut self) -> Result<&mut Check, ErrorReply> {
-        self.check.as_mut().ok_or_else(no_check)
+    fn entry(&self) -> Result<&PreparedEntry, ErrorReply> {
+        self.prepared.as_ref().ok_or_else(no_check)
     }
 
-    fn answer(&mut self, request: Request) -> Result<JsValue, ErrorReply> {
+    /// Answers one request.
+    pub fn answer(&mut self, request: Request) -> Result<Reply, ErrorReply> {
         match request {
-            Request::Version => Ok(to_js(crate::VERSION)),
-            Request::Catalog => Ok(to_js(&catalog())),
-            Request::LoadModel { source } => {
-                self.check = None;
-                self.controller = None;
-                let same = |m: &LoadedModel| match &source {
-                    ModelSource::Builtin { spec } => m.spec.as_deref() == Some(spec.as_str()),
-                    _ => false,
-                };
-                if let Some(m) = self.model.as_ref().filter(|m| same(m)) {
-                    let timings = LoadTimings {
-                        reused: true,
-                        ..LoadTimings::default()
-                    };
-                    return Ok(to_js(&model_info(m, timings)));
-                }
-                self.model = None;
-                self.product = None;
-                let (loaded, timings) = load(&source)?;
-                let info = model_info(&loaded, timings);
-                self.model = Some(loaded);
-                Ok(to_js(&info))
-            }
+            Request::Version => Ok(Reply::Text(crate::VERSION.to_string())),
+            Request::Catalog => Ok(Reply::Catalog(catalog())),
+            Request::LoadModel { source } => self.load_model(&source),
             Request::LoadProps { text, name } => {
                 let model = self.model.as_mut().ok_or_else(no_model)?;
                 let vars = model.vars.as_ref().map(OwnedVariables::view);
@@ -203,7 +193,7 @@ impl Session {
                         })?;
                 // The model's labels changed: a cached product of an older formula stays valid
                 // (it used none of the new labels), so the cache is kept.
-                Ok(to_js(&PropsReply {
+                Ok(Reply::Props(PropsReply {
                     properties: queries
                         .into_iter()
                         .map(|q| PropertyReply {
@@ -217,26 +207,23 @@ impl Session {
             }
             Request::ParseFormula { text } => {
                 let f = parse_formula(&text)?;
-                Ok(to_js(&ParsedFormula {
+                Ok(Reply::Formula(ParsedFormula {
                     formula: f.to_string(),
                     atoms: f.atoms(),
                 }))
             }
             Request::Automaton { formula } => {
                 let dra = translate(&parse_formula(&formula)?)?;
-                Ok(to_js(&automaton_reply(&dra)))
+                Ok(Reply::Automaton(automaton_reply(&dra)))
             }
-            Request::DebugPanic => {
-                super::debug_panic();
-                Ok(JsValue::NULL)
-            }
+            Request::DebugPanic => panic!("debug_panic: a deliberate panic (test hook)"),
             Request::DebugBusy { ms } => {
                 let until = ms.clamp(0.0, 60_000.0) / 1000.0;
                 let start = Instant::now();
                 while start.elapsed().as_secs_f64() < until {
                     std::hint::spin_loop();
                 }
-                Ok(JsValue::NULL)
+                Ok(Reply::Null)
             }
             Request::Check {
                 formula,
@@ -245,58 +232,17 @@ impl Session {
                 timeout_ms,
                 max_backups,
             } => {
-                self.check = None;
-                self.controller = None;
-                let model = self.model.as_ref().ok_or_else(no_model)?;
-                let settings =
-                    Settings::new(&solver, precision, timeout_ms)?.with_max_backups(max_backups);
-                let asked = formula;
-                let formula = props::formula_query(&asked, &model.pomdp).ltl;
-                if formula != asked {
-                    // Errors are shown under the text as typed, not the conjunction.
-                    parse_formula(&asked)?;
-                }
-                let mut timings = CheckTimings::default();
-                let reuse = self
-                    .product
-                    .as_ref()
-                    .is_some_and(|(_, p)| p.formula == formula);
-                if reuse {
-                    timings.reused_product = true;
-                } else {
-                    self.product = None;
-                    let t = Instant::now();
-                    let f = parse_formula(&formula)?;
-                    timings.parse_ms = ms_since(t);
-                    let t = Instant::now();
-                    let dra = translate(&f)?;
-                    timings.translate_ms = ms_since(t);
-                    let t = Instant::now();
-                    let automaton = automaton_reply(&dra);
-                    timings.automaton_view_ms = ms_since(t);
-                    let t = Instant::now();
-                    let product = Product::build(&model.pomdp, &formula, &f, dra)?;
-                    timings.product_ms = ms_since(t);
-                    self.product = Some((automaton, product));
-                }
-                let (automaton, product) = self.product.as_ref().ok_or_else(no_check)?;
-                let t = Instant::now();
-                let check = Check::new(product, &settings)?;
-                timings.solver_init_ms = ms_since(t);
-                let started = Started {
-                    formula: &formula,
-                    automaton,
-                    product: check.product_reply(),
-                    timings,
-                };
-                let answer = to_js(&started);
-                self.check = Some(check);
-                Ok(answer)
+                let config = check_config(&solver, precision, timeout_ms, max_backups)?;
+                self.start_check(&formula, &config)
             }
-            Request::Step { budget_ms } => Ok(to_js(&self.check_mut()?.step(budget_ms))),
+            Request::Step { budget_ms } => {
+                let check = self.check.as_mut().ok_or_else(no_check)?;
+                let budget = Duration::from_secs_f64(budget_ms.clamp(1.0, 10_000.0) / 1000.0);
+                Ok(Reply::Step(step_reply(&check.step(budget))))
+            }
             Request::PolicyAction { belief } => {
                 let check = self.check_ref()?;
-                let n = check.pomdp.n_states();
+                let n = check.pomdp().n_states();
                 let mut b: Vec<(u32, f64)> = Vec::with_capacity(belief.len());
                 for (s, p) in belief {
                     if s >= n || !(p.is_finite() && p >= 0.0) {
@@ -306,65 +252,17 @@ impl Session {
                 }
                 b.sort_by_key(|e| e.0);
                 let a = check.policy().action(&b);
-                Ok(to_js(&(a, check.pomdp.actions.get(a as usize))))
+                Ok(Reply::Action((
+                    a,
+                    check.pomdp().actions.get(a as usize).cloned(),
+                )))
             }
-            Request::Simulate { seed, max_steps } => {
-                let max_steps = max_steps.min(10_000);
-                let check = self.check.as_ref().ok_or_else(no_check)?;
-                // The controller behind the lower bound (or the evaluated one) runs on the model,
-                // so the page can show its current node; without one, the α-vector policy.
-                match (&mut self.controller, &self.model) {
-                    (Some(shown), Some(model)) => {
-                        if shown.chain.is_none() {
-                            let ch = crate::chain::build(
-                                &model.pomdp,
-                                &check.dra,
-                                &shown.controller,
-                                &chain_config(),
-                            )
-                            .map_err(|e| ErrorReply::new("simulate", e))?;
-                            shown.chain = Some(ch);
-                        }
-                        let ch = shown.chain.as_ref().expect("built above");
-                        let ep = rollout::simulate_controller(
-                            &model.pomdp,
-                            &check.dra,
-                            &shown.controller,
-                            ch,
-                            seed,
-                            max_steps,
-                        )
-                        .map_err(|e| ErrorReply::new("simulate", e))?;
-                        Ok(to_js(&ep))
-                    }
-                    _ => Ok(to_js(&rollout::simulate(check, seed, max_steps))),
-                }
-            }
+            Request::Simulate { seed, max_steps } => self.simulate(seed, max_steps.min(10_000)),
             Request::MonteCarlo {
                 episodes,
                 seed,
                 max_steps,
-            } => {
-                let check = self.check_ref()?;
-                let (episodes, max_steps) = (episodes.min(1_000_000), max_steps.min(10_000));
-                match (&self.controller, &self.model) {
-                    (Some(shown), Some(model)) if shown.on_model => {
-                        let mc = rollout::monte_carlo_controller(
-                            &model.pomdp,
-                            &check.dra,
-                            &shown.controller,
-                            episodes,
-                            seed,
-                            max_steps,
-                        )
-                        .map_err(|e| ErrorReply::new("simulate", e))?;
-                        Ok(to_js(&mc))
-                    }
-                    _ => Ok(to_js(&rollout::monte_carlo(
-                        check, episodes, seed, max_steps,
-                    ))),
-                }
-            }
+            } => self.monte_carlo(episodes.min(1_000_000), seed, max_steps.min(10_000)),
             Request::Certify => self.certify(),
             Request::Evaluate {
                 formula,
@@ -372,73 +270,201 @@ impl Session {
                 name,
             } => self.evaluate(&formula, &policy, name.as_deref()),
             Request::Export { what } => {
-                let name = self.model.as_ref().map_or("", |m| m.name.as_str());
                 if what.starts_with("controller_") {
-                    return Ok(to_js(&self.export_controller(&what)?));
+                    return Ok(Reply::Export(self.export_controller(&what)?));
                 }
-                Ok(to_js(&self.check_ref()?.export(&what, name)?))
+                Ok(Reply::Export(self.export(&what)?))
             }
         }
     }
-}
 
-impl Session {
-    /// The certified lower bound of the last check (see [`Request::Certify`]).
-    fn certify(&mut self) -> Result<JsValue, ErrorReply> {
-        let check = self.check.as_ref().ok_or_else(no_check)?;
-        let model = self.model.as_ref().ok_or_else(no_model)?;
-        // A stopped check has a plan too: its value is certified like a finished one's.
-        let p = check.progress();
-        let (proxy_lower, upper) = (p.lower.max(0.0), p.upper.min(1.0));
-        let config = CertifyConfig {
-            chain: chain_config(),
-            // Planning towards winning supports, capped: the worker is busy meanwhile.
-            // With a work budget it gets the same budget and no clock, so a link reproduces.
-            planner: Some(SolverConfig {
-                precision: check.precision,
-                timeout: if check.max_backups.is_some() {
-                    None
-                } else {
-                    Some(10.0)
-                },
-                max_backups: check.max_backups,
-                ..SolverConfig::default()
-            }),
-            ..CertifyConfig::default()
+    /// Loads a model (see [`Request::LoadModel`]); the built-in model already loaded is kept.
+    fn load_model(&mut self, source: &ModelSource) -> Result<Reply, ErrorReply> {
+        self.check = None;
+        self.controller = None;
+        let same = |m: &LoadedModel| match source {
+            ModelSource::Builtin { spec } => m.spec.as_deref() == Some(spec.as_str()),
+            _ => false,
         };
-        let policy = check.policy();
-        let cert: Certificate = pipeline::certify(
-            &model.pomdp,
-            Some(&check.dra),
-            &check.problem,
-            &policy,
-            proxy_lower,
-            &config,
-        );
+        if let Some(m) = self.model.as_ref().filter(|m| same(m)) {
+            let timings = LoadTimings {
+                reused: true,
+                ..LoadTimings::default()
+            };
+            return Ok(Reply::Model(Box::new(model_info(m, timings))));
+        }
+        self.model = None;
+        self.prepared = None;
+        let (loaded, timings) = load(source)?;
+        let info = model_info(&loaded, timings);
+        self.model = Some(loaded);
+        Ok(Reply::Model(Box::new(info)))
+    }
+
+    /// Prepares `asked` on the loaded model (or reuses the last preparation of the same
+    /// formula) and starts a check with `config` (see [`Request::Check`]).
+    fn start_check(&mut self, asked: &str, config: &CheckConfig) -> Result<Reply, ErrorReply> {
+        self.check = None;
+        self.controller = None;
+        let model = self.model.as_ref().ok_or_else(no_model)?;
+        let formula = props::formula_query(asked, &model.pomdp).ltl;
+        if formula != asked {
+            // Errors are shown under the text as typed, not the conjunction.
+            parse_formula(asked)?;
+        }
+        let mut timings = CheckTimings::default();
+        if self.prepared.as_ref().is_some_and(|p| p.formula == formula) {
+            timings.reused_product = true;
+        } else {
+            self.prepared = None;
+            let t = Instant::now();
+            let parsed = parse_formula(&formula)?;
+            timings.parse_ms = ms_since(t);
+            let t = Instant::now();
+            let prepared = pipeline::prepare(&model.pomdp, &formula, &config.product)
+                .map_err(|e| pipeline_error(&e, &formula))?;
+            let translate_ms = prepared.problem.stats.automaton_seconds * 1e3;
+            timings.product_ms = ms_since(t) - translate_ms;
+            let t = Instant::now();
+            let dra = match &prepared.dra {
+                Some(dra) => dra.clone(),
+                None => translate(&parsed)?,
+            };
+            timings.translate_ms = translate_ms + ms_since(t);
+            let t = Instant::now();
+            let automaton = automaton_reply(&dra);
+            timings.automaton_view_ms = ms_since(t);
+            self.prepared = Some(PreparedEntry {
+                formula: formula.clone(),
+                prepared: Arc::new(prepared),
+                dra,
+                automaton,
+            });
+        }
+        let entry = self.entry()?;
+        let t = Instant::now();
+        let check =
+            Check::new(entry.prepared.clone(), config).map_err(|e| pipeline_error(&e, &formula))?;
+        timings.solver_init_ms = ms_since(t);
+        let started = Started {
+            formula,
+            automaton: entry.automaton.clone(),
+            product: product_reply(entry),
+            timings,
+        };
+        self.check = Some(check);
+        Ok(Reply::Started(Box::new(started)))
+    }
+
+    /// One episode of the last check: the controller behind its lower bound (or the evaluated
+    /// one) on the model, so the page can show its current node; without one, the α-vector
+    /// policy on the product.
+    fn simulate(&mut self, seed: u64, max_steps: usize) -> Result<Reply, ErrorReply> {
+        let check = self.check.as_ref().ok_or_else(no_check)?;
+        let entry = self.prepared.as_ref().ok_or_else(no_check)?;
+        match (&mut self.controller, &self.model) {
+            (Some(shown), Some(model)) => {
+                if shown.chain.is_none() {
+                    let ch = crate::chain::build(
+                        &model.pomdp,
+                        &entry.dra,
+                        &shown.controller,
+                        &chain_config(),
+                    )
+                    .map_err(|e| ErrorReply::new("simulate", e))?;
+                    shown.chain = Some(ch);
+                }
+                let ch = shown.chain.as_ref().expect("built above");
+                let ep = rollout::simulate_controller(
+                    &model.pomdp,
+                    &entry.dra,
+                    &shown.controller,
+                    ch,
+                    seed,
+                    max_steps,
+                )
+                .map_err(|e| ErrorReply::new("simulate", e))?;
+                Ok(Reply::Episode(ep))
+            }
+            _ => Ok(Reply::Episode(rollout::simulate(
+                &entry.prepared.problem,
+                &entry.dra,
+                &check.policy(),
+                seed,
+                max_steps,
+            ))),
+        }
+    }
+
+    /// A Monte Carlo estimate of the last check's controller (on the model) or policy.
+    fn monte_carlo(
+        &self,
+        episodes: usize,
+        seed: u64,
+        max_steps: usize,
+    ) -> Result<Reply, ErrorReply> {
+        let check = self.check_ref()?;
+        let entry = self.entry()?;
+        match (&self.controller, &self.model) {
+            (Some(shown), Some(model)) if shown.on_model => {
+                let mc = rollout::monte_carlo_controller(
+                    &model.pomdp,
+                    &entry.dra,
+                    &shown.controller,
+                    episodes,
+                    seed,
+                    max_steps,
+                )
+                .map_err(|e| ErrorReply::new("simulate", e))?;
+                Ok(Reply::MonteCarlo(mc))
+            }
+            _ => Ok(Reply::MonteCarlo(rollout::monte_carlo(
+                &entry.prepared.problem,
+                &check.policy(),
+                episodes,
+                seed,
+                max_steps,
+            ))),
+        }
+    }
+
+    /// The certified lower bound of the last check (see [`Request::Certify`]): the check's own
+    /// certificate, once it is over; a check still solving (stopped on the page) is stopped and
+    /// certified on the plan it has.
+    fn certify(&mut self) -> Result<Reply, ErrorReply> {
+        let check = self.check.as_mut().ok_or_else(no_check)?;
+        let model = self.model.as_ref().ok_or_else(no_model)?;
+        if check.stage() != Stage::Done {
+            check.stop();
+            check.run_to_end(Duration::from_millis(40));
+        }
+        let report = check.report().ok_or_else(no_check)?;
+        let cert: &Certificate = check.certificate().ok_or_else(no_check)?;
         self.controller = cert.controller.clone().map(|controller| Shown {
             controller,
             used: cert.used.clone(),
             on_model: !cert.proxy_exact && cert.chain_states > 0,
             chain: None,
         });
+        let upper = report.upper;
         let reply = CertifyReply {
             lower: cert.lower.min(upper),
             upper,
-            overstated: proxy_lower > cert.lower + 1e-9,
-            source: cert.source,
-            proxy_lower,
+            overstated: report.proxy_lower > cert.lower + 1e-9,
+            source: cert.source.to_string(),
+            proxy_lower: report.proxy_lower,
             proxy_exact: cert.proxy_exact,
             chain_states: cert.chain_states,
             seconds: cert.seconds,
             candidates: cert
                 .candidates
-                .into_iter()
+                .iter()
                 .map(|c| CandidateReply {
-                    name: c.name,
+                    name: c.name.clone(),
                     value: c.value,
                     chain_states: c.chain_states,
                     nodes: c.nodes,
-                    error: c.error,
+                    error: c.error.clone(),
                 })
                 .collect(),
             supports_capped: cert
@@ -451,7 +477,7 @@ impl Session {
                 .as_ref()
                 .map(|s| controller_reply(s, &model.pomdp, MAX_DRAWN_NODES)),
         };
-        Ok(to_js(&reply))
+        Ok(Reply::Certify(Box::new(reply)))
     }
 
     /// Evaluates a policy file on the loaded model (see [`Request::Evaluate`]).
@@ -460,7 +486,7 @@ impl Session {
         formula: &str,
         policy: &str,
         name: Option<&str>,
-    ) -> Result<JsValue, ErrorReply> {
+    ) -> Result<Reply, ErrorReply> {
         let model = self.model.as_ref().ok_or_else(no_model)?;
         let formula = props::formula_query(formula, &model.pomdp).ltl;
         let config = EvaluateConfig {
@@ -470,11 +496,7 @@ impl Session {
         let e = pipeline::evaluate(&model.pomdp, &formula, policy, &config).map_err(|e| {
             let prefix = name.map_or(String::new(), |n| format!("{n}: "));
             match &e {
-                pipeline::PipelineError::Formula { error, rendered } => ErrorReply {
-                    column: Some(error.column()),
-                    caret: Some(rendered.clone()),
-                    ..ErrorReply::new("formula", e.to_string())
-                },
+                pipeline::PipelineError::Formula { .. } => pipeline_error(&e, &formula),
                 _ => ErrorReply::new("evaluate", format!("{prefix}{e}")),
             }
         })?;
@@ -499,7 +521,39 @@ impl Session {
             controller: controller_reply(&shown, &model.pomdp, MAX_DRAWN_NODES),
         };
         self.controller = Some(shown);
-        Ok(to_js(&reply))
+        Ok(Reply::Evaluate(Box::new(reply)))
+    }
+
+    /// A file of the last check for download (see [`Request::Export`]).
+    fn export(&self, what: &str) -> Result<ExportReply, ErrorReply> {
+        let check = self.check_ref()?;
+        let entry = self.entry()?;
+        let file = |filename: &str, mime: &str, text: String| ExportReply {
+            filename: filename.to_string(),
+            mime: mime.to_string(),
+            text,
+        };
+        let dra = &entry.dra;
+        let problem = &entry.prepared.problem;
+        Ok(match what {
+            "hoa" => file("automaton.hoa", "text/plain", automaton::hoa::to_hoa(dra)),
+            "dot" => file("automaton.dot", "text/vnd.graphviz", automaton::dot::to_dot(dra)),
+            "product" => file("product.pomdp", "text/plain", model::cassandra::write(&problem.pomdp)),
+            "policy_xml" => file("product.policy", "application/xml", crate::solver::policy_xml::write(&check.policy())),
+            "policy_json" => file("policy.json", "application/json", alpha_file::write_json(&check.policy(), &problem.pomdp)),
+            "result_json" => {
+                let json = ResultJson {
+                    model: self.model.as_ref().map_or("", |m| m.name.as_str()),
+                    formula: &entry.formula,
+                    solver: &check.config().solver.to_string(),
+                    precision: check.config().precision,
+                    progress: step_reply(&check.progress()),
+                    product: product_reply(entry),
+                };
+                file("result.json", "application/json", serde_json::to_string_pretty(&json).unwrap_or_default())
+            }
+            other => return Err(ErrorReply::new("export", format!("unknown export `{other}` (expected hoa, dot, product, policy_json, policy_xml or result_json)"))),
+        })
     }
 
     /// `controller_fsc` (pomcheck-fsc/1 JSON, as `pomcheck check --controller-out` writes it) or
@@ -824,13 +878,6 @@ fn translate(f: &Formula) -> Result<Dra, ErrorReply> {
     automaton::translate(f).map_err(|e| ErrorReply::new("automaton", e))
 }
 
-/// The automaton as the page draws it.
-#[derive(Serialize)]
-struct AutomatonReply {
-    view: AutomatonView,
-    dot: String,
-}
-
 fn automaton_reply(dra: &Dra) -> AutomatonReply {
     AutomatonReply {
         view: AutomatonView::of(dra),
@@ -838,8 +885,69 @@ fn automaton_reply(dra: &Dra) -> AutomatonReply {
     }
 }
 
-pub(super) fn to_js<T: Serialize + ?Sized>(value: &T) -> JsValue {
-    value
-        .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
-        .unwrap_or(JsValue::NULL)
+/// The protocol's view of a check's progress.
+pub fn step_reply(p: &pipeline::CheckProgress) -> StepReply {
+    let s = &p.solver;
+    StepReply {
+        lower: s.lower,
+        upper: s.upper,
+        alpha_vectors: s.alpha_vectors,
+        belief_points: s.belief_points,
+        elapsed: p.elapsed,
+        backups: s.backups,
+        stage: p.stage.name().to_string(),
+        done: p.done(),
+        reason: s.stop.map_or(String::new(), |r| r.name().to_string()),
+    }
+}
+
+/// The prepared problem's sizes and timings.
+fn product_reply(entry: &PreparedEntry) -> ProductReply {
+    let problem = &entry.prepared.problem;
+    let s = &problem.stats;
+    ProductReply {
+        automaton_states: entry.dra.n_states,
+        shortcut: s.shortcut,
+        product_states: s.product_states,
+        pomdp_states: problem.pomdp.n_states(),
+        mecs: s.mecs,
+        success_states: s.success_states,
+        prob0: s.prob0,
+        prob1: s.prob1,
+        product_seconds: s.product_seconds,
+        mec_seconds: s.mec_seconds,
+        mdp_seconds: s.mdp_seconds,
+        mdp_value: problem.mdp_value(),
+        proxy_exact: problem.proxy_exact,
+    }
+}
+
+/// A pipeline error as the page shows it: a formula error with its column and caret under
+/// the formula text, any other with its stage.
+fn pipeline_error(e: &pipeline::PipelineError, formula: &str) -> ErrorReply {
+    match e {
+        pipeline::PipelineError::Formula { error, .. } => ErrorReply {
+            column: Some(error.column()),
+            caret: Some(error.render(formula)),
+            ..ErrorReply::new(
+                "formula",
+                format!("column {}: {}", error.column(), error.message()),
+            )
+        },
+        pipeline::PipelineError::Product(_) => ErrorReply::new("product", e),
+        pipeline::PipelineError::Solver(_) | pipeline::PipelineError::Config(_) => {
+            ErrorReply::new("solver", e)
+        }
+        _ => ErrorReply::new("check", e),
+    }
+}
+
+#[derive(Serialize)]
+struct ResultJson<'a> {
+    model: &'a str,
+    formula: &'a str,
+    solver: &'a str,
+    precision: f64,
+    progress: StepReply,
+    product: ProductReply,
 }

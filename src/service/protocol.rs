@@ -1,8 +1,8 @@
 //! The worker protocol: every request the page can send and every answer it gets, as serde types.
 //!
-//! The page posts `{id, kind, ...fields}` to the worker; the worker hands the object to
-//! [`super::Session::handle`], which deserialises it into a [`Request`] (tagged by `kind`, named
-//! fields, snake case), runs it and serialises the answer. A malformed request (unknown kind,
+//! The page posts `{id, kind, ...fields}` to the worker; the worker hands the object to the wasm
+//! adapter, which deserialises it into a [`Request`] (tagged by `kind`, named fields, snake
+//! case), has [`super::Session::answer`] run it and serialises the [`Reply`]. A malformed request (unknown kind,
 //! missing or mistyped field) is an [`ErrorReply`] with stage `protocol`, never a panic. Extra
 //! fields (the page's `id`) are ignored.
 //!
@@ -10,6 +10,9 @@
 //! alternative, hand-written JS objects checked field by field in the worker, drifts from the core.
 
 use serde::{Deserialize, Serialize};
+
+use super::rollout::{Episode, MonteCarlo};
+use crate::automaton::view::AutomatonView;
 
 /// One request from the page.
 #[derive(Clone, Debug, Deserialize)]
@@ -420,13 +423,15 @@ pub struct StepReply {
     pub alpha_vectors: usize,
     /// Belief points in the search tree.
     pub belief_points: usize,
-    /// Solve seconds so far.
+    /// Seconds since the check started (its solver's initialisation and certificate included).
     pub elapsed: f64,
     /// Backups so far.
     pub backups: u64,
-    /// Whether the solve is over.
+    /// The check's stage after the step: `solving`, `certifying` or `done`.
+    pub stage: String,
+    /// Whether the check is over (its certificate included).
     pub done: bool,
-    /// Why it ended: `converged`, `timeout`, … (empty while running).
+    /// Why the solver stopped: `converged`, `timeout`, … (empty while it runs).
     pub reason: String,
 }
 
@@ -527,4 +532,96 @@ pub struct EvaluateReply {
     pub seconds: f64,
     /// The controller, drawn.
     pub controller: ControllerReply,
+}
+
+/// Product sizes and timings, as the page shows them.
+#[derive(Clone, Debug, Serialize)]
+pub struct ProductReply {
+    /// Automaton states (of the automaton drawn, also when the product did not need it).
+    pub automaton_states: usize,
+    /// Whether the pure reachability shortcut built the problem (no product with the
+    /// automaton: `stay U goal`, `F goal`).
+    pub shortcut: bool,
+    /// Explored product states.
+    pub product_states: usize,
+    /// States of the reachability POMDP (with `done`).
+    pub pomdp_states: usize,
+    /// Maximal end components.
+    pub mecs: usize,
+    /// Success states.
+    pub success_states: usize,
+    /// `Prob0` states.
+    pub prob0: usize,
+    /// `Prob1` states.
+    pub prob1: usize,
+    /// Exploration seconds.
+    pub product_seconds: f64,
+    /// MEC and success seconds.
+    pub mec_seconds: f64,
+    /// Sound MDP value seconds.
+    pub mdp_seconds: f64,
+    /// The fully observable MDP's value bounds at b0.
+    pub mdp_value: (f64, f64),
+    /// Whether the solver's lower bound is one on φ itself (the proxy is exact); otherwise the
+    /// bound on φ comes with the certificate (`certify`).
+    pub proxy_exact: bool,
+}
+
+/// The automaton as the page draws it.
+#[derive(Clone, Debug, Serialize)]
+pub struct AutomatonReply {
+    /// Its states and edges as plain data.
+    pub view: AutomatonView,
+    /// Graphviz DOT.
+    pub dot: String,
+}
+
+/// What `check` answers before the solver runs.
+#[derive(Clone, Debug, Serialize)]
+pub struct Started {
+    /// The formula checked: the one asked for, with `G !"__disabled"` conjoined when the model
+    /// has the sink for disabled actions (as `pomcheck check` does).
+    pub formula: String,
+    /// The formula's automaton.
+    pub automaton: AutomatonReply,
+    /// The product's sizes.
+    pub product: ProductReply,
+    /// Where the core's time went.
+    pub timings: CheckTimings,
+}
+
+/// Any answer (serialised as the value inside: the page knows what it asked for).
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+pub enum Reply {
+    /// No value (`null`).
+    Null,
+    /// A string (`version`).
+    Text(String),
+    /// `catalog`.
+    Catalog(Vec<CatalogEntry>),
+    /// `load_model`.
+    Model(Box<ModelInfo>),
+    /// `load_props`.
+    Props(PropsReply),
+    /// `parse_formula`.
+    Formula(ParsedFormula),
+    /// `automaton`.
+    Automaton(AutomatonReply),
+    /// `check`.
+    Started(Box<Started>),
+    /// `step`.
+    Step(StepReply),
+    /// `policy_action`: the action's index and name.
+    Action((u32, Option<String>)),
+    /// `simulate`.
+    Episode(Episode),
+    /// `monte_carlo`.
+    MonteCarlo(MonteCarlo),
+    /// `certify`.
+    Certify(Box<CertifyReply>),
+    /// `evaluate`.
+    Evaluate(Box<EvaluateReply>),
+    /// `export`.
+    Export(ExportReply),
 }

@@ -8,13 +8,14 @@
 
 use serde::Serialize;
 
-use super::check::Check;
 use crate::automaton::Dra;
 use crate::chain::{self, ChainConfig};
 use crate::controller::Controller;
 use crate::model::Pomdp;
 use crate::policy::{self, ControllerRunner, SimulationConfig, Z95};
 use crate::product::build::{LabelKinds, Letters};
+use crate::product::ReachabilityProblem;
+use crate::solver::AlphaPolicy;
 
 /// One step of an episode.
 #[derive(Clone, Debug, Serialize)]
@@ -77,10 +78,10 @@ pub struct MonteCarlo {
 }
 
 /// The marginal of a product belief over model states.
-fn marginal(check: &Check, b: &[(u32, f64)]) -> Vec<(u32, f64)> {
+fn marginal(problem: &ReachabilityProblem, b: &[(u32, f64)]) -> Vec<(u32, f64)> {
     let mut m: std::collections::BTreeMap<u32, f64> = std::collections::BTreeMap::new();
     for &(s, p) in b {
-        if let Some(Some((ms, _))) = check.problem.origin.get(s as usize) {
+        if let Some(Some((ms, _))) = problem.origin.get(s as usize) {
             *m.entry(*ms).or_insert(0.0) += p;
         }
     }
@@ -94,15 +95,19 @@ fn marginal(check: &Check, b: &[(u32, f64)]) -> Vec<(u32, f64)> {
 /// [`crate::product`]): a state reads its own letter on entry,
 /// `q_t = δ(q_{t-1}, L(s_t))`, unless some proposition is a state–action
 /// label, when `q_{t+1} = δ(q_t, L(s_t, a_t))`.
-fn automaton_states(check: &Check, states: &[u32], actions: &[u32]) -> Vec<Option<u32>> {
-    let origin = |s: u32| check.problem.origin.get(s as usize).copied().flatten();
-    if !check.problem.stats.shortcut {
+fn automaton_states(
+    problem: &ReachabilityProblem,
+    dra: &Dra,
+    states: &[u32],
+    actions: &[u32],
+) -> Vec<Option<u32>> {
+    let origin = |s: u32| problem.origin.get(s as usize).copied().flatten();
+    if !problem.stats.shortcut {
         return states.iter().map(|&s| origin(s).map(|(_, q)| q)).collect();
     }
-    let Ok(letters) = Letters::new(&check.problem.pomdp, &check.dra.aps, LabelKinds::Both) else {
+    let Ok(letters) = Letters::new(&problem.pomdp, &dra.aps, LabelKinds::Both) else {
         return vec![None; states.len()];
     };
-    let dra = &check.dra;
     let mut out = Vec::with_capacity(states.len());
     let Some(&first) = states.first() else {
         return out;
@@ -120,22 +125,29 @@ fn automaton_states(check: &Check, states: &[u32], actions: &[u32]) -> Vec<Optio
     out
 }
 
-/// One episode of `check`'s policy.
-pub fn simulate(check: &Check, seed: u64, max_steps: usize) -> Episode {
+/// One episode of `policy` on `problem` (`dra`: the formula's automaton, for the automaton
+/// states on the shortcut's problem).
+pub fn simulate(
+    problem: &ReachabilityProblem,
+    dra: &Dra,
+    policy: &AlphaPolicy,
+    seed: u64,
+    max_steps: usize,
+) -> Episode {
     let config = SimulationConfig {
         max_steps,
         seed,
         record: true,
     };
-    let ep = policy::simulate(&check.problem, &check.policy(), &config);
-    let automaton = automaton_states(check, &ep.states, &ep.actions);
+    let ep = policy::simulate(problem, policy, &config);
+    let automaton = automaton_states(problem, dra, &ep.states, &ep.actions);
     let steps = ep
         .states
         .iter()
         .zip(&ep.beliefs)
         .enumerate()
         .map(|(t, (&s, b))| {
-            let origin = check.problem.origin.get(s as usize).copied().flatten();
+            let origin = problem.origin.get(s as usize).copied().flatten();
             EpisodeStep {
                 state: s,
                 model_state: origin.map(|(m, _)| m),
@@ -144,7 +156,7 @@ pub fn simulate(check: &Check, seed: u64, max_steps: usize) -> Episode {
                 observation: t
                     .checked_sub(1)
                     .and_then(|i| ep.observations.get(i).copied()),
-                belief: marginal(check, b),
+                belief: marginal(problem, b),
                 node: None,
             }
         })
@@ -202,15 +214,21 @@ pub fn simulate_controller(
     })
 }
 
-/// `episodes` episodes of `check`'s policy.
-pub fn monte_carlo(check: &Check, episodes: usize, seed: u64, max_steps: usize) -> MonteCarlo {
+/// `episodes` episodes of `policy` on `problem`.
+pub fn monte_carlo(
+    problem: &ReachabilityProblem,
+    policy: &AlphaPolicy,
+    episodes: usize,
+    seed: u64,
+    max_steps: usize,
+) -> MonteCarlo {
     let config = SimulationConfig {
         max_steps,
         seed,
         record: false,
     };
     let every = episodes.div_ceil(200).max(1);
-    let mc = policy::monte_carlo(&check.problem, &check.policy(), episodes, every, &config);
+    let mc = policy::monte_carlo(problem, policy, episodes, every, &config);
     shape(mc)
 }
 

@@ -1,22 +1,43 @@
-//! The wasm API tests, shared by `wasm_browser.rs` (main thread) and `wasm_worker.rs` (dedicated
-//! worker): the same checks run in both places the page uses the core.
+//! The worker protocol's tests, shared by `wasm_browser.rs` (the wasm core on a page's main
+//! thread), `wasm_worker.rs` (in a dedicated worker, where the page runs it) and
+//! `service_protocol.rs` (the same session natively): the same requests and answers in every
+//! place the core serves the page.
 
-use pomcheck::wasm::Session;
 use serde_json::{json, Value};
-use wasm_bindgen::JsValue;
 use wasm_bindgen_test::wasm_bindgen_test;
 
+#[cfg(target_arch = "wasm32")]
+use pomcheck::wasm::Session;
+
+#[cfg(not(target_arch = "wasm32"))]
+use pomcheck::service::Session;
+
 /// Sends `request` (a JSON value) to the session: `Ok(answer)` or `Err(error reply)`.
+#[cfg(target_arch = "wasm32")]
 fn ask(session: &mut Session, request: Value) -> Result<Value, Value> {
+    use wasm_bindgen::JsValue;
     let serializer = serde_wasm_bindgen::Serializer::json_compatible();
     let js = serde::Serialize::serialize(&request, &serializer).unwrap();
     let back = |v: JsValue| -> Value { serde_wasm_bindgen::from_value(v).unwrap_or(Value::Null) };
     session.handle(js).map(back).map_err(back)
 }
 
-#[wasm_bindgen_test]
+/// Sends `request` (a JSON value) to the session: `Ok(answer)` or `Err(error reply)`, through
+/// serde_json as the wasm adapter goes through serde-wasm-bindgen.
+#[cfg(not(target_arch = "wasm32"))]
+fn ask(session: &mut Session, request: Value) -> Result<Value, Value> {
+    let request = serde_json::from_value(request)
+        .map_err(|e| json!({"stage": "protocol", "message": format!("malformed request: {e}")}))?;
+    let value = |v: Result<Value, serde_json::Error>| v.unwrap_or(Value::Null);
+    session
+        .answer(request)
+        .map(|r| value(serde_json::to_value(r)))
+        .map_err(|e| value(serde_json::to_value(e)))
+}
+
+#[wasm_bindgen_test(unsupported = test)]
 fn version_matches_the_crate() {
-    assert_eq!(pomcheck::wasm::version(), env!("CARGO_PKG_VERSION"));
+    assert_eq!(pomcheck::VERSION, env!("CARGO_PKG_VERSION"));
     let mut s = Session::new();
     assert_eq!(
         ask(&mut s, json!({"kind": "version", "id": 7})).unwrap(),
@@ -24,7 +45,7 @@ fn version_matches_the_crate() {
     );
 }
 
-#[wasm_bindgen_test]
+#[wasm_bindgen_test(unsupported = test)]
 fn a_malformed_request_is_a_protocol_error() {
     let mut s = Session::new();
     for bad in [
@@ -46,7 +67,7 @@ fn a_malformed_request_is_a_protocol_error() {
     }
 }
 
-#[wasm_bindgen_test]
+#[wasm_bindgen_test(unsupported = test)]
 fn the_catalog_lists_the_paper_domains_with_formulas() {
     let mut s = Session::new();
     let catalog = ask(&mut s, json!({"kind": "catalog"})).unwrap();
@@ -69,7 +90,7 @@ fn the_catalog_lists_the_paper_domains_with_formulas() {
     assert_eq!(rs["formulas"][0]["text"], "F good & F exit & G !bad");
 }
 
-#[wasm_bindgen_test]
+#[wasm_bindgen_test(unsupported = test)]
 fn a_builtin_model_loads_with_its_layout_and_labels() {
     let mut s = Session::new();
     let info = ask(
@@ -92,7 +113,7 @@ fn a_builtin_model_loads_with_its_layout_and_labels() {
     );
 }
 
-#[wasm_bindgen_test]
+#[wasm_bindgen_test(unsupported = test)]
 fn bad_models_and_formulas_are_typed_errors() {
     let mut s = Session::new();
     let err = ask(
@@ -117,7 +138,7 @@ fn bad_models_and_formulas_are_typed_errors() {
     assert_eq!(err["stage"], "check", "stepping before a check: {err}");
 }
 
-#[wasm_bindgen_test]
+#[wasm_bindgen_test(unsupported = test)]
 fn a_check_steps_to_certified_bounds_then_simulates_and_exports() {
     let mut s = Session::new();
     ask(
@@ -210,7 +231,7 @@ fn solve(s: &mut Session) -> Value {
     last
 }
 
-#[wasm_bindgen_test]
+#[wasm_bindgen_test(unsupported = test)]
 fn the_session_reuses_the_same_model_and_product_and_says_so() {
     let mut s = Session::new();
     let load = |s: &mut Session, spec: &str| {
@@ -289,7 +310,7 @@ fn the_session_reuses_the_same_model_and_product_and_says_so() {
 /// A two-state PRISM model where `b` is disabled in state 1 (so the sink exists).
 const PRISM: &str = "pomdp\nobservables o endobservables\nmodule m\n  s : [0..1] init 0;\n  o : [0..1] init 0;\n  [a] s=0 -> 0.5 : (s'=1) & (o'=1) + 0.5 : (s'=0);\n  [b] s=0 -> (s'=0);\n  [a] s=1 -> (s'=1);\nendmodule\nlabel \"goal\" = s=1;\n";
 
-#[wasm_bindgen_test]
+#[wasm_bindgen_test(unsupported = test)]
 fn prism_files_and_properties_load_with_line_column_errors() {
     let mut s = Session::new();
     let info = ask(
@@ -349,7 +370,7 @@ fn prism_files_and_properties_load_with_line_column_errors() {
     );
 }
 
-#[wasm_bindgen_test]
+#[wasm_bindgen_test(unsupported = test)]
 fn a_check_on_a_prism_model_avoids_the_sink_then_certifies_and_evaluates() {
     let mut s = Session::new();
     ask(
@@ -403,7 +424,7 @@ fn a_check_on_a_prism_model_avoids_the_sink_then_certifies_and_evaluates() {
     );
 }
 
-#[wasm_bindgen_test]
+#[wasm_bindgen_test(unsupported = test)]
 fn a_reachability_formula_is_solved_as_the_command_line_does_and_rollouts_show_automaton_states() {
     let mut s = Session::new();
     ask(
