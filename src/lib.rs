@@ -31,6 +31,7 @@ pub mod automaton;
 pub mod chain;
 pub mod controller;
 pub mod graph;
+pub mod letters;
 pub mod ltl;
 pub mod model;
 pub mod pipeline;
@@ -40,6 +41,7 @@ pub mod props;
 pub mod service;
 pub mod solver;
 pub mod support;
+pub mod util;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;

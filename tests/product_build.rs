@@ -2,6 +2,7 @@
 //! models with values known in closed form.
 
 use pomcheck::automaton::Letter;
+use pomcheck::letters::LettersError;
 use pomcheck::model::Pomdp;
 use pomcheck::product::fixtures::{
     eventually_dra, fully_observable_gamble, globally_not_dra, sample_rock,
@@ -185,9 +186,9 @@ fn the_shortcut_refuses_state_action_labels() {
     let err = build_reachability(&sample_rock(), &aps, &always, &goal, &config()).unwrap_err();
     assert_eq!(
         err,
-        ProductError::StateActionProposition {
+        ProductError::Letters(LettersError::StateActionProposition {
             name: "bad".to_string()
-        }
+        })
     );
 }
 
@@ -196,10 +197,10 @@ fn unknown_propositions_are_errors() {
     let err = build(&sample_rock(), &eventually_dra("gold"), &config()).unwrap_err();
     assert_eq!(
         err,
-        ProductError::UnknownProposition {
+        ProductError::Letters(LettersError::UnknownProposition {
             name: "gold".to_string(),
             known: vec!["bad".to_string(), "home".to_string()],
-        }
+        })
     );
     assert_eq!(
         err.to_string(),

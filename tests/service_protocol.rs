@@ -3,3 +3,67 @@
 #![cfg(not(target_arch = "wasm32"))]
 
 mod protocol_common;
+
+use pomcheck::model::load::load_model;
+use pomcheck::pipeline::{self, CheckConfig};
+use pomcheck::service::{Request, Session};
+use serde_json::{json, Value};
+
+/// Runs a check in a session as the worker does (slices of `slice_ms`), then certifies.
+fn page_check(spec: &str, formula: &str, max_backups: u64, slice_ms: f64) -> (Value, Value) {
+    let mut s = Session::new();
+    let mut ask = |v: Value| -> Value {
+        let r: Request = serde_json::from_value(v).unwrap();
+        serde_json::to_value(s.answer(r).unwrap()).unwrap()
+    };
+    ask(json!({"kind": "load_model", "source": {"kind": "builtin", "spec": spec}}));
+    ask(
+        json!({"kind": "check", "formula": formula, "precision": 1e-9,
+               "max_backups": max_backups, "timeout_ms": 3_600_000u64}),
+    );
+    let mut last = Value::Null;
+    for _ in 0..1_000_000 {
+        last = ask(json!({"kind": "step", "budget_ms": slice_ms}));
+        if last["done"] == true {
+            break;
+        }
+    }
+    let cert = ask(json!({"kind": "certify"}));
+    let fsc = ask(json!({"kind": "export", "what": "controller_fsc"}));
+    let mut cert = cert;
+    cert["fsc"] = fsc["text"].clone();
+    (last, cert)
+}
+
+/// The page and the command line give the same result for the same model, formula and work
+/// budget — bounds, backups, stop reason and the controller behind the lower bound — because
+/// both step the same `pipeline::Check`; on a guarantee formula (the proxy is exact) and on one
+/// whose lower bound comes from a controller evaluated on φ.
+#[test]
+fn the_page_and_the_command_line_give_the_same_result() {
+    for (spec, formula, backups) in [
+        ("gridworld:3", "!C U A & !C U B", 400),
+        ("drone:5", "GF b & FG !det", 300),
+    ] {
+        let config = CheckConfig {
+            precision: 1e-9,
+            max_backups: Some(backups),
+            timeout: Some(3600.0),
+            ..CheckConfig::default()
+        };
+        let model = load_model(spec).unwrap();
+        let cli = pipeline::check_full(&model, formula, &config).unwrap();
+        for slice_ms in [1.0, 40.0] {
+            let (step, cert) = page_check(spec, formula, backups, slice_ms);
+            let r = &cli.report;
+            assert_eq!(step["backups"], json!(r.backups), "{spec} {formula}");
+            assert_eq!(step["reason"], json!(r.stop), "{spec} {formula}");
+            assert_eq!(cert["upper"], json!(r.upper), "{spec} {formula}");
+            assert_eq!(cert["lower"], json!(r.lower), "{spec} {formula}");
+            assert_eq!(cert["source"], json!(r.lower_source), "{spec} {formula}");
+            let controller = cli.certificate.controller.as_ref().unwrap();
+            let text = pomcheck::controller::fsc::write(controller, &cli.prepared.model);
+            assert_eq!(cert["fsc"], json!(text), "{spec} {formula}");
+        }
+    }
+}

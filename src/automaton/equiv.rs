@@ -20,7 +20,6 @@
 //! evidence, not proof.
 
 use super::rabin::{Dra, Letter};
-use super::scc;
 use std::collections::HashMap;
 
 /// Whether `a` and `b` (same propositions, in the same order) accept the
@@ -220,7 +219,7 @@ impl Product {
                     .collect()
             })
             .collect();
-        let comp = scc::components(&adj);
+        let comp = crate::util::scc::components(&adj);
         let mut groups: HashMap<u32, Vec<u32>> = HashMap::new();
         for (i, &c) in comp.iter().enumerate() {
             groups.entry(c).or_default().push(i as u32);

@@ -23,7 +23,6 @@ pub mod progress;
 pub mod rabin;
 pub mod run;
 pub mod safra;
-pub mod scc;
 pub mod tableau;
 pub mod translate;
 pub mod view;

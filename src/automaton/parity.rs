@@ -26,7 +26,6 @@
 //! `O(priorities · (states · letters))`.
 
 use super::rabin::{Dra, RabinPair};
-use super::scc;
 use std::collections::{BTreeSet, HashMap};
 
 /// A complete deterministic parity automaton, transition-based, min-even.
@@ -193,7 +192,7 @@ impl Dpa {
         for &e in edges {
             adj[local[&((e / l) as u32)] as usize].push(local[&self.succ[e]]);
         }
-        let comp = scc::components(&adj);
+        let comp = crate::util::scc::components(&adj);
         let mut groups: HashMap<u32, Vec<usize>> = HashMap::new();
         for &e in edges {
             let (a, b) = (

@@ -30,7 +30,6 @@
 //! automata.
 
 use super::rabin::{Dra, RabinPair};
-use super::scc;
 use super::tableau::TooLarge;
 use crate::ltl::nnf::{Node, NodeId, Store};
 use std::collections::HashMap;
@@ -291,7 +290,7 @@ fn build(store: &Store, comb: &Comb, leaves: &[NodeId], limit: usize) -> Result<
             v
         })
         .collect();
-    let comp = scc::components(&succ);
+    let comp = crate::util::scc::components(&succ);
     let mut comp_size: HashMap<u32, usize> = HashMap::new();
     for &c in &comp {
         *comp_size.entry(c).or_default() += 1;

@@ -351,7 +351,7 @@ pub fn prune_empty(tba: &Tba) -> Tba {
             v
         })
         .collect();
-    let comp = super::scc::components(&succ);
+    let comp = crate::util::scc::components(&succ);
     let n_comp = comp.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
     let mut accepting = vec![false; n_comp];
     for q in 0..n {

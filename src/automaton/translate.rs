@@ -305,7 +305,7 @@ fn on_cycle(dra: &Dra) -> Vec<bool> {
     let adj: Vec<Vec<u32>> = (0..dra.n_states)
         .map(|q| dra.delta[q * l..(q + 1) * l].to_vec())
         .collect();
-    let comp = super::scc::components(&adj);
+    let comp = crate::util::scc::components(&adj);
     let mut size = vec![0usize; dra.n_states];
     for &c in &comp {
         size[c as usize] += 1;

@@ -59,9 +59,11 @@ use crate::controller::{Controller, ControllerError};
 use crate::graph::{
     sound_expectation, strongly_connected_components, IntervalConfig, Mdp, MdpBuilder,
 };
+use crate::letters::{LabelKinds, Letters};
 use crate::model::Pomdp;
-use crate::product::build::{check_model, LabelKinds, Letters};
+use crate::product::build::check_model;
 use crate::product::ProductError;
+use crate::util::intern::{Budget, Exceeded, Interner};
 
 /// Limits and precision of an evaluation.
 #[derive(Clone, Debug, PartialEq)]
@@ -206,42 +208,18 @@ pub fn build(
         }
         .into());
     }
-    let letters = Letters::new(model, &dra.aps, LabelKinds::Both)?;
+    let letters = Letters::new(model, &dra.aps, LabelKinds::Both).map_err(ProductError::from)?;
     check_model(model)?;
-    let mut index: HashMap<(u32, u32, u32), u32> = HashMap::new();
-    let mut triple: Vec<(u32, u32, u32)> = Vec::new();
-    let mut bytes = 0u64;
-    let mut intern = |t: (u32, u32, u32),
-                      triple: &mut Vec<(u32, u32, u32)>,
-                      bytes: &mut u64|
-     -> Result<u32, ChainError> {
-        if let Some(&i) = index.get(&t) {
-            return Ok(i);
-        }
-        let i = triple.len();
-        if i >= config.max_states || i >= u32::MAX as usize - 1 {
-            return Err(ChainError::TooManyStates {
-                limit: config.max_states,
-            });
-        }
-        *bytes += BYTES_PER_STATE;
-        if *bytes > config.max_bytes {
-            return Err(ChainError::TooMuchMemory {
-                estimated: *bytes,
-                limit: config.max_bytes,
-            });
-        }
-        index.insert(t, i as u32);
-        triple.push(t);
-        Ok(i as u32)
-    };
+    let mut states: Interner<(u32, u32, u32)> = Interner::new(
+        Budget {
+            max_items: config.max_states,
+            max_bytes: config.max_bytes,
+        },
+        BYTES_PER_STATE,
+    );
     let mut initial: Vec<(u32, f64)> = Vec::new();
     for &(s, p) in &model.initial {
-        let i = intern(
-            (s, letters.start(dra, s), controller.initial),
-            &mut triple,
-            &mut bytes,
-        )?;
+        let i = states.intern((s, letters.start(dra, s), controller.initial))?;
         initial.push((i, p));
     }
     let n_o = controller.n_observations;
@@ -249,8 +227,8 @@ pub fn build(
     let mut b = MdpBuilder::new();
     let mut row: Vec<(u32, f64)> = Vec::new();
     let mut next = 0;
-    while next < triple.len() {
-        let (s, q, n) = triple[next];
+    while next < states.len() {
+        let (s, q, n) = states.keys()[next];
         row.clear();
         let node = &controller.nodes[n as usize];
         for &(a, pa) in &node.act {
@@ -260,7 +238,7 @@ pub fn build(
                 for (z, po) in obs.row(s2 as usize).iter() {
                     let n2 = node.next[a as usize * n_o + z as usize];
                     used.insert((n, a, z));
-                    let t = intern((s2, q2, n2), &mut triple, &mut bytes)?;
+                    let t = states.intern((s2, q2, n2))?;
                     row.push((t, pa * pt * po));
                 }
             }
@@ -273,18 +251,13 @@ pub fn build(
                 _ => merged.push((t, p)),
             }
         }
-        bytes += BYTES_PER_EDGE * merged.len() as u64;
-        if bytes > config.max_bytes {
-            return Err(ChainError::TooMuchMemory {
-                estimated: bytes,
-                limit: config.max_bytes,
-            });
-        }
+        states.charge(BYTES_PER_EDGE * merged.len() as u64)?;
         b.push_choice(0, merged);
         b.finish_state();
         next += 1;
     }
     let mdp = b.build();
+    let (index, triple) = states.into_parts();
     let (bottom, accepting, bsccs, accepting_bsccs) = classify(&mdp, &triple, dra);
     let mut used: Vec<(u32, u32, u32)> = used.into_iter().collect();
     used.sort_unstable();
@@ -299,6 +272,15 @@ pub fn build(
         used,
         index,
     })
+}
+
+impl From<Exceeded> for ChainError {
+    fn from(e: Exceeded) -> ChainError {
+        match e {
+            Exceeded::Items { limit } => ChainError::TooManyStates { limit },
+            Exceeded::Bytes { estimated, limit } => ChainError::TooMuchMemory { estimated, limit },
+        }
+    }
 }
 
 /// Bottom SCCs and the accepting ones: `(in a BSCC, in an accepting BSCC,

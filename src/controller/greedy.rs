@@ -6,7 +6,7 @@
 //! is an infinite-state controller in general; its finite part is explored
 //! breadth first from `b0` on the reachability problem the vectors are over:
 //! node = belief (interned, so a revisited belief closes a loop), action =
-//! that of the best vector at it (ties within [`TIE_TOLERANCE`](crate::policy::TIE_TOLERANCE) go to the
+//! that of the best vector at it (ties within [`TIE_TOLERANCE`](crate::solver::alpha::TIE_TOLERANCE) go to the
 //! oldest vector, as [`crate::policy`] acts), successor after observation `z`
 //! = the node of the posterior.
 //!
@@ -24,7 +24,6 @@
 
 use super::{Controller, Node};
 use crate::model::Pomdp;
-use crate::policy::greedy_action;
 use std::collections::HashMap;
 
 use crate::solver::{AlphaPolicy, Splitter};
@@ -41,7 +40,7 @@ pub fn greedy(
 ) -> Controller {
     let n_a = problem.n_actions();
     let n_o = n_observations;
-    let best_action = |b: &[(u32, f64)]| greedy_action(policy, b);
+    let best_action = |b: &[(u32, f64)]| policy.action(b);
     let max_beliefs = max_beliefs.max(1);
     let mut beliefs: Vec<Vec<(u32, f64)>> = vec![problem.initial.clone()];
     let mut index: HashMap<Vec<(u32, i64)>, u32> = HashMap::new();

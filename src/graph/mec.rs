@@ -21,8 +21,8 @@
 //! Henzinger, which pay off only on adversarial inputs and are much harder to
 //! get right.
 
-use super::scc::{strongly_connected_components, Digraph};
 use super::Mdp;
+use crate::util::scc::{strongly_connected_components, Digraph};
 
 /// A MEC decomposition.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -29,12 +29,11 @@
 pub mod interval;
 pub mod mec;
 pub mod reach;
-pub mod scc;
 
+pub use crate::util::scc::{strongly_connected_components, Digraph, Sccs};
 pub use interval::{interval_iteration, sound_expectation, IntervalConfig, MdpBounds};
 pub use mec::{maximal_end_components, Mecs};
 pub use reach::{prob0_max, prob1_max};
-pub use scc::{strongly_connected_components, Digraph, Sccs};
 
 use std::ops::Range;
 

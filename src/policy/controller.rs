@@ -20,8 +20,8 @@ use super::{sample, tally, Ending, MonteCarlo, SimulationConfig};
 use crate::automaton::Dra;
 use crate::chain::Chain;
 use crate::controller::Controller;
+use crate::letters::{LabelKinds, Letters};
 use crate::model::Pomdp;
-use crate::product::build::{LabelKinds, Letters};
 
 /// One simulated run of a controller. Trajectory vectors are empty unless
 /// [`SimulationConfig::record`]; then `states`, `automaton_states` and

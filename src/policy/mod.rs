@@ -40,13 +40,7 @@ use crate::solver::{AlphaPolicy, Splitter};
 /// The normal quantile of a two-sided 95% interval.
 pub const Z95: f64 = 1.959_963_984_540_054;
 
-/// Values within this of the best count as ties, broken toward the oldest
-/// vector. At discount 1 a newer vector that is a backup of an older one can
-/// tie with it (up to rounding) at a belief that an action leaves unchanged;
-/// always taking the marginally larger one can then repeat that action
-/// forever, collecting nothing. Older vectors are backups of even older ones,
-/// so preferring them follows the plans toward their ends.
-pub const TIE_TOLERANCE: f64 = 1e-9;
+pub use crate::solver::alpha::TIE_TOLERANCE;
 
 /// Options of a simulation.
 #[derive(Clone, Debug, PartialEq)]
@@ -145,18 +139,6 @@ fn sample(entries: impl Iterator<Item = (u32, f64)>, u: f64) -> Option<u32> {
     last
 }
 
-/// The greedy action of `alpha` at `b`: that of the oldest α-vector (lowest
-/// index) whose value at `b` is within [`TIE_TOLERANCE`] of the best (action 0
-/// for an empty policy).
-pub fn greedy_action(alpha: &AlphaPolicy, b: &[(u32, f64)]) -> u32 {
-    let values: Vec<f64> = alpha.vectors.iter().map(|v| v.dot(b)).collect();
-    let best = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    values
-        .iter()
-        .position(|&x| x >= best - TIE_TOLERANCE)
-        .map_or(0, |i| alpha.vectors[i].action)
-}
-
 /// The α-vector policy acting on a reachability problem.
 #[derive(Clone, Debug)]
 pub struct BeliefPolicy<'a> {
@@ -183,7 +165,7 @@ impl<'a> BeliefPolicy<'a> {
     /// The action at belief `b`: that of the oldest α-vector (lowest index)
     /// whose value at `b` is within [`TIE_TOLERANCE`] of the best.
     pub fn action(&self, b: &[(u32, f64)]) -> u32 {
-        greedy_action(self.alpha, b)
+        self.alpha.action(b)
     }
 
     /// The posterior after action `a` and observation `o`, `None` when `o`

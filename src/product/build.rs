@@ -17,9 +17,11 @@ use web_time::Instant;
 use super::problem::{assemble, Naming, Partial};
 use super::success::{closed_accepting, success_states};
 use super::{ProductConfig, ProductError, ReachabilityProblem};
-use crate::automaton::{Dra, Letter, MAX_APS};
+use crate::automaton::{Dra, MAX_APS};
 use crate::graph::{Mdp, MdpBuilder};
+use crate::letters::{LabelKinds, Letters, LettersError};
 use crate::model::{DisabledActions, Distribution, Pomdp};
+use crate::util::intern::{Budget, Exceeded, Meter};
 
 /// The explored product, before the reduction to reachability: its MDP and
 /// where each state comes from.
@@ -120,10 +122,11 @@ fn exactness(
 /// Checks the automaton's table against its sizes.
 fn check_automaton(dra: &Dra) -> Result<(), ProductError> {
     if dra.aps.len() > MAX_APS {
-        return Err(ProductError::TooManyPropositions {
+        return Err(LettersError::TooManyPropositions {
             given: dra.aps.len(),
             limit: MAX_APS,
-        });
+        }
+        .into());
     }
     let malformed = |reason: String| Err(ProductError::MalformedAutomaton { reason });
     if dra.n_states == 0 || dra.initial as usize >= dra.n_states {
@@ -154,113 +157,6 @@ fn check_automaton(dra: &Dra) -> Result<(), ProductError> {
         }
     }
     Ok(())
-}
-
-/// Which kinds of labels a letter may read.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum LabelKinds {
-    /// State and state–action labels (the automaton product).
-    Both,
-    /// State labels only (the pure reachability shortcut).
-    StateOnly,
-}
-
-/// The letter of every state and state–action pair over a list of
-/// propositions.
-#[derive(Clone, Debug)]
-pub(crate) struct Letters {
-    /// `L(s)` as a bitmask.
-    pub state: Vec<Letter>,
-    /// `L(s, a)` at `s · |A| + a`, when some proposition is a state–action
-    /// label.
-    pub state_action: Option<Vec<Letter>>,
-    n_actions: usize,
-}
-
-impl Letters {
-    pub(crate) fn new(
-        pomdp: &Pomdp,
-        aps: &[String],
-        kinds: LabelKinds,
-    ) -> Result<Letters, ProductError> {
-        if aps.len() > MAX_APS {
-            return Err(ProductError::TooManyPropositions {
-                given: aps.len(),
-                limit: MAX_APS,
-            });
-        }
-        let (n, n_actions) = (pomdp.n_states(), pomdp.n_actions());
-        let mut state = vec![0 as Letter; n];
-        let mut state_action: Option<Vec<Letter>> = None;
-        for (i, name) in aps.iter().enumerate() {
-            let bit = 1 << i;
-            let sa = pomdp.labels.state_action.get(name);
-            if sa.is_some() && kinds == LabelKinds::StateOnly {
-                return Err(ProductError::StateActionProposition { name: name.clone() });
-            }
-            let st = pomdp.labels.state.get(name);
-            if st.is_none() && sa.is_none() {
-                return Err(ProductError::UnknownProposition {
-                    name: name.clone(),
-                    known: pomdp.labels.names().into_iter().map(String::from).collect(),
-                });
-            }
-            for &s in st.into_iter().flatten() {
-                state[s as usize] |= bit;
-            }
-            if let Some(pairs) = sa {
-                let table = state_action.get_or_insert_with(|| vec![0; n * n_actions]);
-                for &(s, a) in pairs {
-                    table[s as usize * n_actions + a as usize] |= bit;
-                }
-            }
-        }
-        Ok(Letters {
-            state,
-            state_action,
-            n_actions,
-        })
-    }
-
-    /// Whether a product state reads its own letter on entry: when no
-    /// proposition is a state–action label (the module doc of
-    /// [`crate::product`]).
-    pub(crate) fn on_entry(&self) -> bool {
-        self.state_action.is_none()
-    }
-
-    /// The automaton state of a run that starts in `s`: `δ(q0, L(s))` when
-    /// states read their letter on entry, `q0` otherwise. With
-    /// [`Letters::after`] this is the one place the convention lives: the
-    /// product, the supports, their planning problem, the chains and the
-    /// simulations all step the automaton through these two, so a plan made
-    /// on one meets the same automaton states in the others.
-    pub(crate) fn start(&self, dra: &Dra, s: u32) -> u32 {
-        if self.on_entry() {
-            dra.step(dra.initial, self.state[s as usize])
-        } else {
-            dra.initial
-        }
-    }
-
-    /// The automaton state after the move `s --a--> t` from `q`:
-    /// `δ(q, L(t))` on entry, `δ(q, L(s) ∪ L(s, a))` otherwise.
-    pub(crate) fn after(&self, dra: &Dra, q: u32, s: u32, a: u32, t: u32) -> u32 {
-        if self.on_entry() {
-            dra.step(q, self.state[t as usize])
-        } else {
-            dra.step(q, self.read(s, a))
-        }
-    }
-
-    /// `L(s) ∪ L(s, a)`.
-    pub(crate) fn read(&self, s: u32, a: u32) -> Letter {
-        let l = self.state[s as usize];
-        match &self.state_action {
-            Some(t) => l | t[s as usize * self.n_actions + a as usize],
-            None => l,
-        }
-    }
 }
 
 /// Checks that the model can be explored: actions, non-empty rows, an
@@ -359,19 +255,21 @@ pub(crate) struct States<'a> {
     pub model_state: Vec<u32>,
     pub aut_state: Vec<u32>,
     costs: &'a [u64],
-    bytes: u64,
-    config: &'a ProductConfig,
+    meter: Meter,
 }
 
 impl<'a> States<'a> {
     pub(crate) fn new(index: Index, costs: &'a [u64], config: &'a ProductConfig) -> States<'a> {
+        let budget = Budget {
+            max_items: config.max_states,
+            max_bytes: config.max_bytes,
+        };
         States {
-            bytes: index.bytes(),
+            meter: Meter::new(budget, index.bytes()),
             index,
             model_state: Vec::new(),
             aut_state: Vec::new(),
             costs,
-            config,
         }
     }
 
@@ -381,18 +279,14 @@ impl<'a> States<'a> {
             return Ok(p);
         }
         let p = self.model_state.len();
-        if p >= self.config.max_states || p >= u32::MAX as usize - 1 {
-            return Err(ProductError::TooManyStates {
-                limit: self.config.max_states,
-            });
-        }
-        self.bytes += self.costs[s as usize];
-        if self.bytes > self.config.max_bytes {
-            return Err(ProductError::TooMuchMemory {
-                estimated: self.bytes,
-                limit: self.config.max_bytes,
-            });
-        }
+        self.meter
+            .admit(self.costs[s as usize])
+            .map_err(|e| match e {
+                Exceeded::Items { limit } => ProductError::TooManyStates { limit },
+                Exceeded::Bytes { estimated, limit } => {
+                    ProductError::TooMuchMemory { estimated, limit }
+                }
+            })?;
         self.model_state.push(s);
         self.aut_state.push(q);
         self.index.insert(s, q, p as u32);

@@ -92,6 +92,7 @@ pub use reachability::build_reachability;
 pub use reduce::{reduce, ReduceError};
 
 use crate::graph::IntervalConfig;
+use crate::letters::LettersError;
 
 /// Options of the product construction.
 #[derive(Clone, Debug, PartialEq)]
@@ -117,42 +118,12 @@ impl Default for ProductConfig {
     }
 }
 
-/// "its labels: a, b" or "it has no labels", for [`ProductError::UnknownProposition`].
-fn known_labels(known: &[String]) -> String {
-    if known.is_empty() {
-        "it has no labels".to_string()
-    } else {
-        format!("its labels: {}", known.join(", "))
-    }
-}
-
 /// Why a product or reachability problem could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ProductError {
-    /// A proposition of the formula is not a label of the model.
-    #[error("proposition `{name}` is not a label of the model ({})", known_labels(.known))]
-    UnknownProposition {
-        /// The proposition.
-        name: String,
-        /// The model's labels, sorted, so the message can say what exists.
-        known: Vec<String>,
-    },
-    /// The pure reachability shortcut reads labels of states only; this
-    /// proposition is a state–action label, so the caller must use the
-    /// automaton product instead.
-    #[error("proposition `{name}` is a state-action label: the pure reachability shortcut does not apply")]
-    StateActionProposition {
-        /// The proposition.
-        name: String,
-    },
-    /// More propositions than a letter can hold.
-    #[error("{given} propositions, at most {limit} are supported")]
-    TooManyPropositions {
-        /// The number given.
-        given: usize,
-        /// The limit.
-        limit: usize,
-    },
+    /// The formula's propositions cannot be read on the model ([`crate::letters`]).
+    #[error(transparent)]
+    Letters(#[from] LettersError),
     /// The automaton's table does not match its sizes.
     #[error("malformed automaton: {reason}")]
     MalformedAutomaton {

@@ -12,7 +12,7 @@
 //! contains the state–action labels of the action taken (see
 //! [`crate::product`]), which a state cannot decide alone. If one of the
 //! formula's propositions is a state–action label,
-//! [`build_reachability`] returns [`ProductError::StateActionProposition`]
+//! [`build_reachability`] returns [`LettersError::StateActionProposition`](crate::letters::LettersError::StateActionProposition)
 //! and the caller falls back to the automaton product.
 //!
 //! Product states are the reachable model states, named as in the model;
@@ -20,20 +20,21 @@
 
 use web_time::Instant;
 
-use super::build::{check_model, state_costs, Index, LabelKinds, Letters, Product, States};
+use super::build::{check_model, state_costs, Index, Product, States};
 use super::problem::{assemble, Naming, Partial};
 use super::{ProductConfig, ProductError, ReachabilityProblem};
 use crate::automaton::Letter;
 use crate::graph::MdpBuilder;
+use crate::letters::{LabelKinds, Letters};
 use crate::model::{Distribution, Pomdp};
 
 /// The reachability problem of `stay U goal` (with `stay` always true for
 /// `F goal`), where `stay` and `goal` are predicates on letters over `aps`
 /// (bit `i` of a letter is `aps[i]`).
 ///
-/// Fails with [`ProductError::StateActionProposition`] when an atom of `aps`
+/// Fails with [`LettersError::StateActionProposition`](crate::letters::LettersError::StateActionProposition) when an atom of `aps`
 /// is a state–action label of `pomdp` (use the automaton product then), and
-/// with [`ProductError::UnknownProposition`] when it is no label at all.
+/// with [`LettersError::UnknownProposition`](crate::letters::LettersError::UnknownProposition) when it is no label at all.
 pub fn build_reachability(
     pomdp: &Pomdp,
     aps: &[String],

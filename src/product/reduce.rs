@@ -6,7 +6,7 @@
 //! `F goal` and `stay U goal` with propositional `stay` and `goal`
 //! ([`crate::ltl::Formula::as_reachability`]); when one of the formula's
 //! atoms is a state–action label of the model, it does not apply
-//! ([`super::ProductError::StateActionProposition`]) and the formula goes
+//! ([`crate::letters::LettersError::StateActionProposition`]) and the formula goes
 //! through the translator ([`crate::automaton::translate()`]) and
 //! [`super::build()`]. Cost: that of the stage that runs.
 
@@ -15,6 +15,7 @@ use web_time::Instant;
 use super::{build, build_reachability, ProductConfig, ProductError, ReachabilityProblem};
 use crate::automaton::translate::{translate, TranslateError};
 use crate::automaton::{Dra, Letter};
+use crate::letters::LettersError;
 use crate::ltl::Formula;
 use crate::model::Pomdp;
 
@@ -60,7 +61,7 @@ pub fn reduce_with_automaton(
         let stay = |l: Letter| objective.stay.as_ref().is_none_or(|s| holds(l, s));
         let goal = |l: Letter| holds(l, &objective.goal);
         match build_reachability(pomdp, &aps, &stay, &goal, config) {
-            Err(ProductError::StateActionProposition { .. }) => {}
+            Err(ProductError::Letters(LettersError::StateActionProposition { .. })) => {}
             other => return Ok((other?, None)),
         }
     }

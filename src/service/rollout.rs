@@ -11,9 +11,9 @@ use serde::Serialize;
 use crate::automaton::Dra;
 use crate::chain::{self, ChainConfig};
 use crate::controller::Controller;
+use crate::letters::{LabelKinds, Letters};
 use crate::model::Pomdp;
 use crate::policy::{self, ControllerRunner, SimulationConfig, Z95};
-use crate::product::build::{LabelKinds, Letters};
 use crate::product::ReachabilityProblem;
 use crate::solver::AlphaPolicy;
 

@@ -21,6 +21,14 @@
 //! lives elsewhere: [`crate::solver::policy_xml`] writes the original `.policy`
 //! format; JSON belongs to the front ends.
 
+/// Values within this of the best count as ties for greedy acting ([`AlphaPolicy::action`]),
+/// broken toward the oldest vector. At discount 1 a newer vector that is a backup of an older
+/// one can tie with it (up to rounding) at a belief that an action leaves unchanged; always
+/// taking the marginally larger one can then repeat that action forever, collecting nothing.
+/// Older vectors are backups of even older ones, so preferring them follows the plans toward
+/// their ends.
+pub const TIE_TOLERANCE: f64 = 1e-9;
+
 /// The value vector of a conditional plan, with its first action.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AlphaVector {
@@ -50,8 +58,9 @@ pub struct AlphaPolicy {
 }
 
 impl AlphaPolicy {
-    /// The index of the best vector at `b` (the first one on ties), or
-    /// `None` for an empty policy.
+    /// The index of the best vector at `b` (the first one on exact ties), or
+    /// `None` for an empty policy: the plan whose value is the lower bound at
+    /// `b`, where a plan is followed from.
     pub fn best(&self, b: &[(u32, f64)]) -> Option<usize> {
         let mut best: Option<(usize, f64)> = None;
         for (i, v) in self.vectors.iter().enumerate() {
@@ -63,9 +72,17 @@ impl AlphaPolicy {
         best.map(|(i, _)| i)
     }
 
-    /// The action of the best vector at `b` (action 0 for an empty policy).
+    /// The greedy action at `b`, the one tie rule of every greedy α-vector policy (the page's
+    /// rollouts and its action display, `simulate`, the controllers of greedy policies): the
+    /// action of the oldest vector (lowest index) whose value at `b` is within
+    /// [`TIE_TOLERANCE`] of the best; action 0 for an empty policy.
     pub fn action(&self, b: &[(u32, f64)]) -> u32 {
-        self.best(b).map_or(0, |i| self.vectors[i].action)
+        let values: Vec<f64> = self.vectors.iter().map(|v| v.dot(b)).collect();
+        let best = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        values
+            .iter()
+            .position(|&x| x >= best - TIE_TOLERANCE)
+            .map_or(0, |i| self.vectors[i].action)
     }
 
     /// Whether the vectors carry plan links (see the module doc).

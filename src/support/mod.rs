@@ -47,8 +47,9 @@ use web_time::Instant;
 
 use crate::automaton::Dra;
 use crate::controller::{Controller, Node};
+use crate::letters::{LabelKinds, Letters};
 use crate::model::Pomdp;
-use crate::product::build::{check_model, LabelKinds, Letters};
+use crate::product::build::check_model;
 use crate::product::ProductError;
 
 /// Caps of the support exploration.

@@ -30,8 +30,9 @@ use std::collections::HashMap;
 use super::{Supports, EMPTY, OVER};
 use crate::automaton::Dra;
 use crate::graph::MdpBuilder;
+use crate::letters::{LabelKinds, Letters};
 use crate::model::{Distribution, Labels, Pomdp, SparseMatrix};
-use crate::product::build::{check_model, LabelKinds, Letters, Product};
+use crate::product::build::{check_model, Product};
 use crate::product::problem::{assemble, Naming, Partial};
 use crate::product::{ProductConfig, ProductError, ReachabilityProblem};
 

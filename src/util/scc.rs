@@ -1,7 +1,11 @@
-//! Strongly connected components by an iterative Tarjan search.
+//! Strongly connected components by an iterative Tarjan search: the one SCC
+//! decomposition of the crate.
 //!
-//! The MEC decomposition ([`super::mec`]) runs one SCC decomposition per
-//! round on the states still alive, so this is its inner loop. The graph is
+//! The MEC decomposition ([`crate::graph::mec`]) runs one per round on the
+//! states still alive, so this is its inner loop; the translator
+//! ([`crate::automaton`]) uses it through [`components`] to prune
+//! empty-language states, optimise priorities and find the final components
+//! of weak automata; the controllers' chains find their bottom SCCs with it. The graph is
 //! given in compressed sparse rows ([`Digraph`]) and a mask of the nodes to
 //! visit; the search keeps its own call stack of `(node, next edge)` pairs
 //! instead of recursing, so its depth is bounded by memory, not by the
@@ -50,6 +54,28 @@ impl Sccs {
 }
 
 const UNVISITED: u32 = u32::MAX;
+
+impl Digraph {
+    /// The graph of an adjacency list: the successors of `v` are `succ[v]`.
+    pub fn from_adjacency(succ: &[Vec<u32>]) -> Digraph {
+        let mut offsets = Vec::with_capacity(succ.len() + 1);
+        offsets.push(0);
+        let mut targets = Vec::with_capacity(succ.iter().map(Vec::len).sum());
+        for row in succ {
+            targets.extend_from_slice(row);
+            offsets.push(targets.len());
+        }
+        Digraph { offsets, targets }
+    }
+}
+
+/// The component of every node of the graph with adjacency `succ`,
+/// numbered in reverse topological order (a component's successors have
+/// smaller numbers).
+pub fn components(succ: &[Vec<u32>]) -> Vec<u32> {
+    let graph = Digraph::from_adjacency(succ);
+    strongly_connected_components(&graph, &vec![true; succ.len()]).component
+}
 
 /// The strongly connected components of the subgraph of `graph` induced by
 /// the nodes with `include[v]` (edges to excluded nodes are ignored).
@@ -124,6 +150,17 @@ pub fn strongly_connected_components(graph: &Digraph, include: &[bool]) -> Sccs 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn two_cycles_and_a_bridge() {
+        let succ = vec![vec![1], vec![0, 2], vec![3], vec![2], vec![]];
+        let c = components(&succ);
+        assert_eq!(c[0], c[1]);
+        assert_eq!(c[2], c[3]);
+        assert_ne!(c[0], c[2]);
+        assert!(c[2] < c[0]);
+        assert_ne!(c[4], c[0]);
+    }
     use petgraph::graph::DiGraph;
     use rand::rngs::StdRng;
     use rand::{Rng, SeedableRng};
