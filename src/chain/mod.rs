@@ -16,7 +16,7 @@
 //!    and `q0`, `q'` by the product's labelling convention ([`crate::product`]:
 //!    `q' = δ(q, L(s'))` where states read their letter on entry, and
 //!    `δ(q, L(s) ∪ L(s, a))` where a proposition is a state–action label).
-//! 2. Its bottom SCCs ([`crate::graph::scc`]); a BSCC is accepting iff for
+//! 2. Its bottom SCCs ([`crate::util::scc`]); a BSCC is accepting iff for
 //!    some Rabin pair it meets `K_i` and misses `L_i`. Almost every run ends
 //!    in a BSCC and visits all of it infinitely often, so `Pr^C(φ)` is the
 //!    probability of reaching accepting BSCCs.

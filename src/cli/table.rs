@@ -1,5 +1,5 @@
 //! `pomcheck table`: the paper's Table 1 (Bouton, Tumova and Kochenderfer,
-//! AAAI 2020), recomputed row by row through [`crate::pipeline::check`].
+//! AAAI 2020), recomputed row by row through [`crate::pipeline::check()`].
 //!
 //! Each row runs at the paper's precision (1e-2 for the grid world and the
 //! drone, 1e-3 for RockSample) with `--budget` seconds for the solver; a row

@@ -14,7 +14,7 @@
 //! choice that can leave its SCC; remove every state left without a choice,
 //! disabling the choices that can reach it } until a round changes nothing.
 //! The SCCs of the last round are the MECs. Each round costs
-//! `O(choices + edges)` (iterative Tarjan, [`super::scc`]); the number of
+//! `O(choices + edges)` (iterative Tarjan, [`crate::util::scc`]); the number of
 //! rounds is small in practice (it is bounded by the number of states).
 //!
 //! *Alternative rejected*: the `O(m·√m)` algorithms of Chatterjee and

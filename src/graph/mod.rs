@@ -20,7 +20,7 @@
 //! *Alternative rejected*: running the analyses on `petgraph` graphs. Its
 //! `tarjan_scc` is recursive (`petgraph` 0.8 documents it as such), and a
 //! graph per MEC round would copy the edges each time; the hand-written
-//! iterative Tarjan in [`scc`] reads the CSR arrays directly. The tests check
+//! iterative Tarjan in [`crate::util::scc`] reads the CSR arrays directly. The tests check
 //! it against `petgraph::algo::kosaraju_scc`.
 //!
 //! **Architecture invariant.** Sees transition structure only, never labels,

@@ -70,7 +70,7 @@ pub enum Request {
         budget_ms: f64,
     },
     /// Certifies the last check's (finished or stopped) lower bound on `Pr^max(b0 ⊨ φ)` itself
-    /// ([`crate::pipeline::certify`]): which controller achieves it, its drawing, and whether the
+    /// ([`crate::pipeline::certify()`]): which controller achieves it, its drawing, and whether the
     /// reachability proxy overstates φ.
     Certify,
     /// Evaluates a policy file (`pomcheck-fsc/1`, Pomcheck's policy JSON or a SARSOP `.policy`)
