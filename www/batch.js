@@ -1,19 +1,23 @@
 // A batch: several models with their properties (or one model and a list of formulas), checked
-// one after the other in the worker, one row per (model, property) — the page's `pomcheck bench`.
+// in a pool of workers, one row per (model, property) — the page's `pomcheck bench`.
 //
-// Every request goes to the worker's second session (`session: 'batch'`), so the model and check
-// on the page stay as they are; files travel to the worker as File handles and are read there.
-// A row that fails (the model does not parse, a property is refused, the solver gives up, even
-// the worker crashing) is a row with its error; the batch goes on with the next. Stop stops the
-// running check (its row keeps its last bounds, marked stopped) and skips the rest.
+// The pool has `workers` workers of its own (a setting; by default all cores but one), so the
+// page's worker — its model, its check — is left alone. Each worker takes the next model, loads it
+// with its properties and checks them in order, as `pomcheck bench --jobs N` gives each thread a
+// model; files travel to the workers as File handles and are read there. Rows keep the order of
+// the models whichever worker finishes first, and at a work budget (max backups) they are the
+// rows of a one-worker run: every check is the same deterministic pipeline. A row that fails (the
+// model does not parse, a property is refused, the solver gives up, even a worker crashing) is a
+// row with its error; the batch goes on with the next. Stop stops the running checks (their rows
+// keep their last bounds, marked stopped) and skips the rest.
 //
-// A row's `lower` is certified on φ itself (the worker's `certify`, the core's pipeline::certify,
-// as `pomcheck bench` reports it), `upper` the check's certified upper bound.
+// A row's `lower` is certified on φ itself (the check's certificate, the core's
+// pipeline::certify, as `pomcheck bench` reports it), `upper` the check's certified upper bound.
 //
 // Rows export with the keys of `pomcheck bench --json` (src/cli/bench.rs: model, states,
 // actions, observations, product_states, lower, upper, gap, seconds, converged, error), plus the
 // row's `formula`, which bench's rows leave implicit in their property file.
-import { request, stop } from './api.js';
+import { CoreWorker } from './api.js';
 import { encodeOwn, OWN_LIMIT } from './hash.js';
 import { LINK_MODEL_BYTES, refuseModel } from './files.js';
 
@@ -21,7 +25,10 @@ import { LINK_MODEL_BYTES, refuseModel } from './files.js';
 export const BATCH_KEYS = ['model', 'formula', 'states', 'actions', 'observations', 'product_states',
   'lower', 'upper', 'gap', 'seconds', 'converged', 'error'];
 
-const BATCH = { session: 'batch' };
+/** The default pool size: every core but one (the page's own worker), at least one. */
+export function defaultWorkers() {
+  return Math.max(1, (navigator.hardwareConcurrency || 2) - 1);
+}
 
 /** A row before it runs. */
 function row(model, entry, fields = {}) {
@@ -35,80 +42,105 @@ function row(model, entry, fields = {}) {
 export class Batch {
   /**
    * `models`: [{file, props, labels}] (files.js's groupFiles); `formulas`: the formula list for
-   * models without properties; `settings`: {solver, precision, timeout_ms}; `onChange(rows,
-   * changed)` is called with the rows and the index of the row that changed (-1: the list).
+   * models without properties; `settings`: {solver, precision, timeout_ms, max_backups?};
+   * `workers`: the pool's size; `onChange(rows, changed)` is called with the rows and the index
+   * of the row that changed (-1: the list).
    */
-  constructor({ models, formulas, settings, onChange }) {
+  constructor({ models, formulas, settings, workers = 1, onChange }) {
     this.settings = settings;
     this.formulas = formulas;
     this.onChange = onChange;
     this.stopped = false;
-    this.rows = models.map((m) => row(m.file.name, m));
-    /** The entry whose model (and properties) the batch session holds. */
-    this.loaded = null;
+    /** One group per model: its rows (one until its properties are known). */
+    this.groups = models.map((m) => ({ entry: m, rows: [row(m.file.name, m)] }));
+    this.workers = Math.max(1, Math.min(Math.floor(workers) || 1, models.length || 1));
+    this.pool = [];
   }
+
+  /** Every row, in the order of the models. */
+  get rows() { return this.groups.flatMap((g) => g.rows); }
 
   /** Rows done (or failed, or skipped) out of rows known so far. */
   progress() {
-    const done = this.rows.filter((r) => !['waiting', 'running'].includes(r.status)).length;
-    return { done, total: this.rows.length };
+    const rows = this.rows;
+    const done = rows.filter((r) => !['waiting', 'running'].includes(r.status)).length;
+    return { done, total: rows.length };
   }
 
-  /** Stops the running row and skips the rest. */
+  /** Stops the running rows and skips the rest. */
   stop() {
     this.stopped = true;
-    return stop();
+    return Promise.all(this.pool.map((w) => w.stop()));
   }
 
   /** Runs every row; resolves with the rows once the batch is over. */
   async run() {
-    try {
-      for (let k = 0; k < this.rows.length; k++) {
-        const r = this.rows[k];
-        if (this.stopped) { this.skip(k); continue; }
-        if (r.status !== 'waiting') continue;
-        if (r.pending === undefined) await this.expand(k);
-        const now = this.rows[k];
-        if (now.status === 'waiting' && !this.stopped) await this.check(k);
-        else if (this.stopped && now.status === 'waiting') this.skip(k);
+    this.pool = Array.from({ length: this.workers }, () => new CoreWorker());
+    let next = 0;
+    const lane = async (worker) => {
+      for (;;) {
+        const k = next++;
+        if (k >= this.groups.length) return;
+        await this.runGroup(this.groups[k], worker);
       }
+    };
+    try {
+      await Promise.all(this.pool.map(lane));
     } finally {
-      await request('end_session', BATCH).catch(() => {});
+      for (const w of this.pool) w.terminate();
     }
     return this.rows;
   }
 
-  skip(k) {
-    const r = this.rows[k];
+  /** Tells the table that row `i` of group `g` changed (-1: the list). */
+  changed(g, i) {
+    if (i < 0) { this.onChange(this.rows, -1); return; }
+    let k = 0;
+    for (const h of this.groups) { if (h === g) break; k += h.rows.length; }
+    this.onChange(this.rows, k + i);
+  }
+
+  /** Loads group g's model on `worker` and checks its properties in order. */
+  async runGroup(g, worker) {
+    if (!this.stopped) await this.expand(g, worker);
+    for (let i = 0; i < g.rows.length; i++) {
+      const r = g.rows[i];
+      if (r.status !== 'waiting') continue;
+      if (this.stopped) this.skip(g, i);
+      else await this.check(g, i, worker);
+    }
+  }
+
+  skip(g, i) {
+    const r = g.rows[i];
     if (r.status !== 'waiting') return;
     r.status = 'skipped';
     r.error = 'not run: the batch was stopped';
-    this.onChange(this.rows, k);
+    this.changed(g, i);
   }
 
-  /** Loads row k's model and properties, replacing the row by one row per property. */
-  async expand(k) {
-    const first = this.rows[k];
-    const { file, props, labels } = first.entry;
+  /** Loads group g's model and properties, replacing its row by one row per property. */
+  async expand(g, worker) {
+    const first = g.rows[0];
+    const { file, props } = g.entry;
     const t0 = performance.now();
     const fail = (error, fields = {}) => {
-      Object.assign(first, fields, { error, status: 'failed', seconds: (performance.now() - t0) / 1000, pending: false });
-      this.onChange(this.rows, k);
+      Object.assign(first, fields, { error, status: 'failed', seconds: (performance.now() - t0) / 1000 });
+      this.changed(g, 0);
     };
     const refused = refuseModel(file);
     if (refused) { fail(refused); return; }
     first.status = 'running';
-    this.onChange(this.rows, k);
+    this.changed(g, 0);
     let info;
     try {
-      info = await request('load_model', { ...BATCH, source: { kind: 'file', name: file.name, file, labels_file: labels ?? undefined } });
+      info = await this.load(g.entry, worker, false);
     } catch (e) { fail(message(e)); return; }
     const sizes = { states: info.states, actions: info.actions, observations: info.observations };
     let formulas;
     if (props) {
       try {
-        const reply = await request('load_props', { ...BATCH, file: props, name: props.name });
-        formulas = reply.properties.map((p) => ({ name: p.name, ltl: p.ltl }));
+        formulas = (await this.load(g.entry, worker, true)).properties.map((p) => ({ name: p.name, ltl: p.ltl }));
       } catch (e) { fail(message(e), sizes); return; }
     } else if (this.formulas.length) {
       formulas = this.formulas.map((ltl, i) => ({ name: String(i + 1), ltl }));
@@ -116,20 +148,27 @@ export class Batch {
       fail(`no property file ${file.name.replace(/\.[^.]*$/, '')}.props and no formula in the list`, sizes);
       return;
     }
-    this.loaded = first.entry;
     const several = formulas.length > 1;
-    const rows = formulas.map((f) => row(several ? `${file.name}#${f.name}` : file.name, first.entry,
-      { ...sizes, formula: f.ltl, pending: false }));
-    this.rows.splice(k, 1, ...rows);
-    this.onChange(this.rows, -1);
+    g.rows = formulas.map((f) => row(several ? `${file.name}#${f.name}` : file.name, g.entry,
+      { ...sizes, formula: f.ltl }));
+    this.changed(g, -1);
   }
 
-  /** Checks row k (its model is the batch session's loaded model). */
-  async check(k) {
-    const r = this.rows[k];
+  /** Loads `entry`'s model on `worker` (`props`: its properties file instead); remembered. */
+  async load(entry, worker, props) {
+    if (props) return worker.request('load_props', { file: entry.props, name: entry.props.name });
+    const { file, labels } = entry;
+    const info = await worker.request('load_model', { source: { kind: 'file', name: file.name, file, labels_file: labels ?? undefined } });
+    worker.loaded = entry;
+    return info;
+  }
+
+  /** Checks row i of group g on `worker` (which holds g's model, or loads it again). */
+  async check(g, i, worker) {
+    const r = g.rows[i];
     const { precision } = this.settings;
     r.status = 'running';
-    this.onChange(this.rows, k);
+    this.changed(g, i);
     const t0 = performance.now();
     let productStates = null;
     const bounds = (p) => {
@@ -138,26 +177,31 @@ export class Batch {
       r.gap = r.upper - r.lower;
     };
     try {
-      if (this.loaded !== r.entry) await this.reload(r);
-      const result = await request('check', { ...BATCH, formula: r.formula, ...this.settings }, (msg) => {
+      if (worker.loaded !== g.entry) {
+        // A worker crash in an earlier row lost the model: load it (and its properties) again.
+        await this.load(g.entry, worker, false);
+        if (g.entry.props) await this.load(g.entry, worker, true);
+      }
+      const result = await worker.request('check', { formula: r.formula, ...this.settings }, (msg) => {
         if (msg.phase === 'started') productStates = msg.product?.product_states ?? null;
-        else { bounds(msg); r.live = true; this.onChange(this.rows, k); }
+        else { bounds(msg); r.live = true; this.changed(g, i); }
       });
       r.product_states = result.product?.product_states ?? productStates;
       if (result.progress) bounds(result.progress);
-      if (result.stopped) {
+      if (result.restarted) {
         r.status = 'stopped';
-        r.error = 'stopped (its lower bound is the reachability proxy\'s, not certified on φ)';
+        r.error = 'stopped hard (the worker was replaced): its lower bound is the reachability proxy\'s, not certified on φ';
       } else {
-        // `lower` is certified on φ itself, as bench's is (pipeline::certify).
-        const cert = await request('certify', BATCH);
+        // `lower` is certified on φ itself, as bench's is: the check's own certificate.
+        const cert = await worker.request('certify');
         r.lower = Math.max(0, Math.min(cert.lower, r.upper));
         r.gap = r.upper - r.lower;
-        r.status = 'done';
+        r.status = result.stopped ? 'stopped' : 'done';
+        if (result.stopped) r.error = 'stopped';
       }
       r.converged = r.gap !== null && r.gap <= precision;
     } catch (e) {
-      if (e?.fatal) this.loaded = null; // a fresh worker: its batch session is empty
+      if (e?.fatal) worker.loaded = null; // a fresh worker: its session is empty
       r.product_states = productStates;
       r.error = message(e);
       r.status = 'failed';
@@ -165,15 +209,7 @@ export class Batch {
     r.live = false;
     r.seconds = (performance.now() - t0) / 1000;
     r.link = await this.linkOf(r).catch(() => null);
-    this.onChange(this.rows, k);
-  }
-
-  /** Loads row r's model (and properties) again: a worker crash in an earlier row lost them. */
-  async reload(r) {
-    const { file, props, labels } = r.entry;
-    await request('load_model', { ...BATCH, source: { kind: 'file', name: file.name, file, labels_file: labels ?? undefined } });
-    if (props) await request('load_props', { ...BATCH, file: props, name: props.name });
-    this.loaded = r.entry;
+    this.changed(g, i);
   }
 
   /** A link that reproduces row r on the page: its model, labels and properties in the hash. */

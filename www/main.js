@@ -9,7 +9,7 @@ import { drawStep, describeStep, drawPlaceholder } from './views/rollout.js';
 import { readHash, writeHash, encodeOwn, decodeOwn, OWN_LIMIT } from './hash.js';
 import { floorTo, ceilTo, download } from './format.js';
 import { groupFiles, kindOf, refuseModel, sizeText, formulaLines, SHOW_TEXT_BYTES, LINK_MODEL_BYTES } from './files.js';
-import { Batch, toCsv, toJson } from './batch.js';
+import { Batch, defaultWorkers, toCsv, toJson } from './batch.js';
 import { BatchTable } from './views/batch.js';
 import { renderController } from './views/controller.js';
 
@@ -28,7 +28,7 @@ const ui = {
   propertyPick: $('property-pick'), property: $('property-select'), formulaNote: $('formula-note'),
   batchFiles: $('batch-files'), batchFilesNote: $('batch-files-note'), batchFormulas: $('batch-formulas'),
   batchRun: $('batch-run'), batchStop: $('batch-stop'), batchError: $('batch-error'), batchCsv: $('batch-csv'),
-  batchJson: $('batch-json'), maxBackups: $('max-backups'),
+  batchJson: $('batch-json'), batchWorkers: $('batch-workers'), maxBackups: $('max-backups'),
   certificate: $('certificate'), controller: $('controller'), controllerCaption: $('controller-caption'),
   controllerExports: $('controller-exports'), policyFile: $('policy-file'), policyEvaluate: $('policy-evaluate'),
   policyResult: $('policy-result'),
@@ -792,7 +792,13 @@ async function runBatch() {
   const lists = await Promise.all(grouped.formulaFiles.map((f) => f.text()));
   const formulas = formulaLines([ui.batchFormulas.value, ...lists].join('\n'));
   ui.batchError.hidden = true;
-  const batch = new Batch({ models: grouped.models, formulas, settings: config, onChange: (rows, k) => batchTable.update(rows, k) });
+  const workers = Math.round(Number(ui.batchWorkers.value));
+  if (!(workers >= 1)) {
+    ui.batchError.hidden = false;
+    ui.batchError.textContent = 'the number of workers must be a whole number ≥ 1';
+    return;
+  }
+  const batch = new Batch({ models: grouped.models, formulas, settings: config, workers, onChange: (rows, k) => batchTable.update(rows, k) });
   state.batch = batch;
   ui.batchCsv.disabled = true;
   ui.batchJson.disabled = true;
@@ -809,6 +815,7 @@ async function runBatch() {
   }
 }
 
+ui.batchWorkers.value = String(defaultWorkers());
 ui.batchRun.addEventListener('click', runBatch);
 ui.batchStop.addEventListener('click', () => { ui.batchStop.disabled = true; state.batch?.stop(); });
 ui.batchCsv.addEventListener('click', () => download('pomcheck-batch.csv', 'text/csv', toCsv(lastBatchRows)));

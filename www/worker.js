@@ -7,11 +7,13 @@
 //        and one {kind: 'ready', version} once the wasm is loaded.
 // `onmessage` is attached before any await, so a request sent while the module loads is queued.
 //
-// A check is a job: `check` builds automaton, product and solver in one call, the worker runs a
-// 1 ms slice and a SLICE_MS slice at once (so the plot has a start even when one slice finishes
-// the check), then posts the progress after each slice and yields to its
-// own event loop between slices (a MessageChannel task: setTimeout would be clamped to 4 ms), so a
-// `stop` message is seen within one slice. A Rust panic leaves the wasm instance unusable: the
+// A check is a job: `check` prepares the problem and starts the core's check (the pipeline's
+// `Check`, the object `pomcheck check` loops), the worker runs a 1 ms slice and a SLICE_MS slice
+// at once (so the plot has a start even when one slice finishes the check), then posts the
+// progress after each slice (its `stage`: solving, certifying, done) and yields to its own event
+// loop between slices (a MessageChannel task: setTimeout would be clamped to 4 ms), so a `stop`
+// message is seen within one slice. Stop ends the solving stage (`stop_check`); the certificate
+// still follows in its own bounded steps, and the result says `stopped`. A Rust panic leaves the wasm instance unusable: the
 // worker reports it as a fatal error and the page starts a fresh worker.
 //
 // Timings: the answers of `load_model` and `check` carry `worker_timing` — when the request
@@ -167,6 +169,7 @@ async function runCheck(msg) {
     self.postMessage({ id, kind: 'result', value: { ...started.value, progress, stopped, worker_timing: timing } });
   };
   let last = null;
+  let stopped = false;
   for (;;) {
     // The first slice is 1 ms, so that even a check done in one slice plots a start and an end;
     // the second follows at once.
@@ -175,15 +178,24 @@ async function runCheck(msg) {
       await yieldNow();
       timing.yield_ms += performance.now() - y;
     }
-    if (me.stopRequested) { timing.slices_after_stop = timing.slices - (me.slicesAtStop ?? timing.slices); finish(last, true); break; }
+    // A newer check replaced this one's core state: answer with the last progress, never
+    // touching the core's check again.
+    if (job !== me) { finish(last, true); break; }
+    if (me.stopRequested && !stopped) {
+      // Stop ends the solving stage; the certificate still follows (its units are bounded), so
+      // the lower bound on φ is certified for a stopped check too and Stop never costs the worker.
+      timing.slices_after_stop = timing.slices - (me.slicesAtStop ?? timing.slices);
+      stopped = true;
+      if (!call({ id, kind: 'stop_check' }, target).ok) break;
+    }
     const s = performance.now();
     const step = call({ id, kind: 'step', budget_ms: timing.slices === 0 ? 1 : (msg.slice_ms ?? SLICE_MS) }, target);
     timing.step_ms += performance.now() - s;
     timing.slices += 1;
     if (!step.ok) break;
     last = step.value;
-    self.postMessage({ id, kind: 'progress', value: { phase: 'solving', ...last } });
-    if (last.done) { finish(last, false); break; }
+    self.postMessage({ id, kind: 'progress', value: { phase: last.stage, ...last } });
+    if (last.done) { finish(last, stopped); break; }
   }
   if (job === me) job = null;
 }

@@ -64,7 +64,11 @@ pub enum Request {
         #[serde(default)]
         max_backups: Option<u64>,
     },
-    /// Runs the prepared solver for about `budget_ms` milliseconds.
+    /// Ends the solving stage of the running check (the page's Stop): the next `step` stops
+    /// the solver, and the certificate follows in its own steps.
+    StopCheck,
+    /// Steps the running check for about `budget_ms` milliseconds (the solver's units of work,
+    /// or one unit of its certificate).
     Step {
         /// The time budget of this slice.
         budget_ms: f64,

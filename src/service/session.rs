@@ -235,6 +235,10 @@ impl Session {
                 let config = check_config(&solver, precision, timeout_ms, max_backups)?;
                 self.start_check(&formula, &config)
             }
+            Request::StopCheck => {
+                self.check.as_mut().ok_or_else(no_check)?.stop();
+                Ok(Reply::Null)
+            }
             Request::Step { budget_ms } => {
                 let check = self.check.as_mut().ok_or_else(no_check)?;
                 let budget = Duration::from_secs_f64(budget_ms.clamp(1.0, 10_000.0) / 1000.0);

@@ -65,9 +65,9 @@ export class BatchTable {
     this.progress.value = done;
     this.table.dataset.rows = String(this.rows.length);
     this.table.dataset.done = String(done);
-    const running = this.rows.find((r) => r.status === 'running');
+    const running = this.rows.filter((r) => r.status === 'running').map((r) => r.model);
     this.summary.textContent = `${done} of ${this.rows.length} rows done${failed ? `, ${failed} with an error` : ''}`
-      + `${running ? ` · running ${running.model}` : ''}`;
+      + `${running.length ? ` · running ${running.join(', ')}` : ''}`;
   }
 }
 
