@@ -25,7 +25,7 @@ use crate::pipeline::{self, CheckConfig};
 use crate::policy::{monte_carlo, SimulationConfig};
 use crate::product::ProductConfig;
 use crate::solver::lovejoy::{Lovejoy, RootParts};
-use crate::solver::{Solver, SolverConfig, SolverError, SolverKind, StateBounds};
+use crate::solver::{self, SolverConfig, SolverError, SolverKind, StateBounds};
 
 /// Which figure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -123,12 +123,7 @@ fn lovejoy_run(prepared: &pipeline::Prepared, m: u32, args: &Args) -> Result<Gri
     };
     let start = Instant::now();
     let mut s = Lovejoy::new(Arc::new(problem.pomdp.clone()), bounds, config, m)?;
-    let p = loop {
-        let p = s.step(Duration::from_millis(250));
-        if p.stop.is_some() {
-            break p;
-        }
-    };
+    let p = solver::run_to_end(&mut s, Duration::from_millis(250));
     let complete = s.complete();
     let mut stop = p.stop.map_or("running", |r| r.name()).to_string();
     if !complete {

@@ -379,6 +379,16 @@ pub struct Solution {
     pub policy: AlphaPolicy,
 }
 
+/// Steps `solver` in slices of `slice` until it stops; its final progress.
+pub fn run_to_end(solver: &mut dyn Solver, slice: Duration) -> Progress {
+    loop {
+        let progress = solver.step(slice);
+        if progress.stop.is_some() {
+            return progress;
+        }
+    }
+}
+
 /// Creates a solver and steps it until it stops.
 pub fn solve(
     kind: SolverKind,
@@ -387,15 +397,11 @@ pub fn solve(
     config: SolverConfig,
 ) -> Result<Solution, SolverError> {
     let mut solver = create(kind, pomdp, bounds, config)?;
-    loop {
-        let progress = solver.step(Duration::from_millis(200));
-        if progress.stop.is_some() {
-            return Ok(Solution {
-                progress,
-                policy: solver.policy(),
-            });
-        }
-    }
+    let progress = run_to_end(solver.as_mut(), Duration::from_millis(200));
+    Ok(Solution {
+        progress,
+        policy: solver.policy(),
+    })
 }
 
 #[cfg(test)]
