@@ -35,10 +35,12 @@ pub mod alpha_file;
 pub mod enabled;
 pub mod fsc;
 pub mod greedy;
+pub mod merge;
 pub mod view;
 
 pub use enabled::avoid_disabled;
 pub use greedy::greedy;
+pub use merge::{merge, Merged};
 pub use view::{view, ControllerView};
 
 use crate::model::Distribution;
