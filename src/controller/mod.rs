@@ -36,11 +36,13 @@ pub mod enabled;
 pub mod fsc;
 pub mod greedy;
 pub mod merge;
+pub mod occupation;
 pub mod view;
 
 pub use enabled::avoid_disabled;
 pub use greedy::greedy;
 pub use merge::{merge, Merged};
+pub use occupation::{occupation, Occupation, OccupationConfig};
 pub use view::{view, ControllerView};
 
 use crate::model::Distribution;
