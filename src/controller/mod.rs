@@ -37,6 +37,7 @@ pub mod fsc;
 pub mod greedy;
 pub mod merge;
 pub mod occupation;
+pub mod table;
 pub mod view;
 
 pub use enabled::avoid_disabled;
