@@ -109,7 +109,13 @@ pub fn parse_json(text: &str) -> Result<AlphaPolicy, ControllerError> {
     let vectors = root
         .get("vectors")
         .and_then(Value::as_array)
-        .ok_or_else(|| shape("vectors", "expected an array of {action, values}"))?;
+        .ok_or_else(|| {
+            shape(
+                "vectors",
+                "expected an array of {action, values}: this is neither Pomcheck's policy JSON \
+                 nor a pomcheck-fsc/1 controller (which says \"format\": \"pomcheck-fsc/1\")",
+            )
+        })?;
     let mut out = Vec::with_capacity(vectors.len());
     for (i, v) in vectors.iter().enumerate() {
         let action = v
@@ -196,6 +202,68 @@ pub fn write_json(policy: &AlphaPolicy, problem: &crate::model::Pomdp) -> String
         out["successors"] = serde_json::json!(policy.successors);
     }
     serde_json::to_string_pretty(&out).unwrap_or_default()
+}
+
+/// A list of names, shortened to its first twelve.
+pub(crate) fn preview(names: &[String]) -> String {
+    const SHOWN: usize = 12;
+    let head: Vec<String> = names.iter().take(SHOWN).map(|n| format!("`{n}`")).collect();
+    if names.len() > SHOWN {
+        format!("{}, … ({} in all)", head.join(", "), names.len())
+    } else {
+        head.join(", ")
+    }
+}
+
+/// Checks the state and action names a policy JSON carries (`check
+/// --policy-out` writes them) against the reachability problem's: a policy
+/// for another model or formula is refused with the names that differ.
+/// Files without names pass (their sizes are checked by [`check_shape`]).
+pub fn check_names(
+    text: &str,
+    states: &[String],
+    actions: &[String],
+) -> Result<(), ControllerError> {
+    let Ok(root) = serde_json::from_str::<Value>(text) else {
+        return Ok(()); // parse_json reports syntax
+    };
+    let names = |key: &str| -> Option<Vec<String>> {
+        root.get(key)?
+            .as_array()?
+            .iter()
+            .map(|v| v.as_str().map(str::to_string))
+            .collect()
+    };
+    if let Some(given) = names("actions") {
+        if given != actions {
+            let foreign: Vec<String> = given
+                .iter()
+                .filter(|a| !actions.contains(a))
+                .cloned()
+                .collect();
+            let what = if foreign.is_empty() {
+                format!("the policy lists the actions {}", preview(&given))
+            } else {
+                format!("the policy's actions {} are not the model's", preview(&foreign))
+            };
+            return Err(ControllerError::Mismatch(format!(
+                "{what} (the model's: {}): a policy for another model?",
+                preview(actions)
+            )));
+        }
+    }
+    if let Some(given) = names("states") {
+        if given.len() == states.len() {
+            if let Some(i) = (0..given.len()).find(|&i| given[i] != states[i]) {
+                return Err(ControllerError::Mismatch(format!(
+                    "state {i} of the policy is `{}`, of the reachability problem of this model \
+                     and formula `{}`: a policy for another model or formula?",
+                    given[i], states[i]
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Checks that `policy` fits a problem with `n_states` states, `n_actions`

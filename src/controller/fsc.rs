@@ -54,8 +54,52 @@ fn syntax(e: serde_json::Error) -> ControllerError {
 }
 
 /// Reads a controller for `model` (names resolved against its actions and
-/// observations).
+/// observations). An unknown name is reported with every other unknown
+/// name of the file ([`ControllerError::ForeignNames`]).
 pub fn parse(text: &str, model: &Pomdp) -> Result<Controller, ControllerError> {
+    parse_names(text, model).map_err(|e| match e {
+        ControllerError::UnknownName { field, .. } => foreign(text, model, field),
+        other => other,
+    })
+}
+
+/// Every action and observation name of the file the model does not have
+/// (the file parses as JSON: an unknown name was found in it).
+fn foreign(text: &str, model: &Pomdp, field: String) -> ControllerError {
+    let mut actions: Vec<String> = Vec::new();
+    let mut observations: Vec<String> = Vec::new();
+    let note = |list: &mut Vec<String>, known: &[String], name: &str| {
+        if name != "*" && !known.iter().any(|k| k == name) && !list.iter().any(|k| k == name) {
+            list.push(name.to_string());
+        }
+    };
+    let root: Value = serde_json::from_str(text).unwrap_or(Value::Null);
+    let nodes = root.get("nodes").and_then(Value::as_array);
+    for node in nodes.into_iter().flatten() {
+        if let Some(act) = node.get("act").and_then(Value::as_object) {
+            for name in act.keys() {
+                note(&mut actions, &model.actions, name);
+            }
+        }
+        if let Some(next) = node.get("next").and_then(Value::as_object) {
+            for (name, row) in next {
+                note(&mut actions, &model.actions, name);
+                for z in row.as_object().into_iter().flat_map(|r| r.keys()) {
+                    note(&mut observations, &model.observations, z);
+                }
+            }
+        }
+    }
+    ControllerError::ForeignNames {
+        field,
+        actions,
+        observations,
+        model_actions: super::alpha_file::preview(&model.actions),
+        model_observations: super::alpha_file::preview(&model.observations),
+    }
+}
+
+fn parse_names(text: &str, model: &Pomdp) -> Result<Controller, ControllerError> {
     let root: Value = serde_json::from_str(text).map_err(syntax)?;
     let obj = root
         .as_object()
@@ -352,7 +396,21 @@ mod tests {
             "a missing successor names the observation: {e}"
         );
         let e = err(&EXAMPLE.replace("\"c\": 1", "\"d\": 1"));
-        assert!(e.contains("`d` is not an action"), "{e}");
+        assert!(
+            e.contains("field `nodes[1].act.d`") && e.contains("actions `d`"),
+            "{e}"
+        );
+        // A controller for another model: every foreign name at once.
+        let e = err(&EXAMPLE
+            .replace("\"c\": 1", "\"up\": 1")
+            .replace("\"a\": {\"o1\"", "\"down\": {\"wall\""));
+        assert!(
+            e.contains("actions `down`, `up`")
+                && e.contains("observations `wall`")
+                && e.contains("the model's actions: `a`, `b`, `c`")
+                && e.contains("another model"),
+            "{e}"
+        );
         let e = err(&EXAMPLE.replace("pomcheck-fsc/1", "other/2"));
         assert!(e.contains("format"), "{e}");
         let e = err("{\"format\": \"pomcheck-fsc/1\",\n \"nodes\": [}");

@@ -128,6 +128,24 @@ pub enum ControllerError {
         /// "an action" or "an observation".
         kind: &'static str,
     },
+    /// Names that are not the model's (a controller for another model): all
+    /// of the file's unknown names, the first where `field` says.
+    #[error(
+        "field `{field}`: {}",
+        foreign_names(.actions, .observations, .model_actions, .model_observations)
+    )]
+    ForeignNames {
+        /// The first place an unknown name occurs.
+        field: String,
+        /// The file's action names the model does not have.
+        actions: Vec<String>,
+        /// The file's observation names the model does not have.
+        observations: Vec<String>,
+        /// The model's action names (shortened).
+        model_actions: String,
+        /// The model's observation names (shortened).
+        model_observations: String,
+    },
     /// The table sizes do not match the model.
     #[error("{what}: {given}, the model has {expected}")]
     WrongShape {
@@ -165,6 +183,31 @@ pub enum ControllerError {
         /// The limit.
         limit: usize,
     },
+}
+
+/// The message of [`ControllerError::ForeignNames`].
+fn foreign_names(
+    actions: &[String],
+    observations: &[String],
+    model_actions: &str,
+    model_observations: &str,
+) -> String {
+    let list = |names: &[String]| alpha_file::preview(names);
+    let mut given = Vec::new();
+    let mut model = Vec::new();
+    if !actions.is_empty() {
+        given.push(format!("actions {}", list(actions)));
+        model.push(format!("actions: {model_actions}"));
+    }
+    if !observations.is_empty() {
+        given.push(format!("observations {}", list(observations)));
+        model.push(format!("observations: {model_observations}"));
+    }
+    format!(
+        "names the model does not have: {} (the model's {}): a controller for another model?",
+        given.join("; "),
+        model.join("; its ")
+    )
 }
 
 impl Controller {

@@ -16,17 +16,41 @@
 //!   fallback once `max_beliefs` beliefs are explored).
 //!
 //! α-vector files must match the reachability problem (vector length,
-//! action indices); a mismatch is an error naming the sizes, never a panic.
+//! action indices, and the state and action names when the JSON carries
+//! them); a mismatch is an error naming the sizes or names, never a panic.
+//!
+//! **Grading** (many policies, one model and formula: a course's
+//! submissions): a [`Grader`] translates the formula once, checks that its
+//! propositions are labels of the model once, and builds the reachability
+//! problem once, on the first α-vector file; [`Grader::grade`] then turns
+//! each file into a [`GradeRow`] — a broken file is a row with its error,
+//! never a stop. [`to_csv`] and [`to_json`] write the rows in the one schema
+//! `pomcheck evaluate --csv/--json` prints and the page's batch panel
+//! exports (`docs/controller-format.md`, "Grading").
+//!
+//! **The verdict** against a threshold θ ∈ [0, 1]: `pass` when the certified
+//! lower bound is ≥ θ, `fail` when the certified upper bound is < θ,
+//! `undecided` otherwise (the interval straddles θ: no guess is made). When
+//! the exact value is known ([`crate::chain::exact`]: small chains whose
+//! probabilities are simple fractions) and lies in the certified interval, it
+//! decides instead, against θ read the same way (`0.9` as 9/10): a controller
+//! worth exactly 1/2 passes θ = 0.5 — the value of the model as written,
+//! where the interval alone could not say.
 
+use std::fmt::Write as _;
+
+use serde::Serialize;
 use web_time::Instant;
 
-use super::{prepare, PipelineError};
+use super::{prepare, PipelineError, Prepared};
 use crate::automaton::translate::translate;
 use crate::automaton::Dra;
-use crate::chain::{self, Chain, ChainConfig, ChainError};
+use crate::chain::exact::rationalize;
+use crate::chain::{self, Chain, ChainConfig, ChainError, Fraction};
 use crate::controller::{alpha_file, fsc, Controller, ControllerError};
 use crate::ltl;
 use crate::model::Pomdp;
+use crate::product::build::{check_model, LabelKinds, Letters};
 use crate::product::reduce::ReduceError;
 use crate::product::ProductConfig;
 
@@ -135,22 +159,99 @@ pub fn evaluate(
     config: &EvaluateConfig,
 ) -> Result<Evaluated, PipelineError> {
     let start = Instant::now();
-    let trimmed = policy_text.trim_start();
-    let (controller, kind, built) = if fsc::is_fsc(policy_text) {
-        (
-            fsc::parse(policy_text, model).map_err(policy_err)?,
-            PolicyKind::Fsc,
-            None,
-        )
-    } else {
-        let policy = if trimmed.starts_with('<') {
+    let mut grader = Grader::new(model, formula_text, config)?;
+    let mut e = grader.evaluate(model, policy_text)?;
+    e.report.seconds = start.elapsed().as_secs_f64();
+    Ok(e)
+}
+
+/// One formula on one model, prepared once for many policies (see the
+/// module doc). The model is passed to each call (the callers hold it); it
+/// must be the one the grader was made for.
+#[derive(Debug)]
+pub struct Grader {
+    formula_text: String,
+    dra: Dra,
+    config: EvaluateConfig,
+    /// The reachability problem, built for the first α-vector file (or the
+    /// error that building it gave).
+    prepared: Option<Result<Prepared, String>>,
+    /// `(states, actions, observations)` of the model.
+    shape: (usize, usize, usize),
+}
+
+impl Grader {
+    /// Parses and translates `formula_text` and checks it against `model`:
+    /// a formula error, or a proposition that is not a label of the model,
+    /// is an error here rather than on every row.
+    pub fn new(
+        model: &Pomdp,
+        formula_text: &str,
+        config: &EvaluateConfig,
+    ) -> Result<Grader, PipelineError> {
+        let formula = ltl::parse(formula_text).map_err(|error| PipelineError::Formula {
+            rendered: error.render(formula_text),
+            error,
+        })?;
+        let dra = translate(&formula).map_err(|e| PipelineError::Product(ReduceError::from(e)))?;
+        let product = |e| PipelineError::Product(ReduceError::Product(e));
+        Letters::new(model, &dra.aps, LabelKinds::Both).map_err(product)?;
+        check_model(model).map_err(product)?;
+        Ok(Grader {
+            formula_text: formula_text.to_string(),
+            dra,
+            config: config.clone(),
+            prepared: None,
+            shape: (model.n_states(), model.n_actions(), model.n_observations()),
+        })
+    }
+
+    /// The formula's automaton.
+    pub fn automaton(&self) -> &Dra {
+        &self.dra
+    }
+
+    /// The reachability problem α-vector files are read against.
+    fn prepared(&mut self, model: &Pomdp) -> Result<&Prepared, PipelineError> {
+        if self.prepared.is_none() {
+            let p = prepare(model, &self.formula_text, &self.config.product).map_err(|e| e.to_string());
+            self.prepared = Some(p);
+        }
+        match self.prepared.as_ref().expect("set above") {
+            Ok(p) => Ok(p),
+            Err(e) => Err(policy_err(ControllerError::Mismatch(format!(
+                "α-vectors are read against the reachability problem of this model and formula, \
+                 which could not be built: {e}"
+            )))),
+        }
+    }
+
+    /// The controller a policy file describes, and its kind.
+    fn controller(
+        &mut self,
+        model: &Pomdp,
+        policy_text: &str,
+    ) -> Result<(Controller, PolicyKind), PipelineError> {
+        if fsc::is_fsc(policy_text) {
+            return Ok((fsc::parse(policy_text, model).map_err(policy_err)?, PolicyKind::Fsc));
+        }
+        let xml = policy_text.trim_start().starts_with('<');
+        let policy = if xml {
             alpha_file::parse_xml(policy_text)
         } else {
             alpha_file::parse_json(policy_text)
         }
         .map_err(policy_err)?;
-        let prepared = prepare(model, formula_text, &config.product)?;
-        let problem = &prepared.problem;
+        let max_beliefs = self.config.max_beliefs;
+        let problem = &self.prepared(model)?.problem;
+        if !xml {
+            alpha_file::check_names(
+                policy_text,
+                &problem.pomdp.states,
+                &problem.pomdp.actions,
+            )
+            .map_err(policy_err)?;
+        }
         alpha_file::check_shape(
             &policy,
             problem.pomdp.n_states(),
@@ -158,48 +259,303 @@ pub fn evaluate(
             problem.pomdp.n_observations(),
         )
         .map_err(policy_err)?;
-        let c = super::certify::plan_controller(problem, &policy, model, config.max_beliefs)
+        let c = super::certify::plan_controller(problem, &policy, model, max_beliefs)
             .ok_or_else(|| policy_err(ControllerError::Empty))?;
         let kind = if policy.has_plans() {
             PolicyKind::Plan
         } else {
             PolicyKind::Greedy
         };
-        (c, kind, prepared.dra)
-    };
-    // The automaton `prepare` built, or (for a controller file, or the
-    // reachability shortcut, which builds none) a translation of its own.
-    let dra = match built {
-        Some(dra) => dra,
-        None => {
-            let formula = ltl::parse(formula_text).map_err(|error| PipelineError::Formula {
-                rendered: error.render(formula_text),
-                error,
-            })?;
-            translate(&formula).map_err(|e| PipelineError::Product(ReduceError::from(e)))?
+        Ok((c, kind))
+    }
+
+    /// Evaluates one policy file (see [`evaluate`]).
+    pub fn evaluate(
+        &mut self,
+        model: &Pomdp,
+        policy_text: &str,
+    ) -> Result<Evaluated, PipelineError> {
+        debug_assert_eq!(
+            self.shape,
+            (model.n_states(), model.n_actions(), model.n_observations()),
+            "a grader is for one model"
+        );
+        let start = Instant::now();
+        let (controller, kind) = self.controller(model, policy_text)?;
+        let keep = controller.reachable_nodes();
+        let controller = controller.restrict(&keep);
+        let (e, chain) =
+            chain::evaluate(model, &self.dra, &controller, &self.config.chain).map_err(chain_err)?;
+        let report = EvaluateReport {
+            lower: e.lower,
+            upper: e.upper,
+            kind,
+            nodes: controller.nodes.len(),
+            chain_states: e.states,
+            chain_transitions: e.transitions,
+            bsccs: e.bsccs,
+            accepting_bsccs: e.accepting_bsccs,
+            automaton_states: self.dra.n_states,
+            converged: e.converged,
+            exact: e.exact,
+            seconds: start.elapsed().as_secs_f64(),
+        };
+        Ok(Evaluated {
+            report,
+            controller,
+            chain,
+            dra: self.dra.clone(),
+        })
+    }
+
+    /// One row of the grades: `file` is the name to show, `policy_text` its
+    /// content, `threshold` (already checked with [`check_threshold`]) the
+    /// bar to pass.
+    pub fn grade(
+        &mut self,
+        model: &Pomdp,
+        file: &str,
+        policy_text: &str,
+        threshold: Option<f64>,
+    ) -> GradeRow {
+        match self.evaluate(model, policy_text) {
+            Ok(e) => GradeRow::of(file, &e.report, threshold),
+            Err(e) => GradeRow::failed(file, e.to_string()),
         }
+    }
+}
+
+/// The verdict of one row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Verdict {
+    /// The value is at least the threshold.
+    Pass,
+    /// The value is below the threshold.
+    Fail,
+    /// The certified interval straddles the threshold.
+    Undecided,
+    /// The file could not be evaluated.
+    Error,
+}
+
+impl Verdict {
+    /// `pass`, `fail`, `undecided` or `error`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Pass => "pass",
+            Verdict::Fail => "fail",
+            Verdict::Undecided => "undecided",
+            Verdict::Error => "error",
+        }
+    }
+}
+
+/// Checks a threshold: a number in [0, 1].
+pub fn check_threshold(threshold: f64) -> Result<f64, PipelineError> {
+    if (0.0..=1.0).contains(&threshold) {
+        Ok(threshold)
+    } else {
+        Err(PipelineError::Config(format!(
+            "threshold {threshold} is not in [0, 1] (it bounds a probability)"
+        )))
+    }
+}
+
+/// `a ≥ b` for fractions, `None` on overflow.
+fn at_least(a: Fraction, b: Fraction) -> Option<bool> {
+    Some(a.num.checked_mul(b.den)? >= b.num.checked_mul(a.den)?)
+}
+
+/// The verdict of a certified interval (and exact value, when known)
+/// against `threshold` (see the module doc).
+pub fn verdict(lower: f64, upper: f64, exact: Option<Fraction>, threshold: f64) -> Verdict {
+    if let (Some(f), Some(t)) = (exact, rationalize(threshold)) {
+        let inside = lower - 1e-9 <= f.to_f64() && f.to_f64() <= upper + 1e-9;
+        if let (true, Some(pass)) = (inside, at_least(f, t)) {
+            return if pass { Verdict::Pass } else { Verdict::Fail };
+        }
+    }
+    if lower >= threshold {
+        Verdict::Pass
+    } else if upper < threshold {
+        Verdict::Fail
+    } else {
+        Verdict::Undecided
+    }
+}
+
+/// One graded policy file: the columns of `evaluate --csv/--json` and of
+/// the page's batch panel (see the module doc). Fields the evaluation did
+/// not reach are `None`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GradeRow {
+    /// The file's name as given (a directory's files: the directory joined
+    /// with their path inside it, `/`-separated).
+    pub file: String,
+    /// `pass`, `fail`, `undecided` or `error`; `None` without a threshold
+    /// (and no error).
+    pub verdict: Option<Verdict>,
+    /// The certified lower bound on the controller's `Pr^C(b0 ⊨ φ)`.
+    pub lower: Option<f64>,
+    /// The certified upper bound.
+    pub upper: Option<f64>,
+    /// The exact value as a fraction (`1/2`), when known.
+    pub exact: Option<String>,
+    /// `fsc`, `plan` or `greedy`.
+    pub kind: Option<&'static str>,
+    /// Reachable controller nodes.
+    pub nodes: Option<usize>,
+    /// States of the controller's Markov chain.
+    pub chain_states: Option<usize>,
+    /// Its transitions.
+    pub chain_transitions: Option<usize>,
+    /// Why the file could not be evaluated.
+    pub error: Option<String>,
+}
+
+impl GradeRow {
+    /// The row of an evaluation.
+    pub fn of(file: &str, r: &EvaluateReport, threshold: Option<f64>) -> GradeRow {
+        GradeRow {
+            file: file.to_string(),
+            verdict: threshold.map(|t| verdict(r.lower, r.upper, r.exact, t)),
+            lower: Some(r.lower),
+            upper: Some(r.upper),
+            exact: r.exact.map(|f| f.to_string()),
+            kind: Some(r.kind.name()),
+            nodes: Some(r.nodes),
+            chain_states: Some(r.chain_states),
+            chain_transitions: Some(r.chain_transitions),
+            error: None,
+        }
+    }
+
+    /// The row of a file that could not be read or evaluated.
+    pub fn failed(file: &str, error: impl Into<String>) -> GradeRow {
+        GradeRow {
+            file: file.to_string(),
+            verdict: Some(Verdict::Error),
+            lower: None,
+            upper: None,
+            exact: None,
+            kind: None,
+            nodes: None,
+            chain_states: None,
+            chain_transitions: None,
+            error: Some(error.into()),
+        }
+    }
+}
+
+/// The rows' verdicts counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct GradeSummary {
+    /// Rows.
+    pub total: usize,
+    /// Rows that passed.
+    pub pass: usize,
+    /// Rows that failed.
+    pub fail: usize,
+    /// Rows whose interval straddles the threshold.
+    pub undecided: usize,
+    /// Rows that could not be evaluated.
+    pub error: usize,
+}
+
+impl GradeSummary {
+    /// Counts `rows`.
+    pub fn of(rows: &[GradeRow]) -> GradeSummary {
+        let mut s = GradeSummary {
+            total: rows.len(),
+            ..GradeSummary::default()
+        };
+        for r in rows {
+            match r.verdict {
+                Some(Verdict::Pass) => s.pass += 1,
+                Some(Verdict::Fail) => s.fail += 1,
+                Some(Verdict::Undecided) => s.undecided += 1,
+                Some(Verdict::Error) => s.error += 1,
+                None => {}
+            }
+        }
+        s
+    }
+}
+
+/// The value of the `format` field of the JSON grades.
+pub const GRADES_FORMAT: &str = "pomcheck-grades/1";
+
+/// The columns of the CSV grades, in order.
+pub const CSV_COLUMNS: [&str; 10] = [
+    "file",
+    "verdict",
+    "lower",
+    "upper",
+    "exact",
+    "kind",
+    "nodes",
+    "chain_states",
+    "chain_transitions",
+    "error",
+];
+
+/// One CSV field, quoted when it holds a comma, a quote or a line break
+/// (RFC 4180).
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
+}
+
+/// The rows as CSV: a header line, then one line per row; empty fields for
+/// `None`; numbers as the shortest text that reads back to the same double.
+pub fn to_csv(rows: &[GradeRow]) -> String {
+    let mut out = CSV_COLUMNS.join(",");
+    out.push('\n');
+    let opt = |x: Option<String>| x.unwrap_or_default();
+    for r in rows {
+        let fields = [
+            csv_field(&r.file),
+            opt(r.verdict.map(|v| v.name().to_string())),
+            opt(r.lower.map(|x| x.to_string())),
+            opt(r.upper.map(|x| x.to_string())),
+            opt(r.exact.clone()),
+            opt(r.kind.map(str::to_string)),
+            opt(r.nodes.map(|x| x.to_string())),
+            opt(r.chain_states.map(|x| x.to_string())),
+            opt(r.chain_transitions.map(|x| x.to_string())),
+            csv_field(r.error.as_deref().unwrap_or("")),
+        ];
+        let _ = writeln!(out, "{}", fields.join(","));
+    }
+    out
+}
+
+/// The grades as one JSON document:
+/// `{"format": "pomcheck-grades/1", "model", "formula", "threshold",
+/// "summary": {total, pass, fail, undecided, error}, "rows": [...]}`, each
+/// row with the CSV's columns as keys (`null` where the CSV is empty).
+pub fn to_json(model: &str, formula: &str, threshold: Option<f64>, rows: &[GradeRow]) -> String {
+    /// The document, its keys in this order.
+    #[derive(Serialize)]
+    struct Grades<'a> {
+        format: &'a str,
+        model: &'a str,
+        formula: &'a str,
+        threshold: Option<f64>,
+        summary: GradeSummary,
+        rows: &'a [GradeRow],
+    }
+    let doc = Grades {
+        format: GRADES_FORMAT,
+        model,
+        formula,
+        threshold,
+        summary: GradeSummary::of(rows),
+        rows,
     };
-    let keep = controller.reachable_nodes();
-    let controller = controller.restrict(&keep);
-    let (e, chain) = chain::evaluate(model, &dra, &controller, &config.chain).map_err(chain_err)?;
-    let report = EvaluateReport {
-        lower: e.lower,
-        upper: e.upper,
-        kind,
-        nodes: controller.nodes.len(),
-        chain_states: e.states,
-        chain_transitions: e.transitions,
-        bsccs: e.bsccs,
-        accepting_bsccs: e.accepting_bsccs,
-        automaton_states: dra.n_states,
-        converged: e.converged,
-        exact: e.exact,
-        seconds: start.elapsed().as_secs_f64(),
-    };
-    Ok(Evaluated {
-        report,
-        controller,
-        chain,
-        dra,
-    })
+    serde_json::to_string_pretty(&doc).expect("grades serialise")
 }
