@@ -50,17 +50,28 @@ fn assert_lumped(original: &Chain, merged: &Chain, class: &[u32]) {
         }
         let mut row: HashMap<u32, f64> = HashMap::new();
         for c in merged.mdp.choices(t as usize) {
-            for (&u, &p) in merged.mdp.successors(c).iter().zip(merged.mdp.probabilities(c)) {
+            for (&u, &p) in merged
+                .mdp
+                .successors(c)
+                .iter()
+                .zip(merged.mdp.probabilities(c))
+            {
                 *row.entry(u).or_default() += p;
             }
         }
         assert_eq!(lumped.len(), row.len(), "state {s}: the same successors");
         for (u, p) in &lumped {
             let q = row.get(u).copied().unwrap_or(f64::NAN);
-            assert!((p - q).abs() <= 1e-12, "state {s} → {u}: {p} lumped, {q} merged");
+            assert!(
+                (p - q).abs() <= 1e-12,
+                "state {s} → {u}: {p} lumped, {q} merged"
+            );
         }
     }
-    assert!(hit.iter().all(|&h| h), "every merged chain state is an image");
+    assert!(
+        hit.iter().all(|&h| h),
+        "every merged chain state is an image"
+    );
     let mut initial: HashMap<u32, f64> = HashMap::new();
     for &(s, p) in &original.initial {
         *initial.entry(image(s)).or_default() += p;
@@ -92,7 +103,11 @@ fn check_merge(m: &Pomdp, formula: &str, c: &Controller) -> (usize, usize, Optio
     assert!(e2.states <= e.states);
     let again = merge(&mg.controller);
     assert_eq!(again.nodes_after, mg.nodes_after, "merging is idempotent");
-    (mg.nodes_before, mg.nodes_after, e.exact.map(|f| f.to_string()))
+    (
+        mg.nodes_before,
+        mg.nodes_after,
+        e.exact.map(|f| f.to_string()),
+    )
 }
 
 /// `c` unrolled `k` times: `k` copies of every node, each copy's moves
@@ -109,10 +124,7 @@ fn unrolled(c: &Controller, k: usize) -> Controller {
             })
         })
         .collect();
-    Controller {
-        nodes,
-        ..c.clone()
-    }
+    Controller { nodes, ..c.clone() }
 }
 
 #[test]
@@ -127,7 +139,11 @@ fn merging_keeps_the_exact_value_on_small_models() {
         let c = fsc::parse(&text, &m).unwrap();
         let base = c.restrict(&c.reachable_nodes()).nodes.len();
         let (before, after, exact) = check_merge(&m, formula, &unrolled(&c, 5));
-        assert_eq!((before, after), (5 * base, base), "{file} unrolled five times");
+        assert_eq!(
+            (before, after),
+            (5 * base, base),
+            "{file} unrolled five times"
+        );
         assert!(exact.is_some(), "{file}: an exact value to compare");
     }
     // The controllers `check` certifies.
@@ -159,7 +175,11 @@ fn a_certified_drone_controller_merges_with_the_same_value() {
         ..CheckConfig::default()
     };
     let checked = check_full(&m, formula, &config).expect("check");
-    let c = checked.certificate.controller.as_ref().expect("a controller");
+    let c = checked
+        .certificate
+        .controller
+        .as_ref()
+        .expect("a controller");
     let (before, after, _) = check_merge(&m, formula, c);
     assert!(before > 1_000, "a large controller: {before} nodes");
     assert!(after < before, "{before} → {after}");

@@ -247,7 +247,9 @@ fn grade(args: &Args, m: &Pomdp, formula: &str, config: &EvaluateConfig) -> CliR
 
 /// The grades as an aligned text table.
 fn grade_table(rows: &[GradeRow]) -> String {
-    let header = ["file", "verdict", "lower", "upper", "exact", "nodes", "chain", "error"];
+    let header = [
+        "file", "verdict", "lower", "upper", "exact", "nodes", "chain", "error",
+    ];
     let cells: Vec<[String; 8]> = rows
         .iter()
         .map(|r| {
@@ -294,8 +296,7 @@ fn grade_table(rows: &[GradeRow]) -> String {
 /// One policy: the evaluation, optionally merged, drawn and tabulated.
 fn single(args: &Args, m: &Pomdp, formula: &str, config: &EvaluateConfig) -> CliResult {
     let path = &args.policy[0];
-    let text =
-        std::fs::read_to_string(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
     let mut grader = Grader::new(m, formula, config)?;
     let ev = grader.evaluate(m, &text)?;
     let merged = if args.merge {
@@ -307,7 +308,9 @@ fn single(args: &Args, m: &Pomdp, formula: &str, config: &EvaluateConfig) -> Cli
     } else {
         None
     };
-    let shown: &Controller = merged.as_ref().map_or(&ev.controller, |(mg, _)| &mg.controller);
+    let shown: &Controller = merged
+        .as_ref()
+        .map_or(&ev.controller, |(mg, _)| &mg.controller);
     let mc = if args.episodes > 0 {
         let runner = ControllerRunner::new(m, &ev.dra, &ev.controller, &ev.chain)
             .ok_or("the formula's propositions are not labels of the model")?;

@@ -244,7 +244,10 @@ pub fn check_names(
             let what = if foreign.is_empty() {
                 format!("the policy lists the actions {}", preview(&given))
             } else {
-                format!("the policy's actions {} are not the model's", preview(&foreign))
+                format!(
+                    "the policy's actions {} are not the model's",
+                    preview(&foreign)
+                )
             };
             return Err(ControllerError::Mismatch(format!(
                 "{what} (the model's: {}): a policy for another model?",

@@ -232,7 +232,10 @@ fn build(c: &Controller, model: &Pomdp, limit: usize) -> Result<PairChain, Occup
     let mut leaves = vec![false; sccs.count];
     for s in 0..chain.n() {
         let k = sccs.component[s];
-        if g.successors(s).iter().any(|&t| sccs.component[t as usize] != k) {
+        if g.successors(s)
+            .iter()
+            .any(|&t| sccs.component[t as usize] != k)
+        {
             leaves[k as usize] = true;
         }
     }
@@ -263,22 +266,18 @@ fn flow(chain: &PairChain, absorb: &[bool], n_nodes: usize, config: &OccupationC
     let sccs = strongly_connected_components(&chain.digraph(), &include);
     // Pairs grouped by component, sources (high indices) first.
     let mut start = vec![0usize; sccs.count + 1];
-    for s in 0..n {
-        if include[s] {
-            start[sccs.count - sccs.component[s] as usize] += 1;
-        }
+    for (s, _) in include.iter().enumerate().filter(|x| *x.1) {
+        start[sccs.count - sccs.component[s] as usize] += 1;
     }
     for k in 0..sccs.count {
         start[k + 1] += start[k];
     }
     let mut fill = start.clone();
     let mut order = vec![0u32; start[sccs.count]];
-    for s in 0..n {
-        if include[s] {
-            let k = sccs.count - 1 - sccs.component[s] as usize;
-            order[fill[k]] = s as u32;
-            fill[k] += 1;
-        }
+    for (s, _) in include.iter().enumerate().filter(|x| *x.1) {
+        let k = sccs.count - 1 - sccs.component[s] as usize;
+        order[fill[k]] = s as u32;
+        fill[k] += 1;
     }
     let mut out = Flow {
         absorbed_new: vec![0.0; n],
@@ -445,7 +444,8 @@ impl Occupation {
         }
         let p: f64 = (0..chain.n())
             .filter(|&s| {
-                hidden(s) || (chain.bottom[s] != NOT_BOTTOM && bottom_hidden[chain.bottom[s] as usize])
+                hidden(s)
+                    || (chain.bottom[s] != NOT_BOTTOM && bottom_hidden[chain.bottom[s] as usize])
             })
             .map(|s| f.absorbed_new[s] + f.absorbed_same[s])
             .sum();
@@ -469,8 +469,14 @@ mod tests {
             actions: (0..n_a).map(|a| format!("a{a}")).collect(),
             observations: (0..n_o).map(|z| format!("o{z}")).collect(),
             discount: 1.0,
-            transitions: t.into_iter().map(|m| SparseMatrix::from_rows(n_s, m)).collect(),
-            observation_probs: o.into_iter().map(|m| SparseMatrix::from_rows(n_o, m)).collect(),
+            transitions: t
+                .into_iter()
+                .map(|m| SparseMatrix::from_rows(n_s, m))
+                .collect(),
+            observation_probs: o
+                .into_iter()
+                .map(|m| SparseMatrix::from_rows(n_o, m))
+                .collect(),
             rewards: vec![vec![0.0; n_s]; n_a],
             initial: vec![(0, 1.0)],
             ..Pomdp::default()
@@ -550,20 +556,32 @@ mod tests {
                 0.0
             }
         };
-        chain.initial.iter().map(|&(s, p)| p * value(s as usize)).sum()
+        chain
+            .initial
+            .iter()
+            .map(|&(s, p)| p * value(s as usize))
+            .sum()
     }
 
     #[test]
     fn a_fork_is_visited_by_halves_and_a_loop_is_bounded_from_above() {
         // s0 →a s1 (o1) or s2 (o2), each half; s1, s2 stay, seen as o1, o2.
         let m = pomdp(
-            vec![vec![vec![(1, 0.5), (2, 0.5)], vec![(1, 1.0)], vec![(2, 1.0)]]],
+            vec![vec![
+                vec![(1, 0.5), (2, 0.5)],
+                vec![(1, 1.0)],
+                vec![(2, 1.0)],
+            ]],
             vec![vec![vec![(0, 1.0)], vec![(1, 1.0)], vec![(2, 1.0)]]],
             3,
         );
         let c = Controller {
             initial: 0,
-            nodes: vec![node(0, vec![0, 1, 2]), node(0, vec![1, 1, 1]), node(0, vec![2, 2, 2])],
+            nodes: vec![
+                node(0, vec![0, 1, 2]),
+                node(0, vec![1, 1, 1]),
+                node(0, vec![2, 2, 2]),
+            ],
             n_actions: 1,
             n_observations: 3,
         };
@@ -584,7 +602,11 @@ mod tests {
         );
         let c = Controller {
             initial: 0,
-            nodes: vec![node(0, vec![1, 2]), node(0, vec![0, 2]), node(0, vec![2, 2])],
+            nodes: vec![
+                node(0, vec![1, 2]),
+                node(0, vec![0, 2]),
+                node(0, vec![2, 2]),
+            ],
             n_actions: 1,
             n_observations: 2,
         };
@@ -606,7 +628,7 @@ mod tests {
                 rng.random_range(1..3),
                 rng.random_range(1..4),
             );
-            let mut dist = |n: usize, rng: &mut rand::rngs::SmallRng| {
+            let dist = |n: usize, rng: &mut rand::rngs::SmallRng| {
                 let k = rng.random_range(1..=n.min(3));
                 let mut e: Vec<(u32, f64)> = (0..k)
                     .map(|_| (rng.random_range(0..n) as u32, rng.random_range(0.1..1.0)))
@@ -667,8 +689,14 @@ mod tests {
             }
             let set: Vec<bool> = (0..n_nodes).map(|_| rng.random_bool(0.4)).collect();
             let truth = brute_force(&occ.chain, &set);
-            assert!((occ.visit_probability(&set) - truth).abs() < 1e-7, "round {round}");
+            assert!(
+                (occ.visit_probability(&set) - truth).abs() < 1e-7,
+                "round {round}"
+            );
         }
-        assert!(exact_seen > 100 && bounds_seen > 20, "{exact_seen} {bounds_seen}");
+        assert!(
+            exact_seen > 100 && bounds_seen > 20,
+            "{exact_seen} {bounds_seen}"
+        );
     }
 }

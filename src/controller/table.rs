@@ -157,10 +157,7 @@ pub fn table(
                 let m = c.successor(n, a, z);
                 let action = &model.actions[a as usize];
                 let observation = model.observations[z as usize].clone();
-                match next
-                    .iter()
-                    .position(|g| g.node == m && &g.action == action)
-                {
+                match next.iter().position(|g| g.node == m && &g.action == action) {
                     Some(g) => {
                         next[g].observations.push(observation);
                         counts[g] += 1;
@@ -204,7 +201,11 @@ pub fn table(
         .collect();
     ControllerTable {
         rows,
-        observations: model.observations.iter().map(|z| z.to_lowercase()).collect(),
+        observations: model
+            .observations
+            .iter()
+            .map(|z| z.to_lowercase())
+            .collect(),
         order: if occ.is_some() {
             ViewOrder::Reach
         } else {
@@ -220,10 +221,13 @@ impl TableRow {
         terms.iter().all(|(t, observation)| {
             let number = t.strip_prefix('#').unwrap_or(t);
             number.parse::<u32>().ok() == Some(self.node)
-                || self
-                    .names
-                    .iter()
-                    .any(|name| if name == "*" { *observation } else { name.contains(t.as_str()) })
+                || self.names.iter().any(|name| {
+                    if name == "*" {
+                        *observation
+                    } else {
+                        name.contains(t.as_str())
+                    }
+                })
         })
     }
 }
@@ -297,12 +301,18 @@ mod tests {
         };
         let p = page("O1", 0, 10);
         assert_eq!(p.matching, 2, "nodes 0 and 1 see o1");
-        assert_eq!(p.rows.iter().map(|r| r.node).collect::<Vec<_>>(), vec![0, 1]);
+        assert_eq!(
+            p.rows.iter().map(|r| r.node).collect::<Vec<_>>(),
+            vec![0, 1]
+        );
         assert_eq!(page("#2", 0, 10).rows[0].node, 2);
         assert_eq!(page("a o2", 0, 10).matching, 2);
         assert_eq!(page("nothing", 0, 10).matching, 0);
         let p = page("", 1, 1);
-        assert_eq!((p.matching, p.total, p.rows.len(), p.rows[0].node), (3, 3, 1, 2));
+        assert_eq!(
+            (p.matching, p.total, p.rows.len(), p.rows[0].node),
+            (3, 3, 1, 2)
+        );
         // Structural moves: every observation, grouped as `*` where they agree.
         let t = table(&c, &m, None, None);
         assert_eq!(t.rows.len(), 4);

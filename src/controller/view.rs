@@ -190,7 +190,11 @@ pub fn view_with(
     let cut_from: Vec<u32> = order
         .iter()
         .copied()
-        .filter(|&n| moves[n as usize].iter().any(|&(_, _, m)| hidden[m as usize]))
+        .filter(|&n| {
+            moves[n as usize]
+                .iter()
+                .any(|&(_, _, m)| hidden[m as usize])
+        })
         .collect();
     let mut edges = Vec::new();
     for &n in &order {
@@ -352,7 +356,10 @@ pub(crate) mod tests {
     /// The controller: node 0 plays a, then node 1 after o1 and node 2 after
     /// o2; nodes 1 and 2 play a forever, node 3 after o0 (impossible).
     pub(crate) fn fork() -> (Controller, Pomdp) {
-        let t = SparseMatrix::from_rows(3, [vec![(1u32, 0.3), (2, 0.7)], vec![(1, 1.0)], vec![(2, 1.0)]]);
+        let t = SparseMatrix::from_rows(
+            3,
+            [vec![(1u32, 0.3), (2, 0.7)], vec![(1, 1.0)], vec![(2, 1.0)]],
+        );
         let o = SparseMatrix::from_rows(3, [vec![(0u32, 1.0)], vec![(1, 1.0)], vec![(2, 1.0)]]);
         let m = Pomdp {
             states: vec!["s0".into(), "s1".into(), "s2".into()],
@@ -371,7 +378,12 @@ pub(crate) mod tests {
         };
         let c = Controller {
             initial: 0,
-            nodes: vec![node(vec![3, 1, 2]), node(vec![3, 1, 1]), node(vec![3, 2, 2]), node(vec![3, 3, 3])],
+            nodes: vec![
+                node(vec![3, 1, 2]),
+                node(vec![3, 1, 1]),
+                node(vec![3, 2, 2]),
+                node(vec![3, 3, 3]),
+            ],
             n_actions: 1,
             n_observations: 3,
         };
@@ -385,12 +397,18 @@ pub(crate) mod tests {
         assert_eq!(v.order, ViewOrder::Reach);
         let ids: Vec<u32> = v.nodes.iter().map(|n| n.id).collect();
         assert_eq!(ids, vec![0, 2], "node 2 (0.7) before node 1 (0.3)");
-        assert_eq!(v.reachable_nodes, 3, "node 3 only follows an impossible observation");
+        assert_eq!(
+            v.reachable_nodes, 3,
+            "node 3 only follows an impossible observation"
+        );
         assert_eq!(v.hidden_nodes, 1);
         assert!((v.hidden_reach.unwrap() - 0.3).abs() < 1e-12);
         assert_eq!(v.cut_from, vec![0]);
         let dot = to_dot(&v, None);
-        assert!(dot.contains("a run visits one with probability 0.300"), "{dot}");
+        assert!(
+            dot.contains("a run visits one with probability 0.300"),
+            "{dot}"
+        );
         assert!(dot.contains("reach 0.700"), "{dot}");
         // Without the occupation: breadth first, and every structural move.
         let v = view_with(&c, &m, None, None, 2);

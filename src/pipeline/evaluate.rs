@@ -214,7 +214,8 @@ impl Grader {
     /// The reachability problem α-vector files are read against.
     fn prepared(&mut self, model: &Pomdp) -> Result<&Prepared, PipelineError> {
         if self.prepared.is_none() {
-            let p = prepare(model, &self.formula_text, &self.config.product).map_err(|e| e.to_string());
+            let p =
+                prepare(model, &self.formula_text, &self.config.product).map_err(|e| e.to_string());
             self.prepared = Some(p);
         }
         match self.prepared.as_ref().expect("set above") {
@@ -233,7 +234,10 @@ impl Grader {
         policy_text: &str,
     ) -> Result<(Controller, PolicyKind), PipelineError> {
         if fsc::is_fsc(policy_text) {
-            return Ok((fsc::parse(policy_text, model).map_err(policy_err)?, PolicyKind::Fsc));
+            return Ok((
+                fsc::parse(policy_text, model).map_err(policy_err)?,
+                PolicyKind::Fsc,
+            ));
         }
         let xml = policy_text.trim_start().starts_with('<');
         let policy = if xml {
@@ -245,12 +249,8 @@ impl Grader {
         let max_beliefs = self.config.max_beliefs;
         let problem = &self.prepared(model)?.problem;
         if !xml {
-            alpha_file::check_names(
-                policy_text,
-                &problem.pomdp.states,
-                &problem.pomdp.actions,
-            )
-            .map_err(policy_err)?;
+            alpha_file::check_names(policy_text, &problem.pomdp.states, &problem.pomdp.actions)
+                .map_err(policy_err)?;
         }
         alpha_file::check_shape(
             &policy,
@@ -284,8 +284,8 @@ impl Grader {
         let (controller, kind) = self.controller(model, policy_text)?;
         let keep = controller.reachable_nodes();
         let controller = controller.restrict(&keep);
-        let (e, chain) =
-            chain::evaluate(model, &self.dra, &controller, &self.config.chain).map_err(chain_err)?;
+        let (e, chain) = chain::evaluate(model, &self.dra, &controller, &self.config.chain)
+            .map_err(chain_err)?;
         let report = EvaluateReport {
             lower: e.lower,
             upper: e.upper,
@@ -558,4 +558,93 @@ pub fn to_json(model: &str, formula: &str, threshold: Option<f64>, rows: &[Grade
         rows,
     };
     serde_json::to_string_pretty(&doc).expect("grades serialise")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn half() -> Option<Fraction> {
+        rationalize(0.5)
+    }
+
+    #[test]
+    fn verdicts_follow_the_certified_interval_and_the_exact_value() {
+        assert_eq!(verdict(0.9, 0.95, None, 0.9), Verdict::Pass);
+        assert_eq!(
+            verdict(0.7, 0.8, None, 0.8),
+            Verdict::Undecided,
+            "upper = θ"
+        );
+        assert_eq!(verdict(0.7, 0.8, None, 0.80001), Verdict::Fail);
+        assert_eq!(verdict(0.2, 0.9, None, 0.5), Verdict::Undecided);
+        assert_eq!(
+            verdict(0.0, 0.0, None, 0.0),
+            Verdict::Pass,
+            "θ = 0 always passes"
+        );
+        // Exactly 1/2 against θ = 1/2, where the interval straddles it.
+        let (lo, hi) = (0.4999999999999989, 0.5000000000000012);
+        assert_eq!(verdict(lo, hi, None, 0.5), Verdict::Undecided);
+        assert_eq!(verdict(lo, hi, half(), 0.5), Verdict::Pass);
+        assert_eq!(verdict(lo, hi, half(), 0.5000001), Verdict::Fail);
+        // A threshold that is no simple fraction falls back on the interval.
+        assert_eq!(
+            verdict(lo, hi, half(), 0.5 + f64::EPSILON / 2.0),
+            Verdict::Undecided
+        );
+        // An exact value outside the interval is not trusted.
+        assert_eq!(verdict(0.6, 0.7, half(), 0.65), Verdict::Undecided);
+    }
+
+    #[test]
+    fn thresholds_outside_the_unit_interval_are_refused() {
+        for bad in [-0.1, 1.0000001, f64::NAN, f64::INFINITY] {
+            let e = check_threshold(bad).unwrap_err().to_string();
+            assert!(e.contains("[0, 1]"), "{e}");
+        }
+        assert_eq!(check_threshold(1.0).unwrap(), 1.0);
+        assert_eq!(check_threshold(0.0).unwrap(), 0.0);
+    }
+
+    #[test]
+    fn csv_quotes_what_needs_quoting_and_json_has_the_same_columns() {
+        let mut ok = GradeRow::failed("a,b.json", "line 1: \"x\"\nthere");
+        ok.verdict = Some(Verdict::Error);
+        let good = GradeRow {
+            file: "c.json".into(),
+            verdict: Some(Verdict::Pass),
+            lower: Some(0.1),
+            upper: Some(1.0),
+            exact: Some("1/10".into()),
+            kind: Some("fsc"),
+            nodes: Some(3),
+            chain_states: Some(9),
+            chain_transitions: Some(12),
+            error: None,
+        };
+        let csv = to_csv(&[ok.clone(), good.clone()]);
+        assert_eq!(
+            csv,
+            "file,verdict,lower,upper,exact,kind,nodes,chain_states,chain_transitions,error\n\
+             \"a,b.json\",error,,,,,,,,\"line 1: \"\"x\"\"\nthere\"\n\
+             c.json,pass,0.1,1,1/10,fsc,3,9,12,\n"
+        );
+        let doc: serde_json::Value =
+            serde_json::from_str(&to_json("m", "F g", Some(0.5), &[ok, good])).unwrap();
+        let keys: Vec<&str> = doc["rows"][1]
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(String::as_str)
+            .collect();
+        let mut columns = CSV_COLUMNS.to_vec();
+        columns.sort_unstable();
+        let mut keys = keys;
+        keys.sort_unstable();
+        assert_eq!(keys, columns);
+        assert_eq!(doc["summary"]["error"], 1);
+        assert_eq!(doc["summary"]["pass"], 1);
+        assert_eq!(doc["rows"][0]["lower"], serde_json::Value::Null);
+    }
 }
