@@ -9,7 +9,7 @@
 //! chain's size; `--json` an object with `lower`, `upper`, `kind`, `nodes`,
 //! `chain_states`, `chain_transitions`, `bsccs`, `accepting_bsccs`,
 //! `seconds` (and the Monte Carlo estimate with `--episodes N`). `--merge`
-//! merges the controller's equivalent nodes ([`crate::controller::merge`]),
+//! merges the controller's equivalent nodes ([`crate::controller::merge`](fn@crate::controller::merge)),
 //! evaluates the merged one too and uses it for the outputs below;
 //! `--controller-out`, `--controller-dot` and `--controller-table` write the
 //! controller, its drawing and its table ([`crate::controller::table`]).

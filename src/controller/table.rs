@@ -5,7 +5,7 @@
 //! --controller-table`, the page's table view).
 //!
 //! Rows are the nodes a run can reach, in the order of the drawing
-//! ([`super::view`]: [`Occupation::reach`] descending, ties breadth first; breadth
+//! ([`super::view`](fn@super::view): [`Occupation::reach`] descending, ties breadth first; breadth
 //! first when no occupation is given). A row's moves are the `(action,
 //! observation)` pairs that occur with positive probability (the
 //! occupation's, else the exact evaluation's `used` moves, else every

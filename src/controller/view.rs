@@ -6,7 +6,7 @@
 //! SARSOP's `polgraph` prints a policy graph as DOT; this is the same picture
 //! for any finite-state controller. Which edges are drawn: the `(node,
 //! action, observation)` moves that occur with positive probability on the
-//! model (from [`super::occupation`], or the exact evaluation's `used` moves
+//! model (from [`super::occupation`](mod@super::occupation), or the exact evaluation's `used` moves
 //! when the occupation could not be computed); failing both, every move of a
 //! played action (structural). Which nodes: those reachable from the initial
 //! node along drawn edges, ordered by [`Occupation::reach`] (the probability
@@ -18,7 +18,7 @@
 //! is too large for the occupation, the order is breadth first and
 //! [`ControllerView::order`] says so. Parallel edges between two nodes are
 //! merged into one label `action: o1, o2`. Merging equivalent nodes first
-//! ([`super::merge`]) is the caller's choice: the view draws the controller
+//! ([`super::merge`](fn@super::merge)) is the caller's choice: the view draws the controller
 //! it is given, node numbers included.
 //!
 //! Cost: the occupation (linear in the chain over model states and nodes,
