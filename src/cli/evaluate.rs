@@ -300,17 +300,19 @@ fn single(args: &Args, m: &Pomdp, formula: &str, config: &EvaluateConfig) -> Cli
     let mut grader = Grader::new(m, formula, config)?;
     let ev = grader.evaluate(m, &text)?;
     let merged = if args.merge {
+        let start = web_time::Instant::now();
         let mg = merge(&ev.controller);
+        let merge_seconds = start.elapsed().as_secs_f64();
         let e = crate::chain::evaluate(m, &ev.dra, &mg.controller, &config.chain)
             .map_err(|e| format!("the merged controller: {e}"))?
             .0;
-        Some((mg, e))
+        Some((mg, e, merge_seconds))
     } else {
         None
     };
     let shown: &Controller = merged
         .as_ref()
-        .map_or(&ev.controller, |(mg, _)| &mg.controller);
+        .map_or(&ev.controller, |(mg, _, _)| &mg.controller);
     let mc = if args.episodes > 0 {
         let runner = ControllerRunner::new(m, &ev.dra, &ev.controller, &ev.chain)
             .ok_or("the formula's propositions are not labels of the model")?;
@@ -351,9 +353,11 @@ fn single(args: &Args, m: &Pomdp, formula: &str, config: &EvaluateConfig) -> Cli
                 "seed": args.seed,
             });
         }
-        if let Some((mg, e)) = &merged {
+        if let Some((mg, e, seconds)) = &merged {
             v["merged"] = json!({
                 "nodes": mg.nodes_after,
+                "merge_seconds": seconds,
+                "seconds": e.seconds,
                 "lower": e.lower,
                 "upper": e.upper,
                 "exact": e.exact.map(|f| f.to_string()),
@@ -363,15 +367,16 @@ fn single(args: &Args, m: &Pomdp, formula: &str, config: &EvaluateConfig) -> Cli
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         print_single(&ev, mc.as_ref(), args.seed);
-        if let Some((mg, e)) = &merged {
+        if let Some((mg, e, seconds)) = &merged {
             println!(
-                "merged: {} nodes → {}; {:.9} ≤ Pr^C(b0 ⊨ φ) ≤ {:.9}{} (chain: {} states)",
+                "merged: {} nodes → {} in {seconds:.3} s; {:.9} ≤ Pr^C(b0 ⊨ φ) ≤ {:.9}{} (chain: {} states, {:.3} s)",
                 mg.nodes_before,
                 mg.nodes_after,
                 e.lower,
                 e.upper,
                 e.exact.map_or(String::new(), |f| format!(", exactly {f}")),
-                e.states
+                e.states,
+                e.seconds
             );
         }
     }
@@ -430,10 +435,13 @@ fn outputs(args: &Args, m: &Pomdp, c: &Controller) -> CliResult {
             offset: args.table_offset,
             limit: args.table_limit,
         });
+        let shown = if page.rows.is_empty() {
+            "no rows".to_string()
+        } else {
+            format!("rows {}–{}", page.offset + 1, page.offset + page.rows.len())
+        };
         println!(
-            "controller table: rows {}–{} of {} matching ({} reachable nodes, {} order; reach = probability of ever visiting the node, ≤ where an upper bound)",
-            (page.offset + 1).min(page.matching),
-            page.offset + page.rows.len(),
+            "controller table: {shown} of {} matching ({} reachable nodes, {} order; reach = probability of ever visiting the node, ≤ where an upper bound)",
             page.matching,
             page.total,
             t.order.name()

@@ -254,10 +254,12 @@ pub fn view_with(
     }
 }
 
-/// A probability for a label: three decimals, or two significant digits
-/// below 0.001.
+/// A probability for a label: three decimals; two significant digits
+/// below 0.001, and of the distance to 1 above 0.999 (`1 − 8.4e-4`).
 pub fn format_probability(p: f64) -> String {
-    if p == 0.0 || p >= 0.001 {
+    if p > 0.999 && p < 1.0 {
+        format!("1 − {:.1e}", 1.0 - p)
+    } else if p == 0.0 || p >= 0.001 {
         format!("{p:.3}")
     } else {
         format!("{p:.1e}")
