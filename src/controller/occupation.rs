@@ -40,6 +40,7 @@
 //! but a node reached by many paths looks improbable).
 
 use std::collections::{HashMap, HashSet};
+use std::hash::{BuildHasherDefault, Hasher};
 
 use super::{Controller, ControllerError};
 use crate::graph::{strongly_connected_components, Digraph};
@@ -149,6 +150,28 @@ struct Flow {
     unresolved: f64,
 }
 
+/// A hasher for a pair packed into one `u64` (SipHash, the default, made
+/// interning the pairs most of the pass's time).
+#[derive(Clone, Copy, Debug, Default)]
+struct PairHasher(u64);
+
+impl Hasher for PairHasher {
+    fn finish(&self) -> u64 {
+        let h = self.0.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        h ^ (h >> 29)
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ b as u64).wrapping_mul(0x100_0000_01B3);
+        }
+    }
+
+    fn write_u64(&mut self, x: u64) {
+        self.0 = x;
+    }
+}
+
 /// Explores the pair chain of `c` on `model`.
 fn build(c: &Controller, model: &Pomdp, limit: usize) -> Result<PairChain, OccupationError> {
     c.validate()?;
@@ -161,17 +184,18 @@ fn build(c: &Controller, model: &Pomdp, limit: usize) -> Result<PairChain, Occup
         .into());
     }
     let n_o = c.n_observations;
-    let mut index: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut index: HashMap<u64, u32, BuildHasherDefault<PairHasher>> = HashMap::default();
     let mut pairs: Vec<(u32, u32)> = Vec::new();
     let mut intern = |p: (u32, u32), pairs: &mut Vec<(u32, u32)>| {
-        if let Some(&i) = index.get(&p) {
+        let key = (p.0 as u64) << 32 | p.1 as u64;
+        if let Some(&i) = index.get(&key) {
             return Ok(i);
         }
         if pairs.len() >= limit {
             return Err(OccupationError::TooLarge { limit });
         }
         let i = pairs.len() as u32;
-        index.insert(p, i);
+        index.insert(key, i);
         pairs.push(p);
         Ok(i)
     };
