@@ -40,17 +40,20 @@
 //! but a node reached by many paths looks improbable).
 
 use std::collections::{HashMap, HashSet};
-use std::hash::{BuildHasherDefault, Hasher};
 
 use super::{Controller, ControllerError};
-use crate::graph::{strongly_connected_components, Digraph};
 use crate::model::Pomdp;
+use crate::util::intern::{Budget, Exceeded, Interner};
+use crate::util::scc::{strongly_connected_components, Digraph};
 
 /// Limits of the computation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OccupationConfig {
     /// Refuse chains with more `(state, node)` pairs (default 2,000,000).
     pub max_states: usize,
+    /// Refuse chains whose estimated memory exceeds this (default 512 MiB:
+    /// a page's tab has less room than a process).
+    pub max_bytes: u64,
     /// The most edge visits of one pass (default `5·10⁸`); beyond it every
     /// remaining SCC gets one sweep and the mass left inside is unresolved.
     pub max_work: u64,
@@ -63,6 +66,7 @@ impl Default for OccupationConfig {
     fn default() -> OccupationConfig {
         OccupationConfig {
             max_states: 2_000_000,
+            max_bytes: 1 << 29,
             max_work: 500_000_000,
             epsilon: 1e-12,
         }
@@ -75,12 +79,9 @@ pub enum OccupationError {
     /// The controller is malformed or not for this model.
     #[error("controller: {0}")]
     Controller(#[from] ControllerError),
-    /// The chain over model states and nodes is over the limit.
-    #[error("the chain over model states and controller nodes exceeds {limit} pairs")]
-    TooLarge {
-        /// The limit.
-        limit: usize,
-    },
+    /// The chain over model states and nodes is over a limit.
+    #[error("the chain over model states and controller nodes needs {0}")]
+    TooLarge(#[from] Exceeded),
 }
 
 /// The chain over `(model state, node)` pairs, in compressed sparse rows.
@@ -99,6 +100,12 @@ struct PairChain {
 }
 
 const NOT_BOTTOM: u32 = u32::MAX;
+
+/// Bytes one pair costs, conservatively: its index entry and key, its node,
+/// row offset, bottom number and the passes' per-pair vectors.
+const BYTES_PER_PAIR: u64 = 120;
+/// Bytes one edge costs (target, probability, and its copy in the SCC graph).
+const BYTES_PER_EDGE: u64 = 24;
 
 impl PairChain {
     fn n(&self) -> usize {
@@ -150,30 +157,12 @@ struct Flow {
     unresolved: f64,
 }
 
-/// A hasher for a pair packed into one `u64` (SipHash, the default, made
-/// interning the pairs most of the pass's time).
-#[derive(Clone, Copy, Debug, Default)]
-struct PairHasher(u64);
-
-impl Hasher for PairHasher {
-    fn finish(&self) -> u64 {
-        let h = self.0.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        h ^ (h >> 29)
-    }
-
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0.rotate_left(8) ^ b as u64).wrapping_mul(0x100_0000_01B3);
-        }
-    }
-
-    fn write_u64(&mut self, x: u64) {
-        self.0 = x;
-    }
-}
-
 /// Explores the pair chain of `c` on `model`.
-fn build(c: &Controller, model: &Pomdp, limit: usize) -> Result<PairChain, OccupationError> {
+fn build(
+    c: &Controller,
+    model: &Pomdp,
+    limits: &OccupationConfig,
+) -> Result<PairChain, OccupationError> {
     c.validate()?;
     if c.n_actions != model.n_actions() || c.n_observations != model.n_observations() {
         return Err(ControllerError::WrongShape {
@@ -184,25 +173,16 @@ fn build(c: &Controller, model: &Pomdp, limit: usize) -> Result<PairChain, Occup
         .into());
     }
     let n_o = c.n_observations;
-    let mut index: HashMap<u64, u32, BuildHasherDefault<PairHasher>> = HashMap::default();
-    let mut pairs: Vec<(u32, u32)> = Vec::new();
-    let mut intern = |p: (u32, u32), pairs: &mut Vec<(u32, u32)>| {
-        let key = (p.0 as u64) << 32 | p.1 as u64;
-        if let Some(&i) = index.get(&key) {
-            return Ok(i);
-        }
-        if pairs.len() >= limit {
-            return Err(OccupationError::TooLarge { limit });
-        }
-        let i = pairs.len() as u32;
-        index.insert(key, i);
-        pairs.push(p);
-        Ok(i)
-    };
+    let mut pairs: Interner<(u32, u32)> = Interner::new(
+        Budget {
+            max_items: limits.max_states,
+            max_bytes: limits.max_bytes,
+        },
+        BYTES_PER_PAIR,
+    );
     let mut initial: Vec<(u32, f64)> = Vec::new();
     for &(s, p) in &model.initial {
-        let i = intern((s, c.initial), &mut pairs)?;
-        initial.push((i, p));
+        initial.push((pairs.intern((s, c.initial))?, p));
     }
     let mut offsets = vec![0usize];
     let mut targets: Vec<u32> = Vec::new();
@@ -211,7 +191,7 @@ fn build(c: &Controller, model: &Pomdp, limit: usize) -> Result<PairChain, Occup
     let mut used: HashSet<(u32, u32, u32)> = HashSet::new();
     let mut next = 0;
     while next < pairs.len() {
-        let (s, n) = pairs[next];
+        let (s, n) = pairs.keys()[next];
         next += 1;
         row.clear();
         let node = &c.nodes[n as usize];
@@ -221,7 +201,7 @@ fn build(c: &Controller, model: &Pomdp, limit: usize) -> Result<PairChain, Occup
                 for (z, po) in obs.row(s2 as usize).iter() {
                     let n2 = node.next[a as usize * n_o + z as usize];
                     used.insert((n, a, z));
-                    let t = intern((s2, n2), &mut pairs)?;
+                    let t = pairs.intern((s2, n2))?;
                     row.push((t, pa * pt * po));
                 }
             }
@@ -236,8 +216,10 @@ fn build(c: &Controller, model: &Pomdp, limit: usize) -> Result<PairChain, Occup
             }
         }
         offsets.push(targets.len());
+        pairs.charge(BYTES_PER_EDGE * (targets.len() - offsets[offsets.len() - 2]) as u64)?;
     }
-    let node: Vec<u32> = pairs.iter().map(|p| p.1).collect();
+    let node: Vec<u32> = pairs.keys().iter().map(|p| p.1).collect();
+    drop(pairs);
     let mut used: Vec<(u32, u32, u32)> = used.into_iter().collect();
     used.sort_unstable();
     let mut chain = PairChain {
@@ -373,7 +355,7 @@ pub fn occupation(
     model: &Pomdp,
     config: &OccupationConfig,
 ) -> Result<Occupation, OccupationError> {
-    let chain = build(c, model, config.max_states)?;
+    let chain = build(c, model, config)?;
     let n_nodes = c.nodes.len();
     let absorb: Vec<bool> = chain.bottom.iter().map(|&b| b != NOT_BOTTOM).collect();
     let f = flow(&chain, &absorb, n_nodes, config);

@@ -48,11 +48,13 @@ use crate::automaton::Dra;
 use crate::chain::exact::rationalize;
 use crate::chain::{self, Chain, ChainConfig, ChainError, Fraction};
 use crate::controller::{alpha_file, fsc, Controller, ControllerError};
+use crate::letters::{LabelKinds, Letters};
 use crate::ltl;
 use crate::model::Pomdp;
-use crate::product::build::{check_model, LabelKinds, Letters};
+use crate::product::build::check_model;
 use crate::product::reduce::ReduceError;
 use crate::product::ProductConfig;
+use crate::product::ProductError;
 
 /// Settings of an evaluation.
 #[derive(Clone, Debug, PartialEq)]
@@ -195,7 +197,8 @@ impl Grader {
         })?;
         let dra = translate(&formula).map_err(|e| PipelineError::Product(ReduceError::from(e)))?;
         let product = |e| PipelineError::Product(ReduceError::Product(e));
-        Letters::new(model, &dra.aps, LabelKinds::Both).map_err(product)?;
+        Letters::new(model, &dra.aps, LabelKinds::Both)
+            .map_err(|e| product(ProductError::from(e)))?;
         check_model(model).map_err(product)?;
         Ok(Grader {
             formula_text: formula_text.to_string(),
