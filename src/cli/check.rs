@@ -270,15 +270,28 @@ fn controller_text(checked: &Checked) -> Result<String, CliError> {
     Ok(fsc::write(c, &checked.prepared.model))
 }
 
-/// The controller behind the lower bound as DOT (reachable part, at most 500 nodes).
+/// The controller behind the lower bound as DOT, for a person to read: its equivalent nodes
+/// merged first ([`controller::merge`](fn@controller::merge), which keeps its value), then its reachable part
+/// ordered by the probability of reaching a node, at most 500 nodes, the cut stated.
 fn controller_dot(checked: &Checked) -> Result<String, CliError> {
     let cert = &checked.certificate;
     let c = cert
         .controller
         .as_ref()
         .ok_or("no controller is behind the lower bound (nothing was certified)")?;
-    let used = (!cert.used.is_empty()).then_some(cert.used.as_slice());
-    let v = controller::view(c, &checked.prepared.model, used, 500);
+    let merged = controller::merge(c);
+    let mut used: Vec<(u32, u32, u32)> = cert
+        .used
+        .iter()
+        .filter_map(|&(n, a, z)| {
+            let m = *merged.class.get(n as usize)?;
+            (m != u32::MAX).then_some((m, a, z))
+        })
+        .collect();
+    used.sort_unstable();
+    used.dedup();
+    let used = (!used.is_empty()).then_some(used.as_slice());
+    let v = controller::view(&merged.controller, &checked.prepared.model, used, 500);
     Ok(controller::view::to_dot(&v, None))
 }
 
