@@ -308,7 +308,7 @@ pub fn to_dot(v: &ControllerView, highlight: Option<u32>) -> String {
             n.id,
             n.id,
             n.id,
-            esc(&act.join("\\n")),
+            act.iter().map(|a| esc(a)).collect::<Vec<_>>().join("\\n"),
             reach,
             style.join(","),
             if highlight == Some(n.id) {
@@ -390,6 +390,24 @@ pub(crate) mod tests {
             n_observations: 3,
         };
         (c, m)
+    }
+
+    #[test]
+    fn a_randomised_node_lists_its_actions_on_lines_of_their_own() {
+        let (mut c, mut m) = fork();
+        m.actions.push("b\\c".into());
+        m.transitions.push(m.transitions[0].clone());
+        m.observation_probs.push(m.observation_probs[0].clone());
+        m.rewards.push(vec![0.0; 3]);
+        c.n_actions = 2;
+        for n in &mut c.nodes {
+            n.act = vec![(0, 0.5), (1, 0.5)];
+            let next = n.next.clone();
+            n.next.extend(next);
+        }
+        let dot = to_dot(&view(&c, &m, None, 4), None);
+        // DOT's line break between the actions; the backslash in a name escaped.
+        assert!(dot.contains("a 0.500\\nb\\\\c 0.500"), "{dot}");
     }
 
     #[test]
