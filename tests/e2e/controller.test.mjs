@@ -45,7 +45,7 @@ async function saved(page, locator) {
   return readFile(await download.path(), 'utf8');
 }
 
-test('RockSample [4,4] φ3: the drawn controller has as many nodes as the exported one reaches', async () => {
+test('RockSample [4,4] φ3: the drawn controller is the part of the exported one a run reaches', async () => {
   const page = await freshPage();
   await page.getByTestId('model-select').selectOption('rocksample:4:2');
   await page.getByTestId('model-info').filter({ hasText: 'rocksample:4:2' }).waitFor({ timeout: 20000 });
@@ -65,8 +65,17 @@ test('RockSample [4,4] φ3: the drawn controller has as many nodes as the export
   assert.equal(fsc.format, 'pomcheck-fsc/1');
   const reachable = reachableNodes(fsc);
   assert.ok(drawn >= 2, `drawn ${drawn}`);
-  assert.equal(drawn, reachable.size, `drawn ${drawn}, reachable in the export ${reachable.size} of ${fsc.nodes.length}`);
-  assert.match(await page.getByTestId('controller-caption').textContent(), new RegExp(`${reachable.size} reachable node`));
+  // The page draws the nodes a run reaches with positive probability (moves along observations
+  // the model can emit); the export alone only knows its successor table, so its reachable set
+  // is an over-approximation: every drawn node is in it, the initial node among them.
+  const ids = await page.locator('[data-testid="controller-svg"] g.node').evaluateAll(
+    (gs) => gs.map((g) => Number(g.id.replace(/^n/, ''))));
+  assert.equal(ids.length, drawn);
+  assert.ok(ids.includes(fsc.initial), `initial ${fsc.initial} not drawn: ${ids}`);
+  for (const id of ids) assert.ok(reachable.has(id), `drawn node ${id} is not reachable in the export`);
+  assert.ok(drawn <= reachable.size, `drawn ${drawn}, reachable in the export ${reachable.size} of ${fsc.nodes.length}`);
+  // Nothing is cut at this size: the caption's count is the number drawn.
+  assert.match(await page.getByTestId('controller-caption').textContent(), new RegExp(`\\b${drawn} reachable node`));
   // Every drawn node shows its action; edges carry observation labels.
   const labels = await page.locator('[data-testid="controller-svg"] g.node text').allTextContents();
   assert.ok(labels.some((l) => /east|north|sample|check/.test(l)), labels.join('|'));
