@@ -27,7 +27,10 @@ fn set_up(tag: &str) -> std::path::PathBuf {
     w("broken.props", "Pmax=? [ F \"x\" ]\n");
     w("noprops.prism", &data("grid.prism"));
     w("refused.pm", &data("grid.prism"));
-    w("refused.props", "Pmin=? [ F \"goal\" ]\n");
+    w(
+        "refused.props",
+        "Rmin=? [ F \"goal\" ]\n\"low\": Pmin=? [ F \"goal\" ]\n",
+    );
     dir
 }
 
@@ -66,7 +69,8 @@ fn rows_for_every_property_and_errors_as_rows() {
         vec![
             "broken.prism",
             "grid/grid.drn",
-            "refused.pm",
+            "refused.pm#1",
+            "refused.pm#low",
             "tiger.prism#win",
             "tiger.prism#2"
         ]
@@ -85,16 +89,19 @@ fn rows_for_every_property_and_errors_as_rows() {
     assert_eq!(rows[1].gap, Some(1.0));
     assert!(rows[1].error.is_none());
     assert!(
-        rows[2].error.as_deref().unwrap().contains("not supported"),
+        rows[2].error.as_deref().unwrap().contains("reward"),
         "{:?}",
         rows[2]
     );
-    assert_eq!(rows[3].states, Some(12));
-    assert!(rows[3].error.is_none());
+    // Pmin: the stand-in reports [0, 1] on Pmax(¬φ), so [0, 1] on Pmin.
+    assert!(rows[3].negated && rows[3].error.is_none(), "{:?}", rows[3]);
+    assert_eq!((rows[3].lower, rows[3].upper), (Some(0.0), Some(1.0)));
+    assert_eq!(rows[4].states, Some(12));
+    assert!(rows[4].error.is_none());
     assert!(
-        rows[4].error.as_deref().unwrap().contains("unknown label"),
+        rows[5].error.as_deref().unwrap().contains("unknown label"),
         "{:?}",
-        rows[4]
+        rows[5]
     );
     let table = bench::table(&rows);
     assert!(table.starts_with("model"));
@@ -116,7 +123,7 @@ fn json_rows_have_the_documented_keys() {
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rows = v.as_array().unwrap();
-    assert_eq!(rows.len(), 5);
+    assert_eq!(rows.len(), 6);
     for r in rows {
         let mut keys: Vec<&str> = r.as_object().unwrap().keys().map(String::as_str).collect();
         keys.sort();
@@ -129,6 +136,7 @@ fn json_rows_have_the_documented_keys() {
                 "gap",
                 "lower",
                 "model",
+                "negated",
                 "observations",
                 "product_states",
                 "seconds",

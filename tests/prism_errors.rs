@@ -38,36 +38,7 @@ fn the_good_model_parses() {
 
 #[test]
 fn unsupported_constructs() {
-    not_supported(
-        &(model("", "  [a] s=0 -> (s'=1);") + "module n\n  x : [0..1];\nendmodule\n"),
-        9,
-        1,
-        "several modules",
-    );
-    not_supported(&model("formula f = s=0;", ""), 3, 1, "formula");
-    not_supported(
-        &model("rewards \"r\" true : 1; endrewards", ""),
-        3,
-        1,
-        "rewards",
-    );
-    not_supported(&model("global g : [0..1];", ""), 3, 1, "global");
-    not_supported(&model("init s=0 endinit", ""), 3, 1, "init");
-    not_supported(&model("const int N;", ""), 3, 11, "without a value");
     not_supported("mdp\nmodule m\nendmodule\n", 1, 1, "model type `mdp`");
-    not_supported(
-        &model("", "  [a] s=0 -> (s'=min(s+1,3));"),
-        7,
-        18,
-        "function calls",
-    );
-    not_supported(
-        &model("", "  [a] s=0 -> (s'=s=0 ? 1 : 2);"),
-        7,
-        22,
-        "conditional",
-    );
-    not_supported(&model("", "  b : bool init false;"), 7, 7, "bool variables");
     not_supported(
         &model("", "  [a] \"l\" -> (s'=1);"),
         7,
@@ -80,11 +51,162 @@ fn unsupported_constructs() {
         13,
         "labels as observables",
     );
+    not_supported(&model("", "  c : clock;"), 7, 7, "clock");
+    not_supported(&model("system m endsystem", ""), 3, 1, "system");
     not_supported(
-        "pomdp\nobservables s endobservables\nmodule m = n [ a=b ] endmodule\n",
-        3,
+        &(model("", "  [a] s=0 -> (s'=1);") + "rewards\n  [a] true -> s=1 : 1;\nendrewards\n"),
         10,
-        "renaming",
+        12,
+        "transition rewards",
+    );
+    not_supported(
+        &(model("", "  [a] s=0 -> (s'=1);")
+            + "module n = m [s=t, o=p] endmodule\nmodule k = n [t=u, p=q] endmodule\n"),
+        10,
+        12,
+        "itself renamed",
+    );
+}
+
+#[test]
+fn constructs_the_old_reader_refused_now_read() {
+    for text in [
+        model("", "  [a] s=0 -> (s'=1);")
+            + "module n\n  x : [0..1];\n  [a] x=0 -> (x'=1);\nendmodule\n",
+        model("formula f = s=0;", "  [a] f -> (s'=1);"),
+        model("", "  [a] s=0 -> (s'=1);") + "rewards \"r\" true : 1; endrewards\n",
+        model("global g : [0..1];", "  [a] s=0 -> (s'=1) & (g'=1);"),
+        model("const int N = 2;", "  [a] s<N -> (s'=min(s+1,3));"),
+        model("", "  [a] s=0 -> (s'=s=0 ? 1 : 2);"),
+        model("", "  b : bool init false;\n  [a] !b -> (b'=true);"),
+        model("const int K = 4/2;", "  [a] s=0 -> (s'=K);"),
+        model("", "  [a] s=0 -> (s'=1);") + "module n = m [s=t, o=p] endmodule\n",
+    ] {
+        if let Err(e) = prism::parse(&text) {
+            panic!("{e}\n{text}");
+        }
+    }
+    // `init … endinit` with the variables' own inits is refused, alone read.
+    let e = prism_err(&model("init s=0 endinit", ""));
+    assert!(e.to_string().contains("init…endinit"), "{e}");
+    let ok = "pomdp\nobservables o endobservables\nmodule m\n  s : [0..3];\n  o : [0..1];\n  [a] true -> (s'=min(s+1,3));\nendmodule\ninit s<2 endinit\n";
+    assert_eq!(prism::parse(ok).unwrap().pomdp.initial.len(), 4);
+}
+
+#[test]
+fn constants_without_values_name_the_option() {
+    let e = prism_err(&model("const int N;", "  [a] s=0 -> (s'=N);"));
+    assert_eq!(e.kind, PrismErrorKind::UndefinedConstant("N".into()));
+    assert_eq!((e.line, e.column), (3, 11));
+    assert!(e.to_string().contains("--const N="), "{e}");
+    let text = model("const int N;", "  [a] s=0 -> (s'=N);");
+    let with = |v: &str| PrismConfig {
+        constants: vec![("N".into(), v.into())],
+        ..PrismConfig::default()
+    };
+    assert_eq!(
+        prism::parse_with(&text, &with("2"))
+            .unwrap()
+            .pomdp
+            .n_states(),
+        2
+    );
+    let e = prism::parse_with(&text, &with("0.5")).unwrap_err();
+    assert!(
+        matches!(&e.kind, PrismErrorKind::BadConstantValue { name, .. } if name == "N"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("--const N=0.5"), "{e}");
+    assert_eq!((e.line, e.column), (3, 11));
+    let e = prism::parse_with(&text, &with("x+")).unwrap_err();
+    assert!(
+        matches!(e.kind, PrismErrorKind::BadConstantValue { .. }),
+        "{e}"
+    );
+    // A name never defined anywhere.
+    let e = prism_err(&model("formula f = s=zz;", "  [a] f -> (s'=1);"));
+    assert_eq!(e.kind, PrismErrorKind::UnknownIdentifier("zz".into()));
+    assert_eq!((e.line, e.column), (3, 15));
+    let e = prism_err(&model("", "  [a] s=0 -> (s'=foo(1));"));
+    assert_eq!(e.kind, PrismErrorKind::UnknownFunction("foo".into()));
+    assert_eq!((e.line, e.column), (7, 18));
+    let e = prism_err(&model(
+        "formula f = g;\nformula g = f;",
+        "  [a] f -> (s'=1);",
+    ));
+    assert!(matches!(e.kind, PrismErrorKind::Cycle(_)), "{e}");
+}
+
+/// Two modules: `m` moves `s` on [a] and [b], `n` moves `x` on [a] only.
+fn two(cmds_m: &str, cmds_n: &str) -> String {
+    format!(
+        "pomdp\nobservables s endobservables\nglobal g : [0..1];\nmodule m\n  s : [0..3];\n{cmds_m}\nendmodule\nmodule n\n  x : [0..2];\n{cmds_n}\nendmodule\n"
+    )
+}
+
+#[test]
+fn errors_in_products_of_modules() {
+    // Probabilities that do not sum to one in one of two synchronised commands.
+    let e = prism_err(&two(
+        "  [a] s=0 -> 0.5:(s'=1) + 0.5:(s'=2);",
+        "  [a] x=0 -> 0.5:(x'=1) + 0.4:(x'=2);",
+    ));
+    assert!(
+        matches!(&e.kind, PrismErrorKind::ProbabilitySum { action, state, .. } if action == "a" && state == "g=0,s=0,x=0"),
+        "{e}"
+    );
+    assert_eq!((e.line, e.column), (10, 3), "{e}");
+    // An update out of range, taken only in the product.
+    let e = prism_err(&two("  [a] s<3 -> (s'=s+1);", "  [a] true -> (x'=x+1);"));
+    assert!(
+        matches!(&e.kind, PrismErrorKind::UpdateOutOfRange { var, value: 3, .. } if var == "x"),
+        "{e}"
+    );
+    assert_eq!((e.line, e.column), (10, 3), "{e}");
+    // Two synchronised commands writing one global.
+    let e = prism_err(&two(
+        "  [a] s=0 -> (s'=1) & (g'=1);",
+        "  [a] x=0 -> (x'=1) & (g'=0);",
+    ));
+    assert!(
+        matches!(&e.kind, PrismErrorKind::SyncConflict { var, other_line: 6, .. } if var == "g"),
+        "{e}"
+    );
+    assert_eq!((e.line, e.column), (10, 3), "{e}");
+    // A module writing another module's variable.
+    let e = prism_err(&two("  [a] s=0 -> (x'=1);", "  [a] x=0 -> (x'=1);"));
+    assert!(matches!(e.kind, PrismErrorKind::NotWritable { .. }), "{e}");
+    assert_eq!((e.line, e.column), (6, 15), "{e}");
+    // Two enabled commands of one action in one module.
+    let e = prism_err(&two(
+        "  [a] s=0 -> (s'=1);\n  [a] s<2 -> (s'=2);",
+        "  [a] true -> true;",
+    ));
+    assert!(
+        matches!(
+            e.kind,
+            PrismErrorKind::OverlappingGuards { other_line: 6, .. }
+        ),
+        "{e}"
+    );
+    assert_eq!((e.line, e.column), (7, 3), "{e}");
+}
+
+#[test]
+fn a_blocked_synchronisation_is_a_deadlock_with_a_note() {
+    // [a] of n is blocked in x=1 by m (whose [a] needs s=0): that state
+    // has no command, so it gets Storm's self-loop, and the reader says why.
+    let m = prism::parse(&two(
+        "  [a] s=0 -> (s'=1);\n  [b] s=1 -> (s'=2);",
+        "  [a] true -> (x'=1);",
+    ))
+    .unwrap();
+    assert_eq!(m.deadlocks.len(), 1);
+    let note = m.warnings.join("\n");
+    assert!(
+        note.contains("1 reachable state enable no command")
+            && note.contains("[a] of module n (line 11) is blocked by module m"),
+        "{note}"
     );
 }
 
@@ -301,9 +423,21 @@ fn drn_errors() {
     assert_eq!((e.line, e.column), (14, 7));
     let e = drn_err(&drn(&GOOD_BODY.replace(" init", "")));
     assert_eq!(e.kind, DrnErrorKind::NoInitialState);
-    let e = drn_err(&drn(&GOOD_BODY
+    // One choice per state, different actions, one observation: Storm's
+    // rule lets each state take its choice whatever the agent picks.
+    let forced = drn::parse(&drn(&GOOD_BODY
         .replace("{1}", "{0}")
-        .replace("state 1 {0}\n\taction a", "state 1 {0}\n\taction b")));
+        .replace("state 1 {0}\n\taction a", "state 1 {0}\n\taction b")))
+    .unwrap();
+    assert_eq!(forced.sink, None);
+    // Two choices in one state and one in the other are refused.
+    let e = drn_err(
+        &drn(&GOOD_BODY.replace("{1}", "{0}").replace(
+            "state 1 {0}\n\taction a\n\t\t1 : 1\n",
+            "state 1 {0}\n\taction a\n\t\t1 : 1\n\taction b\n\t\t1 : 1\n",
+        ))
+        .replace("@nr_choices\n2", "@nr_choices\n3"),
+    );
     assert!(
         matches!(e.kind, DrnErrorKind::InconsistentActions(_)),
         "{e}"

@@ -33,39 +33,50 @@ fn labels_and_the_disabled_sink() {
 }
 
 #[test]
-fn comparisons_become_labels() {
+fn expressions_become_labels() {
     let m = model("grid.prism");
-    let p = props::parse_property("Pmax=? [ G (s!=4) & F (o>=2 & 7<=s) ]", &m).unwrap();
-    assert_eq!(p.ltl, "(G(\"s!=4\")) & (F((\"o>=2\") & (\"7<=s\")))");
-    let get = |n: &str| {
+    // Explicit parentheses: two temporal operands of `&`.
+    let p = props::parse_property("Pmax=? [ (G s!=4) & (F (o>=2 & 7<=s)) ]", &m).unwrap();
+    assert_eq!(p.ltl, "(G(\"s!=4\")) & (F(\"o>=2&7<=s\"))");
+    let get = |p: &props::Property, n: &str| {
         p.extra_labels
             .iter()
             .find(|(x, _)| x == n)
-            .unwrap()
+            .unwrap_or_else(|| panic!("no label {n} in {:?}", p.extra_labels))
             .1
             .clone()
     };
-    assert_eq!(names(&m, &get("s!=4")).len(), 8);
-    assert_eq!(
-        names(&m, &get("o>=2")),
-        vec!["s=6,o=2", "s=7,o=2", "s=8,o=2"]
-    );
-    assert_eq!(names(&m, &get("7<=s")), vec!["s=7,o=2", "s=8,o=2"]);
-    // A variable against a variable; the same comparison twice gives one label.
+    assert_eq!(names(&m, &get(&p, "s!=4")).len(), 8);
+    // One label per maximal expression: `o>=2 & 7<=s` is one atom.
+    assert_eq!(names(&m, &get(&p, "o>=2&7<=s")), vec!["s=7,o=2", "s=8,o=2"]);
+    // A variable against a variable; the same expression twice gives one label.
     let p = props::parse_property("Pmax=? [ F s=o | X s=o ]", &m).unwrap();
+    assert_eq!(p.ltl, "F((\"s=o\") | (X(\"s=o\")))");
     assert_eq!(p.extra_labels.len(), 1);
     assert_eq!(names(&m, &p.extra_labels[0].1), vec!["s=0,o=0"]);
-    // On the tiger the sink has no valuation and satisfies no comparison.
+    // Functions, arithmetic and `? :` in atoms.
+    let p =
+        props::parse_property("Pmax=? [ F min(s, 9) = 2*4 & (o>1 ? true : false) ]", &m).unwrap();
+    assert_eq!(
+        names(&m, &get(&p, "min(s,9)=2*4&(o>1?true:false)")),
+        vec!["s=8,o=2"]
+    );
+    // On the tiger the sink has no valuation and satisfies no expression.
     let t = model("tiger.prism");
     let p = props::parse_property("Pmax=? [ F o>=0 ]", &t).unwrap();
     assert_eq!(p.extra_labels[0].1.len(), 11);
 }
 
 #[test]
-fn operators_and_precedence() {
+fn operators_and_precedence_are_prisms() {
     let m = model("grid.prism");
+    // Temporal operators bind looser than every connective (PRISM, Storm).
+    let p = props::parse_property("Pmax=? [ !\"trap\" U \"goal\" & F \"corner\" ]", &m).unwrap();
+    assert_eq!(p.ltl, "(!(\"trap\")) U ((\"goal\") & (F(\"corner\")))");
+    let p = props::parse_property("Pmax=? [ F \"goal\" & \"corner\" ]", &m).unwrap();
+    assert_eq!(p.ltl, "F((\"goal\") & (\"corner\"))");
     let p = props::parse_property(
-        "Pmax=?[ \"corner\" => X \"goal\" <=> (\"trap\" W \"goal\") | \"goal\" R !\"trap\" ]",
+        "Pmax=?[ (\"corner\" => X \"goal\") <=> ((\"trap\" W \"goal\") | (\"goal\" R !\"trap\")) ]",
         &m,
     )
     .unwrap();
@@ -75,8 +86,6 @@ fn operators_and_precedence() {
     );
     let p = props::parse_property("Pmax=? [ \"goal\" => \"trap\" => true ]", &m).unwrap();
     assert_eq!(p.ltl, "(\"goal\") -> ((\"trap\") -> (true))");
-    let p = props::parse_property("Pmax=? [ !\"trap\" U \"goal\" & F \"corner\" ]", &m).unwrap();
-    assert_eq!(p.ltl, "((!(\"trap\")) U (\"goal\")) & (F(\"corner\"))");
     // Built-ins.
     let p = props::parse_property("Pmax=? [ \"init\" & F \"deadlock\" ]", &m).unwrap();
     assert_eq!(p.extra_labels[0], ("init".to_string(), vec![0]));
@@ -84,10 +93,20 @@ fn operators_and_precedence() {
 }
 
 #[test]
+fn pmin_is_the_negation() {
+    let m = model("grid.prism");
+    let p = props::parse_property("\"lo\": Pmin=? [ !\"trap\" U \"goal\" ];", &m).unwrap();
+    assert!(p.negated);
+    assert_eq!(p.ltl, "!((!(\"trap\")) U (\"goal\"))");
+    let p = props::parse_property("Pmax=? [ F \"goal\" ]", &m).unwrap();
+    assert!(!p.negated);
+}
+
+#[test]
 fn refused_properties() {
     let m = model("grid.prism");
     for (text, what) in [
-        ("Pmin=? [ F \"goal\" ]", "Pmin"),
+        ("P=? [ F \"goal\" ]", "P without max"),
         ("P>=0.5 [ F \"goal\" ]", "P without max"),
         ("Pmax>=0.5 [ F \"goal\" ]", "bounds"),
         ("R{\"steps\"}min=? [ F \"goal\" ]", "reward"),
@@ -96,6 +115,7 @@ fn refused_properties() {
         ("Pmax=? [ F<=5 \"goal\" ]", "bounded"),
         ("Pmax=? [ \"trap\" U<=3 \"goal\" ]", "bounded"),
         ("filter(max, P=? [ F \"goal\" ], \"init\")", "filters"),
+        ("Pmax=? [ F Pmax=? [ F \"goal\" ] ]", "nested"),
     ] {
         let e = props::parse_property(text, &m).unwrap_err();
         assert!(
@@ -150,11 +170,23 @@ fn props_files() {
     for e in &entries {
         props::parse_property(&e.text, &m).unwrap();
     }
-    let e = props::parse_props_file("Pmax=? [ F \"goal\" ]\nPmin=? [ F \"goal\" ]\n").unwrap_err();
+    let e = props::parse_props_file("Pmax=? [ F \"goal\" ]\nRmin=? [ F \"goal\" ]\n").unwrap_err();
     assert_eq!((e.line, e.column), (2, 1));
     assert!(matches!(e.kind, PropsErrorKind::NotSupported(_)));
-    let e = props::parse_props_file("const int k = 3;\n").unwrap_err();
-    assert!(matches!(e.kind, PropsErrorKind::NotSupported(_)));
+    // Declarations are read; properties may span lines and end with `;`.
+    let entries = props::parse_props_file(
+        "const int k = 3;\nformula f = s=k;\n\"a\": Pmax=? [ F\n  f ];\nPmin=? [ G !f ]\n",
+    )
+    .unwrap();
+    assert_eq!(entries.len(), 2);
+    assert_eq!(
+        (entries[0].line, entries[0].text.as_str()),
+        (3, "Pmax=? [ F\n  f ]")
+    );
+    assert_eq!(
+        props::property_names("Rmin=? [F \"goal\"]\n\"p\": Pmax=? [F \"goal\"]\n").unwrap(),
+        vec![("1".to_string(), 1), ("p".to_string(), 2)]
+    );
 }
 
 #[test]
@@ -177,13 +209,14 @@ fn the_ltl_text_parses_with_the_ltl_parser() {
         (
             &g,
             "Pmax=? [ G (s!=4) & F (o>=2 & 7<=s) ]",
-            vec!["7<=s", "o>=2", "s!=4"],
+            vec!["o>=2&7<=s", "s!=4"],
         ),
         (
             &g,
             "Pmax=?[ \"corner\" => X \"goal\" <=> (\"trap\" W \"goal\") | \"goal\" R !\"trap\" ]",
             vec!["corner", "goal", "trap"],
         ),
+        (&g, "Pmin=? [ F s=8 ]", vec!["s=8"]),
         (&g, "Pmax=? [ \"init\" & true U false ]", vec!["init"]),
     ] {
         let p = props::parse_property(text, m).unwrap();
@@ -201,6 +234,15 @@ fn the_ltl_text_parses_with_the_ltl_parser() {
     }
 }
 
+fn margs(path: &str) -> pomcheck::cli::common::ModelArgs {
+    pomcheck::cli::common::ModelArgs {
+        model: path.to_string(),
+        labels: None,
+        label: Vec::new(),
+        constants: Vec::new(),
+    }
+}
+
 #[test]
 fn props_args_resolve_formulas_and_files() {
     use pomcheck::cli::common::PropsArgs;
@@ -212,7 +254,10 @@ fn props_args_resolve_formulas_and_files() {
         "\"reach\": Pmax=? [ F s=8 ]\nPmax=? [ G !\"trap\" ]\n",
     )
     .unwrap();
-    let model_path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/prism/grid.prism");
+    let model_path = &margs(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/prism/grid.prism"
+    ));
     let mut pomdp = model("grid.prism").pomdp;
     let args = PropsArgs {
         props: Some(file.to_str().unwrap().into()),
@@ -239,7 +284,7 @@ fn props_args_resolve_formulas_and_files() {
     let none = PropsArgs::default();
     let mut tiger = model("tiger.prism").pomdp;
     let q = none
-        .queries(Some("F \"won\""), "tiger.prism", &mut tiger)
+        .queries(Some("F \"won\""), &margs("tiger.prism"), &mut tiger)
         .unwrap();
     assert_eq!(q[0].ltl, "(F \"won\") & G !\"__disabled\"");
     std::fs::remove_dir_all(&dir).ok();

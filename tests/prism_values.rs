@@ -205,3 +205,64 @@ fn sarsop_gives_the_same_bounds_on_prism_drn_and_converted_pomdp() {
         );
     }
 }
+
+/// `Pmin(φ) = 1 − Pmax(¬φ)` over the same observation-based strategies: on
+/// the tiger, `Pmin(F "won") = 0.15` (listen, then open the door the sound
+/// came from), while `Pmax(F "won") = 0.85`.
+#[test]
+fn pmin_is_one_minus_pmax_of_the_negation() {
+    let a = prism::parse(&read("tiger.prism")).unwrap();
+    let p = props::parse_property("Pmin=? [ F \"won\" ]", &a).unwrap();
+    assert!(p.negated);
+    let mut pomdp = a.pomdp.clone();
+    p.apply_labels(&mut pomdp);
+    let (lo, hi) = value(&problem_of(&pomdp, &p.ltl));
+    assert!(
+        (lo - 0.85).abs() < 1e-12 && (hi - 0.85).abs() < 1e-12,
+        "Pmax(¬F won) in [{lo}, {hi}]"
+    );
+    let (min_lo, min_hi) = props::flip_bounds(lo, hi);
+    assert!(min_lo <= min_hi);
+    assert!(
+        (min_lo - 0.15).abs() < 1e-12 && (min_hi - 0.15).abs() < 1e-12,
+        "Pmin in [{min_lo}, {min_hi}]"
+    );
+    // The command line prints the flipped bounds too.
+    let dir = std::env::temp_dir().join(format!("pomcheck-pmin-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let props_file = dir.join("tiger.props");
+    std::fs::write(
+        &props_file,
+        "\"lo\": Pmin=? [ F \"won\" ];\n\"hi\": Pmax=? [ F \"won\" ];\n",
+    )
+    .unwrap();
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/prism/tiger.prism");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_pomcheck"))
+        .args([
+            "check",
+            model,
+            "--props",
+            props_file.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows[0]["negated"], true);
+    let (l, u) = (
+        rows[0]["pmin"]["lower"].as_f64().unwrap(),
+        rows[0]["pmin"]["upper"].as_f64().unwrap(),
+    );
+    assert!(
+        l <= 0.15 + 1e-9 && 0.15 - 1e-9 <= u && u - l < 1e-3,
+        "[{l}, {u}]"
+    );
+    assert!(rows[1].get("negated").is_none());
+    std::fs::remove_dir_all(&dir).ok();
+}

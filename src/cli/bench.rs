@@ -4,13 +4,17 @@
 //! A model is a `.prism`, `.pm`, `.drn` or `.pomdp` file (a `.pomdp` reads
 //! `NAME.labels.json` beside it when present); its properties come from
 //! `NAME.props`, else from `sketch.props` in its folder (the layout of the
-//! published POMDP benchmark sets). Each property of the file gives a row:
-//! model, |S|, |A|, |O|, product states, lower and upper bound, gap,
-//! seconds, converged, or the error that stopped it. A failing model is a
-//! row with its error, never an aborted run. `--json` prints the rows as an
-//! array of objects with the keys `model`, `states`, `actions`,
-//! `observations`, `product_states`, `lower`, `upper`, `gap`, `seconds`,
-//! `converged`, `error`.
+//! published POMDP benchmark sets). `--const N=4,R=1` gives PRISM programs
+//! their undefined constants (each model takes the names it declares). Each
+//! property of the file gives a row: model, |S|, |A|, |O|, product states,
+//! lower and upper bound, gap, seconds, converged, or the error that stopped
+//! it (a property Pomcheck does not compute, such as a reward property, is
+//! a row with its reason). For `Pmin=? [φ]` the bounds are on `Pmin`, made
+//! from those on `Pmax(¬φ)` ([`crate::props::flip_bounds`]) and the row says
+//! `negated`. A failing model is a row with its error, never an aborted run.
+//! `--json` prints the rows as an array of objects with the keys `model`,
+//! `states`, `actions`, `observations`, `product_states`, `lower`, `upper`,
+//! `gap`, `seconds`, `converged`, `negated`, `error`.
 //!
 //! `--jobs N` checks N models at once, one thread each (a model's
 //! properties stay on its thread, in order); the rows come out in the same
@@ -31,7 +35,7 @@ use crate::model::load::load_model;
 use crate::model::prism::PrismModel;
 use crate::model::{drn, labels, prism, validate, Pomdp};
 use crate::pipeline::{self, CheckConfig};
-use crate::props::{self, ModelView};
+use crate::props;
 
 /// Arguments of `pomcheck bench`.
 #[derive(Debug, clap::Args)]
@@ -57,6 +61,10 @@ pub struct Args {
     /// Show no progress bar on stderr (it is shown only on a terminal anyway).
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    /// Values for the PRISM programs' undefined constants, NAME=VALUE,…
+    /// (each model takes the names it declares); repeatable.
+    #[arg(long = "const", value_name = "NAME=VALUE,…")]
+    pub constants: Vec<String>,
 }
 
 /// One row of the report.
@@ -83,6 +91,8 @@ pub struct Row {
     pub seconds: f64,
     /// Whether the gap reached the precision before the time limit.
     pub converged: bool,
+    /// A `Pmin` property: the bounds are on `Pmin = 1 − Pmax(¬φ)`.
+    pub negated: bool,
     /// Why the row has no bounds.
     pub error: Option<String>,
 }
@@ -169,6 +179,13 @@ pub fn run(args: Args) -> CliResult {
     if args.jobs == 0 {
         return Err("--jobs must be at least 1".into());
     }
+    let mut constants: Vec<(String, String)> = Vec::new();
+    for flag in &args.constants {
+        constants.extend(
+            crate::model::prism::parse_constants(flag)
+                .map_err(|e| format!("--const {flag}: {e}"))?,
+        );
+    }
     let models = discover(dir);
     let live = Live::bar(models.len() as u64, args.quiet);
     let done_rows = AtomicUsize::new(0);
@@ -177,7 +194,15 @@ pub fn run(args: Args) -> CliResult {
         live.message(format!("{n} rows"));
         live.inc();
     };
-    let rows = run_models(dir, &models, limits, &check, args.jobs, &on_model);
+    let rows = run_models_with(
+        dir,
+        &models,
+        limits,
+        &constants,
+        &check,
+        args.jobs,
+        &on_model,
+    );
     live.finish();
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
@@ -229,7 +254,17 @@ pub type CheckFn = dyn Fn(&Pomdp, &str, CheckLimits) -> Result<Outcome, CheckFai
 
 /// Every row of `dir`, checking with `check` on one thread.
 pub fn run_dir(dir: &Path, limits: CheckLimits, check: &CheckFn) -> Vec<Row> {
-    run_models(dir, &discover(dir), limits, check, 1, &|_| {})
+    run_dir_with(dir, limits, &[], check)
+}
+
+/// [`run_dir`] with values for the programs' undefined constants.
+pub fn run_dir_with(
+    dir: &Path,
+    limits: CheckLimits,
+    constants: &[(String, String)],
+    check: &CheckFn,
+) -> Vec<Row> {
+    run_models_with(dir, &discover(dir), limits, constants, check, 1, &|_| {})
 }
 
 /// The rows of `models` (from [`discover`] on `dir`), `jobs` models at a time; `on_model` sees
@@ -242,6 +277,19 @@ pub fn run_models(
     jobs: usize,
     on_model: &(dyn Fn(&[Row]) + Sync),
 ) -> Vec<Row> {
+    run_models_with(dir, models, limits, &[], check, jobs, on_model)
+}
+
+/// [`run_models`] with values for the programs' undefined constants.
+pub fn run_models_with(
+    dir: &Path,
+    models: &[(PathBuf, PathBuf)],
+    limits: CheckLimits,
+    constants: &[(String, String)],
+    check: &CheckFn,
+    jobs: usize,
+    on_model: &(dyn Fn(&[Row]) + Sync),
+) -> Vec<Row> {
     let slots: Vec<Mutex<Vec<Row>>> = models.iter().map(|_| Mutex::new(Vec::new())).collect();
     let next = AtomicUsize::new(0);
     let work = || loop {
@@ -249,7 +297,7 @@ pub fn run_models(
         let Some((model, props_file)) = models.get(k) else {
             break;
         };
-        let rows = model_rows(dir, model, props_file, limits, check);
+        let rows = model_rows(dir, model, props_file, limits, constants, check);
         on_model(&rows);
         if let Ok(mut slot) = slots[k].lock() {
             *slot = rows;
@@ -274,6 +322,7 @@ fn model_rows(
     model: &Path,
     props_file: &Path,
     limits: CheckLimits,
+    constants: &[(String, String)],
     check: &CheckFn,
 ) -> Vec<Row> {
     let mut rows = Vec::new();
@@ -289,18 +338,12 @@ fn model_rows(
         seconds: start.elapsed().as_secs_f64(),
         ..base.clone()
     };
-    let loaded = read_model(model);
-    let entries = std::fs::read_to_string(props_file)
-        .map_err(|e| format!("cannot read `{}`: {e}", props_file.display()))
-        .and_then(|t| {
-            props::parse_props_file(&t).map_err(|e| format!("{}: {e}", props_file.display()))
-        });
-    let (m, entries) = match (loaded, entries) {
-        (Err(e), _) | (_, Err(e)) => {
+    let m = match read_model(model, constants) {
+        Ok(m) => m,
+        Err(e) => {
             rows.push(fail(rel, e, &Row::default()));
             return rows;
         }
-        (Ok(m), Ok(entries)) => (m, entries),
     };
     let base = Row {
         states: Some(m.pomdp.n_states()),
@@ -308,50 +351,85 @@ fn model_rows(
         observations: Some(m.pomdp.n_observations()),
         ..Row::default()
     };
-    if entries.is_empty() {
-        rows.push(fail(
-            rel,
-            format!("`{}` has no property", props_file.display()),
-            &base,
-        ));
-        return rows;
-    }
-    let several = entries.len() > 1;
-    for (k, entry) in entries.iter().enumerate() {
+    let shown = props_file.display().to_string();
+    let text = match std::fs::read_to_string(props_file) {
+        Ok(t) => t,
+        Err(e) => {
+            rows.push(fail(rel, format!("cannot read `{shown}`: {e}"), &base));
+            return rows;
+        }
+    };
+    let names = match props::property_names(&text) {
+        Ok(n) if !n.is_empty() => n,
+        Ok(_) => {
+            rows.push(fail(rel, format!("`{shown}` has no property"), &base));
+            return rows;
+        }
+        Err(e) => {
+            rows.push(fail(rel, format!("{shown}: {e}"), &base));
+            return rows;
+        }
+    };
+    let several = names.len() > 1;
+    for (k, (pname, _)) in names.iter().enumerate() {
         let name = if several {
-            format!(
-                "{rel}#{}",
-                entry.name.clone().unwrap_or_else(|| (k + 1).to_string())
-            )
+            format!("{rel}#{pname}")
         } else {
             rel.clone()
         };
         let start = web_time::Instant::now();
-        let result = props::parse_property_in(&entry.text, &ModelView::of_prism(&m))
-            .map_err(|e| {
-                CheckFailure::from(format!("{} line {}: {e}", props_file.display(), entry.line))
-            })
-            .and_then(|p| {
-                let mut pomdp = m.pomdp.clone();
-                p.apply_labels(&mut pomdp);
-                check(&pomdp, &p.ltl, limits)
-            });
+        // One property at a time (by index), so that one that fails is its
+        // own row; constants the model does not declare may be the property
+        // file's.
+        let index = (k + 1).to_string();
+        let options = props::QueryOptions {
+            property: Some(&index),
+            constants,
+        };
+        let mut pomdp = m.pomdp.clone();
+        let query = props::queries_with(
+            &text,
+            &mut pomdp,
+            props::Variables::of_prism(&m),
+            Some(&m.scope),
+            &options,
+        )
+        .map_err(|e| format!("{shown}: {e}"))
+        .and_then(|set| {
+            set.queries
+                .into_iter()
+                .next()
+                .ok_or_else(|| format!("{shown}: no property {index}"))
+        });
+        let negated = query.as_ref().is_ok_and(|q| q.negated);
+        let result = query
+            .map_err(CheckFailure::from)
+            .and_then(|q| check(&pomdp, &q.ltl, limits));
         let seconds = start.elapsed().as_secs_f64();
         rows.push(match result {
-            Ok(o) => Row {
-                model: name,
-                product_states: Some(o.product_states),
-                lower: Some(o.lower),
-                upper: Some(o.upper),
-                gap: Some(o.upper - o.lower),
-                seconds,
-                converged: o.converged,
-                ..base.clone()
-            },
+            Ok(o) => {
+                let (lower, upper) = if negated {
+                    props::flip_bounds(o.lower, o.upper)
+                } else {
+                    (o.lower, o.upper)
+                };
+                Row {
+                    model: name,
+                    product_states: Some(o.product_states),
+                    lower: Some(lower),
+                    upper: Some(upper),
+                    gap: Some(upper - lower),
+                    seconds,
+                    converged: o.converged,
+                    negated,
+                    ..base.clone()
+                }
+            }
             Err(e) => Row {
                 model: name,
                 seconds,
                 product_states: e.product_states,
+                negated,
                 error: Some(e.message),
                 ..base.clone()
             },
@@ -361,8 +439,8 @@ fn model_rows(
 }
 
 /// Reads a model of any supported kind as a [`PrismModel`] (no variables
-/// for `.pomdp`), validated.
-fn read_model(path: &Path) -> Result<PrismModel, String> {
+/// for `.pomdp`), validated; PRISM programs take the constants they declare.
+fn read_model(path: &Path, constants: &[(String, String)]) -> Result<PrismModel, String> {
     let shown = path.display().to_string();
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
     let m = if ext == "pomdp" {
@@ -378,10 +456,8 @@ fn read_model(path: &Path) -> Result<PrismModel, String> {
         let n = pomdp.n_states();
         PrismModel {
             pomdp,
-            variables: Vec::new(),
             valuations: vec![Vec::new(); n],
-            sink: None,
-            deadlocks: Vec::new(),
+            ..PrismModel::default()
         }
     } else {
         let text =
@@ -389,7 +465,11 @@ fn read_model(path: &Path) -> Result<PrismModel, String> {
         if ext == "drn" {
             drn::parse(&text).map_err(|e| format!("{shown}: {e}"))?
         } else {
-            prism::parse(&text).map_err(|e| format!("{shown}: {e}"))?
+            let config = prism::PrismConfig {
+                constants: constants.to_vec(),
+                ..prism::PrismConfig::default()
+            };
+            prism::parse_with(&text, &config).map_err(|e| format!("{shown}: {e}"))?
         }
     };
     validate(&m.pomdp).map_err(|e| format!("{shown}: invalid model: {e}"))?;
@@ -422,7 +502,11 @@ pub fn table(rows: &[Row]) -> String {
         .iter()
         .map(|r| {
             [
-                r.model.clone(),
+                if r.negated {
+                    format!("{} (Pmin)", r.model)
+                } else {
+                    r.model.clone()
+                },
                 opt(r.states),
                 opt(r.actions),
                 opt(r.observations),

@@ -127,7 +127,7 @@ pub fn run_checks(
     let config = solve.config()?;
     pipeline::validate(&config)?;
     let mut m = model.load()?;
-    let queries = props.queries(formula, &model.model, &mut m)?;
+    let queries = props.queries(formula, model, &mut m)?;
     let live = Live::line(solve.quiet);
     let several = queries.len() > 1;
     let all = queries
@@ -417,6 +417,12 @@ pub fn run(args: Args) -> CliResult {
                 o["certificate"] = certificate_json(&c.certificate);
                 o["property"] = json!(q.name);
                 o["formula"] = json!(q.ltl);
+                if q.negated {
+                    // Pmin=? [φ]: the formula is ¬φ; Pmin(φ) = 1 − Pmax(¬φ).
+                    let (lo, hi) = crate::props::flip_bounds(c.report.lower, c.report.upper);
+                    o["negated"] = json!(true);
+                    o["pmin"] = json!({"lower": lo, "upper": hi});
+                }
                 o
             })
             .collect();
@@ -436,6 +442,10 @@ pub fn run(args: Args) -> CliResult {
             }
             for line in report_lines(&c.report) {
                 println!("{line}");
+            }
+            if q.negated {
+                let (lo, hi) = crate::props::flip_bounds(c.report.lower, c.report.upper);
+                println!("{lo:.6} ≤ Pr^min(b0 ⊨ φ) = 1 − Pr^max(b0 ⊨ ¬φ) ≤ {hi:.6} (Pmin=? is checked as Pmax of the negation above)");
             }
             if let Some(line) = supports_line(&c.certificate) {
                 println!("{line}");

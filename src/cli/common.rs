@@ -15,7 +15,7 @@ use super::CliError;
 #[derive(Clone, Debug, clap::Args)]
 pub struct ModelArgs {
     /// A built-in spec (gridworld:10, rocksample:5:3, drone:5:unrestricted…)
-    /// or a model file (.pomdp, .json).
+    /// or a model file (.pomdp, .json, .prism/.pm, .drn).
     pub model: String,
     /// A JSON label sidecar:
     /// {"state": {"goal": ["s3", 4]}, "state_action": {"p": [["s1", "act"]]}}.
@@ -24,6 +24,10 @@ pub struct ModelArgs {
     /// A state label NAME=state,state,… (names or indices); repeatable.
     #[arg(long = "label", value_name = "NAME=STATES")]
     pub label: Vec<String>,
+    /// Values of a PRISM program's undefined constants, NAME=VALUE,… (PRISM's
+    /// -const, Storm's --constants); repeatable.
+    #[arg(long = "const", value_name = "NAME=VALUE,…")]
+    pub constants: Vec<String>,
 }
 
 impl ModelArgs {
@@ -41,10 +45,37 @@ impl ModelArgs {
         Ok(specs)
     }
 
+    /// The `--const` values as `(name, value)` pairs.
+    pub fn constants(&self) -> Result<Vec<(String, String)>, CliError> {
+        let mut out: Vec<(String, String)> = Vec::new();
+        for flag in &self.constants {
+            for (name, value) in crate::model::prism::parse_constants(flag)
+                .map_err(|e| format!("--const {flag}: {e}"))?
+            {
+                if out.iter().any(|(n, _)| *n == name) {
+                    return Err(format!("--const: `{name}` is given twice").into());
+                }
+                out.push((name, value));
+            }
+        }
+        Ok(out)
+    }
+
+    /// The loader configuration these options ask for.
+    pub fn load_config(&self) -> Result<LoadConfig, CliError> {
+        Ok(LoadConfig {
+            constants: self.constants()?,
+            ..LoadConfig::default()
+        })
+    }
+
     /// Loads the model, applies the labels, validates it and prints the
     /// warnings to stderr.
     pub fn load(&self) -> Result<Pomdp, CliError> {
-        let loaded = load_model_with(&self.model, &LoadConfig::default())?;
+        let loaded = load_model_with(&self.model, &self.load_config()?)?;
+        for w in &loaded.warnings {
+            eprintln!("warning: {}: {w}", self.model);
+        }
         if loaded.renormalised_rows > 0 {
             eprintln!(
                 "warning: {}: rescaled {} rows summing within 1e-5 of 1 to sum to 1",
@@ -64,11 +95,12 @@ impl ModelArgs {
 }
 
 /// `--props FILE` and `--property NAME`: PRISM/Storm properties
-/// (`Pmax=? [ φ ]`) wherever a formula is accepted.
+/// (`Pmax=? [ φ ]`, `Pmin=? [ φ ]`) wherever a formula is accepted.
 #[derive(Clone, Debug, Default, clap::Args)]
 pub struct PropsArgs {
-    /// A PRISM/Storm properties file: `Pmax=? [ φ ]`, one a line, `//`
-    /// comments, optional `"name":` prefixes.
+    /// A PRISM/Storm properties file: `Pmax=? [ φ ]` or `Pmin=? [ φ ]`,
+    /// optional `"name":` prefixes, `const`/`formula`/`label` lines, `//`
+    /// comments.
     #[arg(long = "props", value_name = "FILE")]
     pub props: Option<String>,
     /// Which property of `--props` (its name or 1-based index); all if
@@ -81,18 +113,21 @@ pub use crate::props::Query;
 
 impl PropsArgs {
     /// The formulas to check: `formula` (Spot syntax) when given, else the
-    /// properties of `--props`, through [`crate::props::queries`](fn@crate::props::queries) (the code
-    /// the web page and `bench` run too): it adds the labels the properties
-    /// need to `pomdp` and conjoins `G !"__disabled"` when the model has the
-    /// sink for disabled actions. `model` is the model's spec or path:
-    /// PRISM and DRN files are read again for their variables.
+    /// properties of `--props`, through [`crate::props::queries_with`] (the
+    /// code the web page and `bench` run too): it adds the labels the
+    /// properties need to `pomdp` and conjoins `G !"__disabled"` when the
+    /// model has the sink for disabled actions. A `Pmin` property comes back
+    /// with [`Query::negated`] set (its formula is `¬φ`); properties Pomcheck
+    /// does not compute (rewards, bounds) are skipped with a warning on
+    /// stderr. PRISM and DRN files are read again (with `--const`) for their
+    /// variables.
     pub fn queries(
         &self,
         formula: Option<&str>,
-        model: &str,
+        model: &ModelArgs,
         pomdp: &mut Pomdp,
     ) -> Result<Vec<Query>, CliError> {
-        use crate::props::{self, Variables};
+        use crate::props::{self, QueryOptions, Variables};
         match (formula, &self.props) {
             (Some(_), Some(_)) => Err("give either a formula or --props, not both".into()),
             (None, None) => Err("no formula: give one, or --props FILE".into()),
@@ -100,19 +135,28 @@ impl PropsArgs {
             (None, Some(file)) => {
                 let text = std::fs::read_to_string(file)
                     .map_err(|e| format!("cannot read `{file}`: {e}"))?;
-                let lower = model.to_ascii_lowercase();
-                let prism = if lower.ends_with(".prism") || lower.ends_with(".pm") {
-                    let t = std::fs::read_to_string(model)?;
-                    Some(crate::model::prism::parse(&t).map_err(|e| format!("{model}: {e}"))?)
-                } else if lower.ends_with(".drn") {
-                    let t = std::fs::read_to_string(model)?;
-                    Some(crate::model::drn::parse(&t).map_err(|e| format!("{model}: {e}"))?)
+                let path = &model.model;
+                let lower = path.to_ascii_lowercase();
+                let config = model.load_config()?;
+                let prism = if [".prism", ".pm", ".drn"].iter().any(|e| lower.ends_with(e)) {
+                    let t = std::fs::read_to_string(path)
+                        .map_err(|e| format!("cannot read `{path}`: {e}"))?;
+                    Some(crate::model::load::load_prism(path, &t, &config)?)
                 } else {
                     None
                 };
                 let vars = prism.as_ref().map(Variables::of_prism).unwrap_or_default();
-                props::queries(&text, pomdp, vars, self.property.as_deref())
-                    .map_err(|e| format!("{file}: {e}").into())
+                let scope = prism.as_ref().map(|m| &m.scope);
+                let options = QueryOptions {
+                    property: self.property.as_deref(),
+                    constants: &config.constants,
+                };
+                let set = props::queries_with(&text, pomdp, vars, scope, &options)
+                    .map_err(|e| format!("{file}: {e}"))?;
+                for r in &set.refused {
+                    eprintln!("warning: {file}: property {} skipped: {}", r.name, r.error);
+                }
+                Ok(set.queries)
             }
         }
     }

@@ -112,7 +112,7 @@ pub fn run(args: Args) -> CliResult {
     let mut m = args.model.load()?;
     let mut queries = args
         .props
-        .queries(args.formula.as_deref(), &args.model.model, &mut m)?;
+        .queries(args.formula.as_deref(), &args.model, &mut m)?;
     if queries.len() != 1 {
         return Err(format!(
             "{} properties: choose one with --property NAME",

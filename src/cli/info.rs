@@ -8,7 +8,7 @@ use serde::Serialize;
 use super::common::ModelArgs;
 use super::CliResult;
 use crate::model::labels;
-use crate::model::load::{load_model_with, LoadConfig};
+use crate::model::load::load_model_with;
 use crate::model::{validate, Pomdp};
 
 /// Arguments of `pomcheck info`.
@@ -39,6 +39,12 @@ struct Info {
     valid: bool,
     error: Option<String>,
     warnings: Vec<String>,
+    /// For PRISM and DRN files: the sizes as Storm counts them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    storm: Option<crate::model::prism::ChoiceCounts>,
+    /// What the reader noticed (PRISM and DRN files).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    notes: Vec<String>,
 }
 
 fn summary(name: &str, m: &Pomdp) -> Info {
@@ -66,18 +72,22 @@ fn summary(name: &str, m: &Pomdp) -> Info {
         warnings: verdict
             .map(|w| w.iter().map(ToString::to_string).collect())
             .unwrap_or_default(),
+        storm: None,
+        notes: Vec::new(),
     }
 }
 
 /// Runs `pomcheck info`.
 pub fn run(args: Args) -> CliResult {
     // Load without refusing invalid models: the verdict is part of the report.
-    let loaded = load_model_with(&args.model.model, &LoadConfig::default())?;
+    let loaded = load_model_with(&args.model.model, &args.model.load_config()?)?;
     let mut m = loaded.pomdp;
     for spec in args.model.label_specs()? {
         labels::apply(&mut m, &spec)?;
     }
-    let info = summary(&args.model.model, &m);
+    let mut info = summary(&args.model.model, &m);
+    info.storm = loaded.counts;
+    info.notes = loaded.warnings.clone();
     if args.json {
         println!("{}", serde_json::to_string_pretty(&info)?);
         return Ok(());
@@ -87,6 +97,16 @@ pub fn run(args: Args) -> CliResult {
         "sizes         {} states, {} actions, {} observations",
         info.states, info.actions, info.observations
     );
+    if let Some(c) = &info.storm {
+        println!(
+            "as Storm      {} states, {} choices, {} transitions, {} observations (without the {} sink; a row per enabled choice)",
+            c.states,
+            c.choices,
+            c.transitions,
+            c.observations,
+            crate::model::prism::DISABLED_LABEL
+        );
+    }
     println!("discount      {}", info.discount);
     println!(
         "non-zeros     {} transitions, {} observations",
@@ -119,6 +139,9 @@ pub fn run(args: Args) -> CliResult {
     }
     for w in &info.warnings {
         println!("warning       {w}");
+    }
+    for n in &info.notes {
+        println!("note          {n}");
     }
     if info.valid {
         Ok(())

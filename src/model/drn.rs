@@ -580,10 +580,12 @@ pub fn parse_with(text: &str, config: &PrismConfig) -> Result<PrismModel, DrnErr
     let n = built.pomdp.n_states();
     Ok(PrismModel {
         pomdp: built.pomdp,
-        variables: Vec::new(),
         valuations: vec![Vec::new(); n],
         sink: built.sink,
         deadlocks: built.deadlocks,
+        enabled: built.choice_actions,
+        counts: Some(built.counts),
+        ..PrismModel::default()
     })
 }
 
@@ -719,7 +721,7 @@ fn reachable_part(states: &[RawState], action_names: Vec<String>, initial: usize
     }
     let mut ex = Explicit {
         action_names,
-        initial: new_id[initial],
+        initial: vec![new_id[initial]],
         ..Explicit::default()
     };
     let mut obs_ids: HashMap<i64, u32> = HashMap::new();

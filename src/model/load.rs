@@ -260,29 +260,38 @@ pub fn generate(spec: &str) -> Result<Pomdp, LoadError> {
 }
 
 /// Loader options.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct LoadConfig {
     /// `.pomdp` rows whose sum is within this of one are rescaled to sum to
     /// one; `0` disables.
     pub renormalise_tolerance: f64,
+    /// Values of a PRISM program's undefined constants, `(name, value)`
+    /// (passed to [`super::prism::PrismConfig::constants`]; see
+    /// [`super::prism::parse_constants`] for the `N=5,R=3` form).
+    pub constants: Vec<(String, String)>,
 }
 
 impl Default for LoadConfig {
-    /// Tolerance 1e-5.
+    /// Tolerance 1e-5, no constants.
     fn default() -> LoadConfig {
         LoadConfig {
             renormalise_tolerance: 1e-5,
+            constants: Vec::new(),
         }
     }
 }
 
 /// A loaded model and what the loader changed.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Loaded {
     /// The model.
     pub pomdp: Pomdp,
     /// Rows rescaled to sum to one (see [`LoadConfig`]).
     pub renormalised_rows: usize,
+    /// For PRISM and DRN files, the sizes as Storm counts them.
+    pub counts: Option<super::prism::ChoiceCounts>,
+    /// What the reader noticed that is not an error.
+    pub warnings: Vec<String>,
 }
 
 /// Loads a built-in spec or a file, with the default [`LoadConfig`].
@@ -295,7 +304,7 @@ pub fn load_model_with(spec_or_path: &str, config: &LoadConfig) -> Result<Loaded
     if is_spec(spec_or_path) {
         return Ok(Loaded {
             pomdp: generate(spec_or_path)?,
-            renormalised_rows: 0,
+            ..Loaded::default()
         });
     }
     let path = spec_or_path;
@@ -320,6 +329,7 @@ pub fn load_model_with(spec_or_path: &str, config: &LoadConfig) -> Result<Loaded
             Ok(Loaded {
                 pomdp,
                 renormalised_rows,
+                ..Loaded::default()
             })
         }
         "json" => Ok(Loaded {
@@ -327,24 +337,18 @@ pub fn load_model_with(spec_or_path: &str, config: &LoadConfig) -> Result<Loaded
                 path: path.into(),
                 source,
             })?,
-            renormalised_rows: 0,
+            ..Loaded::default()
         }),
         // PRISM (`.prism`, `.pm`) and Storm's DRN (`.drn`): the errors keep
         // their line and column in the message.
         "prism" | "pm" | "drn" => {
             let text = read()?;
-            let parsed = if ext == "drn" {
-                super::drn::parse(&text).map_err(|e| e.to_string())
-            } else {
-                super::prism::parse(&text).map_err(|e| e.to_string())
-            };
-            let model = parsed.map_err(|reason| LoadError::Format {
-                path: path.into(),
-                reason,
-            })?;
+            let model = load_prism(path, &text, config)?;
             Ok(Loaded {
                 pomdp: model.pomdp,
                 renormalised_rows: 0,
+                counts: model.counts,
+                warnings: model.warnings,
             })
         }
         _ => Err(LoadError::Format {
@@ -352,6 +356,29 @@ pub fn load_model_with(spec_or_path: &str, config: &LoadConfig) -> Result<Loaded
             reason: "unknown model file extension (expected .pomdp or .json, or a spec such as rocksample:5:3)".into(),
         }),
     }
+}
+
+/// Reads a PRISM (`.prism`, `.pm`) or DRN (`.drn`, by the extension of
+/// `path`) text with the constants of `config`, keeping what `props` needs.
+pub fn load_prism(
+    path: &str,
+    text: &str,
+    config: &LoadConfig,
+) -> Result<super::prism::PrismModel, LoadError> {
+    let drn = path.to_ascii_lowercase().ends_with(".drn");
+    let parsed = if drn {
+        super::drn::parse(text).map_err(|e| e.to_string())
+    } else {
+        let prism = super::prism::PrismConfig {
+            constants: config.constants.clone(),
+            ..super::prism::PrismConfig::default()
+        };
+        super::prism::parse_with(text, &prism).map_err(|e| e.to_string())
+    };
+    parsed.map_err(|reason| LoadError::Format {
+        path: path.into(),
+        reason,
+    })
 }
 
 /// Rescales transition and observation rows (and the initial belief) whose

@@ -2,20 +2,24 @@
 //!
 //! **Where it fits.** The one place where `.props` text meets a loaded model: `pomcheck check
 //! --props` (through `cli::common::PropsArgs`), `pomcheck bench` and the web worker all call
-//! [`queries`] (or [`formula_query`] for a formula given directly), so they cannot disagree on
-//! which formula a property means, which labels it adds, or when `G !"__disabled"` is conjoined.
-//! Reading files stays with the callers; this module sees text.
+//! [`queries_with`] or [`queries`] (or [`formula_query`] for a formula given directly), so they
+//! cannot disagree on which formula a property means, which labels it adds, or when
+//! `G !"__disabled"` is conjoined. Reading files stays with the callers; this module sees text.
 //!
-//! **Errors** carry the property's line in the file and its column in that line (the `"name":`
-//! prefix and leading blanks counted), so a front end can put a caret under it.
+//! **Two entry points.** [`queries_with`] reads the whole file — its `const`, `formula` and
+//! `label` declarations, constants given by the caller, `Pmin` (as `1 − Pmax(¬φ)`, flagged by
+//! [`Query::negated`]) — and reports the properties it refuses (reward properties, bounds)
+//! beside the ones it checks. [`queries`], the earlier interface, is kept for front ends that do
+//! not print negated queries yet: it refuses `Pmin` and fails on any refused property.
+//!
+//! **Errors** carry the property's line in the file and its column in that line, so a front end
+//! can put a caret under it.
 //!
 //! **Cost.** That of [`super::parse_property_in`] per property, plus one pass over the states per
-//! comparison label it adds.
+//! expression label it adds.
 
-use super::{
-    avoid_disabled, parse_property_in, parse_props_file, ModelView, PropsError, PropsErrorKind,
-};
-use crate::model::prism::PrismModel;
+use super::{avoid_disabled, parse_items, Context, Item, ModelView, PropsError, PropsErrorKind};
+use crate::model::prism::{PrismModel, Scope};
 use crate::model::Pomdp;
 
 /// A formula to check, ready for the LTL parser.
@@ -25,10 +29,13 @@ pub struct Query {
     /// given directly.
     pub name: String,
     /// Spot-syntax LTL over the model's labels (with `G !"__disabled"` when the model has the
-    /// sink for disabled actions).
+    /// sink for disabled actions). For `Pmin=? [ φ ]` it is `¬φ`: see [`Query::negated`].
     pub ltl: String,
     /// The property's line in its file, from 1 (`None` for a formula given directly).
     pub line: Option<usize>,
+    /// `true` for `Pmin=? [ φ ]`: the front end checks `Pmax(ltl)` and reports
+    /// `Pmin(φ) = 1 − Pmax(¬φ)`, bounds through [`super::flip_bounds`].
+    pub negated: bool,
 }
 
 /// What a PRISM or DRN model adds to its POMDP for properties: variables, their values per
@@ -54,6 +61,33 @@ impl<'a> Variables<'a> {
     }
 }
 
+/// Options of [`queries_with`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct QueryOptions<'a> {
+    /// One property by name or 1-based index; `None` takes all.
+    pub property: Option<&'a str>,
+    /// Values of the file's undefined constants (`(name, value)`, as the CLI's `--const`).
+    pub constants: &'a [(String, String)],
+}
+
+/// A property the file has but Pomcheck does not compute.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refused {
+    /// Its name, else its 1-based index.
+    pub name: String,
+    /// Why (with its line and column).
+    pub error: PropsError,
+}
+
+/// The properties of a file: those to check and those refused.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuerySet {
+    /// The formulas to check, in file order.
+    pub queries: Vec<Query>,
+    /// The properties refused (reward properties, bounds…), in file order.
+    pub refused: Vec<Refused>,
+}
+
 /// The formula `ltl` given directly (Spot syntax), with `G !"__disabled"` conjoined when the
 /// model has the sink for disabled actions (see [`avoid_disabled`]).
 pub fn formula_query(ltl: &str, pomdp: &Pomdp) -> Query {
@@ -61,59 +95,131 @@ pub fn formula_query(ltl: &str, pomdp: &Pomdp) -> Query {
         name: "formula".to_string(),
         ltl: avoid_disabled(ltl, pomdp),
         line: None,
+        negated: false,
     }
 }
 
 /// The properties of the `.props` text `props_text` as formulas over `pomdp`, whose labels gain
-/// what the properties need (comparisons such as `"s=3"`, the built-ins `"init"` and
-/// `"deadlock"`). `property` selects one by name or 1-based index; `None` takes all. An empty
-/// selection is an error.
-pub fn queries(
+/// what the properties need (expression labels such as `"s=3"`, the built-ins `"init"` and
+/// `"deadlock"`, the file's `label`s). `scope` is the PRISM program's (its constants, formulas and
+/// Boolean variables; `None` for other models). A property selected by `options.property` that
+/// is refused is an error; so is a selection with nothing to check.
+pub fn queries_with(
     props_text: &str,
     pomdp: &mut Pomdp,
     vars: Variables<'_>,
-    property: Option<&str>,
-) -> Result<Vec<Query>, PropsError> {
-    let entries = parse_props_file(props_text)?;
-    let lines: Vec<&str> = props_text.lines().collect();
-    let mut out = Vec::new();
-    for (k, e) in entries.iter().enumerate() {
-        let index = (k + 1).to_string();
-        let name = e.name.clone().unwrap_or_else(|| index.clone());
-        if property.is_some_and(|want| want != name && want != index) {
-            continue;
-        }
-        // The whole line (without its comment), so columns count from the line's start.
-        let raw = lines.get(e.line - 1).copied().unwrap_or(e.text.as_str());
-        let raw = raw.find("//").map_or(raw, |c| &raw[..c]);
+    scope: Option<&Scope>,
+    options: &QueryOptions<'_>,
+) -> Result<QuerySet, PropsError> {
+    let items = parse_items(props_text, 0)?;
+    let mut out = QuerySet {
+        queries: Vec::new(),
+        refused: Vec::new(),
+    };
+    let mut labels: Vec<(String, Vec<u32>)> = Vec::new();
+    {
         let view = ModelView {
             pomdp,
             variables: vars.names,
             valuations: vars.valuations,
             deadlocks: vars.deadlocks,
+            scope,
         };
-        let p = parse_property_in(raw, &view).map_err(|err| PropsError {
-            line: err.line + e.line - 1,
-            ..err
-        })?;
-        p.apply_labels(pomdp);
-        out.push(Query {
-            name,
-            ltl: p.ltl,
-            line: Some(e.line),
-        });
+        let mut ctx = Context::new(&view, options.constants);
+        let mut index = 0;
+        for item in &items {
+            let Item::Property(p) = item else {
+                ctx.declare(item)?;
+                continue;
+            };
+            index += 1;
+            let index_name = index.to_string();
+            let name = match p {
+                Ok(d) => d.name.clone(),
+                Err((n, _, _)) => n.clone(),
+            }
+            .unwrap_or_else(|| index_name.clone());
+            if options
+                .property
+                .is_some_and(|want| want != name && want != index_name)
+            {
+                continue;
+            }
+            match p {
+                Err((_, _, e)) => {
+                    if options.property.is_some() {
+                        return Err(e.clone());
+                    }
+                    out.refused.push(Refused {
+                        name,
+                        error: e.clone(),
+                    });
+                }
+                Ok(d) => {
+                    let prop = ctx.property(d)?;
+                    for l in prop.extra_labels {
+                        if !labels.iter().any(|(n, _)| *n == l.0) {
+                            labels.push(l);
+                        }
+                    }
+                    out.queries.push(Query {
+                        name,
+                        ltl: prop.ltl,
+                        line: Some(d.line),
+                        negated: prop.negated,
+                    });
+                }
+            }
+        }
     }
-    if out.is_empty() {
+    for (name, states) in labels {
+        pomdp.labels.state.entry(name).or_insert(states);
+    }
+    if out.queries.is_empty() {
+        if let Some(r) = out.refused.first() {
+            return Err(r.error.clone());
+        }
         return Err(PropsError {
             line: 1,
             column: 1,
-            kind: PropsErrorKind::NoProperty(match property {
+            kind: PropsErrorKind::NoProperty(match options.property {
                 Some(want) => format!("no property is named or numbered `{want}`"),
                 None => "the file has no property".to_string(),
             }),
         });
     }
     Ok(out)
+}
+
+/// [`queries_with`] for front ends that report `Pmax` only: a `Pmin` property, or any refused
+/// one, is an error; no constants, no program scope.
+pub fn queries(
+    props_text: &str,
+    pomdp: &mut Pomdp,
+    vars: Variables<'_>,
+    property: Option<&str>,
+) -> Result<Vec<Query>, PropsError> {
+    let options = QueryOptions {
+        property,
+        constants: &[],
+    };
+    let mut scratch = pomdp.clone();
+    let set = queries_with(props_text, &mut scratch, vars, None, &options)?;
+    if let Some(r) = set.refused.first() {
+        return Err(r.error.clone());
+    }
+    if let Some(q) = set.queries.iter().find(|q| q.negated) {
+        return Err(PropsError {
+            line: q.line.unwrap_or(1),
+            column: 1,
+            kind: PropsErrorKind::NotSupported(
+                "Pmin here (it is checked as 1 − Pmax(¬φ), which this front end does not report yet)"
+                    .into(),
+            ),
+        });
+    }
+    *pomdp = scratch;
+    Ok(set.queries)
 }
 
 #[cfg(test)]
@@ -145,6 +251,64 @@ mod tests {
         let f = formula_query("F goal", &pomdp);
         assert_eq!(f.ltl, format!("(F goal) & G !\"{DISABLED_LABEL}\""));
         assert_eq!(formula_query(&f.ltl, &pomdp).ltl, f.ltl);
+    }
+
+    #[test]
+    fn whole_files_with_declarations_pmin_and_refused_properties() {
+        let m = prism::parse(MODEL).unwrap();
+        let mut pomdp = m.pomdp.clone();
+        let text = "const int T;\nformula last = s=T;\nlabel \"end\" = last & \"goal\";\n\
+                    Rmin=? [ F \"goal\" ];\n\"lo\": Pmin=? [ F \"end\" ];\nPmax=? [ X last ];\n";
+        let given = vec![("T".to_string(), "1".to_string())];
+        let options = QueryOptions {
+            property: None,
+            constants: &given,
+        };
+        let set = queries_with(
+            text,
+            &mut pomdp,
+            Variables::of_prism(&m),
+            Some(&m.scope),
+            &options,
+        )
+        .unwrap();
+        assert_eq!(set.refused.len(), 1);
+        assert_eq!(set.refused[0].name, "1");
+        assert_eq!(set.refused[0].error.line, 4);
+        assert!(set.refused[0].error.to_string().contains("reward"));
+        assert_eq!(set.queries.len(), 2);
+        let lo = &set.queries[0];
+        assert!(lo.negated);
+        assert_eq!(lo.ltl, format!("(!(F(\"end\"))) & G !\"{DISABLED_LABEL}\""));
+        assert_eq!(pomdp.labels.state["end"], pomdp.labels.state["goal"]);
+        assert_eq!(set.queries[1].name, "3");
+        assert_eq!(pomdp.labels.state["last"], pomdp.labels.state["goal"]);
+        // Without T the file's constant is named with --const.
+        let e = queries_with(
+            text,
+            &mut pomdp,
+            Variables::of_prism(&m),
+            Some(&m.scope),
+            &QueryOptions::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("--const T="), "{e}");
+        // The earlier interface refuses Pmin and refused properties.
+        assert!(queries(text, &mut pomdp, Variables::of_prism(&m), None).is_err());
+        // Selecting the refused property is its error.
+        let options = QueryOptions {
+            property: Some("1"),
+            constants: &given,
+        };
+        let e = queries_with(
+            text,
+            &mut pomdp,
+            Variables::of_prism(&m),
+            Some(&m.scope),
+            &options,
+        )
+        .unwrap_err();
+        assert!(matches!(e.kind, PropsErrorKind::NotSupported(_)), "{e}");
     }
 
     #[test]

@@ -17,9 +17,21 @@
 //! Rejected alternative: a self-loop for a disabled action, which can help
 //! safety objectives and so overstates `Pr^max`.
 //!
+//! **One choice.** Storm's POMDP rule (`MakePOMDPCanonic`) constrains only
+//! states with several choices: a state with exactly one choice takes it
+//! whatever the agent picks. So when the states of one observation do not
+//! all enable the same actions but each of them enables exactly one, every
+//! action of those states does their one choice (no sink): the model Storm
+//! accepts, with Storm's meaning. Otherwise the sets must agree, as before.
+//!
 //! **Deadlocks.** A state enabling no action at all gets a self-loop on every
 //! action, as PRISM and Storm add one; it is exempt from the action-set check
 //! (every action does the same thing there) and listed as terminal.
+//!
+//! **Counts.** [`ChoiceCounts`] are the sizes as Storm reports them, before
+//! the sink and the per-action rows: a POMDP row per enabled choice (one
+//! self-loop for a deadlock), so `pomcheck info` can print numbers that
+//! compare with Storm's.
 
 use std::collections::BTreeMap;
 
@@ -41,7 +53,21 @@ pub(crate) struct Explicit {
     /// Per state, sorted by action, each action at most once.
     pub choices: Vec<Choices>,
     pub labels: BTreeMap<String, Vec<u32>>,
-    pub initial: u32,
+    /// The initial states; the initial belief is uniform over them.
+    pub initial: Vec<u32>,
+}
+
+/// A model's sizes as Storm counts them (see the module doc).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ChoiceCounts {
+    /// Reachable states (without the sink).
+    pub states: usize,
+    /// Enabled choices summed over states (a deadlock counts one).
+    pub choices: usize,
+    /// Non-zero `(state, choice, successor)` entries.
+    pub transitions: usize,
+    /// Distinct observations of the reachable states.
+    pub observations: usize,
 }
 
 /// The result of [`build`].
@@ -50,6 +76,15 @@ pub(crate) struct Built {
     pub pomdp: Pomdp,
     pub sink: Option<u32>,
     pub deadlocks: Vec<u32>,
+    /// The sizes as Storm counts them.
+    pub counts: ChoiceCounts,
+    /// The action ids (of [`Explicit::action_names`]) in the POMDP's order.
+    pub kept_actions: Vec<u32>,
+    /// States that take their one choice under every action.
+    pub forced: Vec<bool>,
+    /// Per state, the POMDP action of each of its choices (in the order of
+    /// [`Explicit::choices`]).
+    pub choice_actions: Vec<Vec<u32>>,
 }
 
 /// Two states with one observation that enable different action sets.
@@ -121,11 +156,33 @@ pub(crate) fn build(mut ex: Explicit) -> Result<Built, ExplicitError> {
     let deadlocks: Vec<u32> = (0..n as u32)
         .filter(|&s| ex.choices[s as usize].is_empty())
         .collect();
-    check_action_sets(&ex, &actions)?;
+    let counts = ChoiceCounts {
+        states: n,
+        choices: ex.choices.iter().map(|c| c.len().max(1)).sum(),
+        transitions: ex
+            .choices
+            .iter()
+            .map(|c| {
+                if c.is_empty() {
+                    1
+                } else {
+                    c.iter().map(|(_, d)| d.len()).sum()
+                }
+            })
+            .sum(),
+        observations: ex.observation_names.len(),
+    };
+    let forced = check_action_sets(&ex, &actions)?;
+    let choice_actions: Vec<Vec<u32>> = ex
+        .choices
+        .iter()
+        .map(|ch| ch.iter().map(|(a, _)| *a).collect())
+        .collect();
     let needs_sink = ex
         .choices
         .iter()
-        .any(|ch| !ch.is_empty() && ch.len() < n_actions);
+        .enumerate()
+        .any(|(s, ch)| !ch.is_empty() && !forced[s] && ch.len() < n_actions);
     if ex.labels.contains_key(DISABLED_LABEL) {
         return Err(ExplicitError::ReservedLabel);
     }
@@ -151,6 +208,8 @@ pub(crate) fn build(mut ex: Explicit) -> Result<Built, ExplicitError> {
             buf.clear();
             if ch.is_empty() {
                 buf.push((s as u32, 1.0));
+            } else if forced[s] {
+                buf.extend_from_slice(&ch[0].1);
             } else {
                 match ch.binary_search_by_key(&a, |(b, _)| *b) {
                     Ok(i) => buf.extend_from_slice(&ch[i].1),
@@ -170,6 +229,14 @@ pub(crate) fn build(mut ex: Explicit) -> Result<Built, ExplicitError> {
     );
     let mut terminal = deadlocks.clone();
     terminal.extend(sink);
+    let mut initial = ex.initial.clone();
+    initial.sort_unstable();
+    initial.dedup();
+    let w = 1.0 / initial.len().max(1) as f64;
+    let initial = initial.into_iter().map(|s| (s, w)).collect();
+    let kept_actions = (0..remap.len() as u32)
+        .filter(|&a| remap[a as usize] != u32::MAX)
+        .collect();
     let pomdp = Pomdp {
         states,
         actions,
@@ -178,7 +245,7 @@ pub(crate) fn build(mut ex: Explicit) -> Result<Built, ExplicitError> {
         transitions,
         observation_probs: vec![obs; n_actions],
         rewards: vec![vec![0.0; n_total]; n_actions],
-        initial: vec![(ex.initial, 1.0)],
+        initial,
         labels: Labels {
             state: ex.labels,
             state_action: BTreeMap::new(),
@@ -189,41 +256,67 @@ pub(crate) fn build(mut ex: Explicit) -> Result<Built, ExplicitError> {
         pomdp,
         sink,
         deadlocks,
+        counts,
+        kept_actions,
+        forced,
+        choice_actions,
     })
 }
 
-fn check_action_sets(ex: &Explicit, actions: &[String]) -> Result<(), ExplicitError> {
+/// Checks that states with one observation enable one action set, except
+/// where Storm's one-choice rule applies; returns the states that take their
+/// one choice under every action.
+fn check_action_sets(ex: &Explicit, actions: &[String]) -> Result<Vec<bool>, ExplicitError> {
+    let n = ex.choices.len();
     let mut reference: Vec<Option<usize>> = vec![None; ex.observation_names.len()];
+    // Per observation: whether two of its states differ, and whether every
+    // state of it has exactly one choice.
+    let mut differ: Vec<Option<usize>> = vec![None; ex.observation_names.len()];
+    let mut all_single = vec![true; ex.observation_names.len()];
     for (s, ch) in ex.choices.iter().enumerate() {
         if ch.is_empty() {
             continue;
         }
         let o = ex.observation_of[s] as usize;
+        all_single[o] &= ch.len() == 1;
         match reference[o] {
             None => reference[o] = Some(s),
             Some(r) => {
                 let same = ex.choices[r].len() == ch.len()
                     && ex.choices[r].iter().zip(ch).all(|(x, y)| x.0 == y.0);
-                if !same {
-                    let names = |c: &Choices| -> Vec<String> {
-                        c.iter()
-                            .map(|(a, _)| actions[*a as usize].clone())
-                            .collect()
-                    };
-                    return Err(ExplicitError::InconsistentActions(Box::new(
-                        ActionConflict {
-                            observation: ex.observation_names[o].clone(),
-                            state: ex.state_names[r].clone(),
-                            actions: names(&ex.choices[r]),
-                            other_state: ex.state_names[s].clone(),
-                            other_actions: names(ch),
-                        },
-                    )));
+                if !same && differ[o].is_none() {
+                    differ[o] = Some(s);
                 }
             }
         }
     }
-    Ok(())
+    let mut forced = vec![false; n];
+    for (o, d) in differ.iter().enumerate() {
+        let Some(s) = *d else { continue };
+        if all_single[o] {
+            continue;
+        }
+        let r = reference[o].expect("a reference state");
+        let names = |c: &Choices| -> Vec<String> {
+            c.iter()
+                .map(|(a, _)| actions[*a as usize].clone())
+                .collect()
+        };
+        return Err(ExplicitError::InconsistentActions(Box::new(
+            ActionConflict {
+                observation: ex.observation_names[o].clone(),
+                state: ex.state_names[r].clone(),
+                actions: names(&ex.choices[r]),
+                other_state: ex.state_names[s].clone(),
+                other_actions: names(&ex.choices[s]),
+            },
+        )));
+    }
+    for (s, ch) in ex.choices.iter().enumerate() {
+        let o = ex.observation_of[s] as usize;
+        forced[s] = !ch.is_empty() && differ[o].is_some() && all_single[o];
+    }
+    Ok(forced)
 }
 
 /// `base`, or `base_1`, `base_2`, … if taken.
@@ -249,7 +342,7 @@ mod tests {
             action_names: vec!["go".into(), "stay".into(), "never".into()],
             choices,
             labels: BTreeMap::new(),
-            initial: 0,
+            initial: vec![0],
         }
     }
 
@@ -277,16 +370,42 @@ mod tests {
     #[test]
     fn same_observation_needs_same_actions() {
         let ex = two_state(
-            vec![vec![(0, vec![(1, 1.0)])], vec![(1, vec![(1, 1.0)])]],
+            vec![
+                vec![(0, vec![(1, 1.0)]), (1, vec![(0, 1.0)])],
+                vec![(1, vec![(1, 1.0)])],
+            ],
             vec![0, 0],
         );
         match build(ex) {
             Err(ExplicitError::InconsistentActions(c)) => {
-                assert_eq!(c.actions, vec!["go"]);
+                assert_eq!(c.actions, vec!["go", "stay"]);
                 assert_eq!(c.other_actions, vec!["stay"]);
             }
             other => panic!("expected an inconsistency, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn single_choice_states_of_one_observation_take_their_choice() {
+        // Both states show one observation and enable one action each, not
+        // the same: Storm accepts this, and so do we, without a sink.
+        let ex = two_state(
+            vec![vec![(0, vec![(1, 1.0)])], vec![(1, vec![(0, 1.0)])]],
+            vec![0, 0],
+        );
+        let b = build(ex).unwrap();
+        assert_eq!(b.sink, None);
+        assert_eq!(b.pomdp.transitions[0].row(1).cols, &[0]);
+        assert_eq!(b.pomdp.transitions[1].row(0).cols, &[1]);
+        assert_eq!(
+            b.counts,
+            ChoiceCounts {
+                states: 2,
+                choices: 2,
+                transitions: 2,
+                observations: 2
+            }
+        );
     }
 
     #[test]

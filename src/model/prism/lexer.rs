@@ -1,8 +1,10 @@
-//! Tokens of the PRISM language subset, with their line and column.
+//! Tokens of the PRISM language (models and property files), with their line
+//! and column.
 //!
 //! A hand-written scanner over bytes: PRISM source is ASCII outside string
 //! literals and comments, so columns count characters of ASCII lines; a
-//! non-ASCII byte outside a string is reported as an unexpected character.
+//! non-ASCII byte outside a string or a comment is reported as an unexpected
+//! character. Comments are PRISM's `// …` and Storm's `/* … */`.
 
 use super::{PrismError, PrismErrorKind};
 
@@ -29,6 +31,9 @@ pub(crate) struct Token<'a> {
     pub tok: Tok<'a>,
     pub line: usize,
     pub col: usize,
+    /// Byte offsets of the token in the text: `text[start..end]`.
+    pub start: usize,
+    pub end: usize,
 }
 
 /// The operator starting at `bytes[i]`, longest match first (`<=>` before
@@ -64,6 +69,8 @@ fn symbol(bytes: &[u8], i: usize) -> Option<&'static str> {
         (b'*', _) => "*",
         (b'/', _) => "/",
         (b'?', _) => "?",
+        (b'^', _) => "^",
+        (b'%', _) => "%",
         _ => return None,
     })
 }
@@ -86,6 +93,26 @@ pub(crate) fn tokenize(text: &str) -> Result<Vec<Token<'_>>, PrismError> {
             while i < bytes.len() && bytes[i] != b'\n' {
                 i += 1;
             }
+        } else if c == b'/' && bytes.get(i + 1) == Some(&b'*') {
+            let (l0, c0) = (line, col);
+            i += 2;
+            loop {
+                match bytes.get(i) {
+                    None => {
+                        return Err(PrismError::at(l0, c0, PrismErrorKind::UnterminatedComment))
+                    }
+                    Some(b'*') if bytes.get(i + 1) == Some(&b'/') => {
+                        i += 2;
+                        break;
+                    }
+                    Some(b'\n') => {
+                        i += 1;
+                        line += 1;
+                        line_start = i;
+                    }
+                    Some(_) => i += 1,
+                }
+            }
         } else if c.is_ascii_alphabetic() || c == b'_' {
             let start = i;
             while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
@@ -95,11 +122,19 @@ pub(crate) fn tokenize(text: &str) -> Result<Vec<Token<'_>>, PrismError> {
                 tok: Tok::Ident(&text[start..i]),
                 line,
                 col,
+                start,
+                end: i,
             });
         } else if c.is_ascii_digit() || (c == b'.' && next_is_digit(bytes, i + 1)) {
             let (tok, end) = number(text, i).map_err(|kind| PrismError::at(line, col, kind))?;
+            out.push(Token {
+                tok,
+                line,
+                col,
+                start: i,
+                end,
+            });
             i = end;
-            out.push(Token { tok, line, col });
         } else if c == b'"' {
             let start = i + 1;
             i += 1;
@@ -117,15 +152,19 @@ pub(crate) fn tokenize(text: &str) -> Result<Vec<Token<'_>>, PrismError> {
                 tok: Tok::Str(&text[start..i]),
                 line,
                 col,
+                start: start - 1,
+                end: i + 1,
             });
             i += 1;
         } else if let Some(sym) = symbol(bytes, i) {
-            i += sym.len();
             out.push(Token {
                 tok: Tok::Sym(sym),
                 line,
                 col,
+                start: i,
+                end: i + sym.len(),
             });
+            i += sym.len();
         } else {
             let ch = text[i..].chars().next().unwrap_or('?');
             return Err(PrismError::at(
@@ -139,6 +178,8 @@ pub(crate) fn tokenize(text: &str) -> Result<Vec<Token<'_>>, PrismError> {
         tok: Tok::Eof,
         line,
         col: i - line_start + 1,
+        start: i,
+        end: i,
     });
     Ok(out)
 }
