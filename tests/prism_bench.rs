@@ -179,7 +179,7 @@ fn two_jobs_give_the_rows_of_one() {
         v
     };
     let one = run("1");
-    assert_eq!(one.as_array().unwrap().len(), 5);
+    assert_eq!(one.as_array().unwrap().len(), 6);
     assert!(one[1]["lower"].as_f64().is_some(), "{one}");
     assert_eq!(one, run("2"));
     std::fs::remove_dir_all(&dir).ok();

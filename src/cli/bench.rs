@@ -195,13 +195,7 @@ pub fn run(args: Args) -> CliResult {
         live.inc();
     };
     let rows = run_models_with(
-        dir,
-        &models,
-        limits,
-        &constants,
-        &check,
-        args.jobs,
-        &on_model,
+        dir, &models, limits, &constants, &check, args.jobs, &on_model,
     );
     live.finish();
     if args.json {
