@@ -44,7 +44,7 @@ function cliHasBudget() {
 }
 
 const BROKEN = 'pomdp\n\nobservables o endobservables\n\nmodule m\n  s : [0..1] init 0;\n  o : [0..1] init 0;\n'
-  + "  [a] s=0 -> (s'=1) & (o'=1);\n  [a] s=1 -> (s'=1);\nendmodule\n\nrewards \"r\"\n  true : 1;\nendrewards\nlabel \"goal\" = s=1;\n";
+  + "  [a] s=0 -> (s'=1) & (o'=1);\n  [a] s=1 -> (s'=1);\nendmodule\n\nsystem \"r\"\n  m\nendsystem\nlabel \"goal\" = s=1;\n";
 
 test('a dropped refuel-06.prism with its .props gives the bounds of pomcheck check', async () => {
   const page = await freshPage();
@@ -98,7 +98,7 @@ test('a PRISM construct the reader refuses shows the CLI error with line, column
   const text = await under.textContent();
   assert.ok(text.includes(`broken.prism: ${core.trim()}`), `page: ${text}\nCLI: ${cliMessage}`);
   // The caret line: the offending source line, then a caret under column 1.
-  assert.match(text, /12 \| rewards "r"\n\s+\| \^/);
+  assert.match(text, /12 \| system "r"\n\s+\| \^/);
   assert.match(await page.getByTestId('error-message').textContent(), /line 12, column 1/);
   await screenshot(page, 'formats-prism-error');
   // A property the model cannot answer: its line and column in the .props text, and a caret.
@@ -157,7 +157,7 @@ test('a batch of three models, one broken, gives three rows; CSV and JSON export
   const rows = await page.$$eval('#batch-table tbody tr', (trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
   assert.equal(rows.length, 3);
   const byName = Object.fromEntries(rows.map((r) => [r[0], r]));
-  assert.match(byName['broken.prism'][11], /line 12, column 1: not supported yet: rewards blocks/);
+  assert.match(byName['broken.prism'][11], /line 12, column 1: not supported yet: system…endsystem blocks/);
   for (const name of ['grid-10.prism', 'nrp-8.prism']) {
     assert.equal(byName[name][11], '', `${name}: ${byName[name]}`);
     assert.ok(Number(byName[name][6]) <= Number(byName[name][7]), `${name}: ${byName[name]}`);

@@ -360,12 +360,15 @@ fn prism_files_and_properties_load_with_line_column_errors() {
     assert!(bad["caret"].as_str().unwrap().ends_with('^'), "{bad}");
     let broken = ask(
         &mut s,
-        json!({"kind": "load_model", "source": {"kind": "file", "name": "b.prism", "text": "pomdp\nmodule m\n  x : bool init false;\nendmodule\n"}}),
+        json!({"kind": "load_model", "source": {"kind": "file", "name": "b.prism", "text": "pomdp\nmodule m\n  x : bool init 3;\nendmodule\n"}}),
     )
     .unwrap_err();
     assert_eq!(broken["line"].as_u64(), Some(3), "{broken}");
     assert!(
-        broken["caret"].as_str().unwrap().contains("x : bool"),
+        broken["caret"]
+            .as_str()
+            .unwrap()
+            .contains("x : bool init 3"),
         "{broken}"
     );
 }
