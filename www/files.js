@@ -1,6 +1,7 @@
 // Files the user drops or picks: what each one is (by its name), and how a set of them becomes a
 // batch, as `pomcheck bench` pairs them — a model `NAME.prism|pm|drn|pomdp|json` with its
-// properties `NAME.props` (else a `sketch.props` of the same drop), a `.pomdp` with its label
+// properties `NAME.props` (else a `sketch.props` of the same drop, or the drop's one `.props`
+// when it has one model), a `.pomdp` with its label
 // sidecar `NAME.labels.json`; a model without properties takes the formulas typed in the batch's
 // formula list (one a line). Only names are looked at here: the worker reads the files.
 //
@@ -69,7 +70,10 @@ export function groupFiles(files) {
   for (const f of list) byKind[kindOf(f.name)].push(f);
   const props = new Map(byKind.props.map((f) => [stem(f.name), f]));
   const labels = new Map(byKind.labels.map((f) => [stem(f.name), f]));
-  const sketch = props.get('sketch') ?? null;
+  // One model and one property file: they go together whatever their names (the published
+  // families pair `crypt4.prism` with `crypt.props`).
+  const only = byKind.model.length === 1 && byKind.props.length === 1 ? byKind.props[0] : null;
+  const sketch = props.get('sketch') ?? only;
   const models = byKind.model
     .slice()
     .sort((a, b) => a.name.localeCompare(b.name))

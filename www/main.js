@@ -12,6 +12,7 @@ import { groupFiles, kindOf, refuseModel, sizeText, formulaLines, SHOW_TEXT_BYTE
 import { Batch, defaultWorkers, toCsv, toJson } from './batch.js';
 import { BatchTable } from './views/batch.js';
 import { renderController } from './views/controller.js';
+import { constantsSpec, missingConstants, parseConstantsSpec, renderConstants } from './constants.js';
 
 const $ = (id) => document.getElementById(id);
 const ui = {
@@ -31,7 +32,8 @@ const ui = {
   batchJson: $('batch-json'), batchWorkers: $('batch-workers'), maxBackups: $('max-backups'),
   certificate: $('certificate'), controller: $('controller'), controllerCaption: $('controller-caption'),
   controllerExports: $('controller-exports'), policyFile: $('policy-file'), policyEvaluate: $('policy-evaluate'),
-  policyResult: $('policy-result'),
+  policyResult: $('policy-result'), ownConstants: $('own-constants'), ownConstantsFields: $('own-constants-fields'),
+  propsRefused: $('props-refused'), pmin: $('pmin-bounds'),
 };
 
 const state = {
@@ -40,6 +42,8 @@ const state = {
   // An uploaded model file too large to show in the text area (the worker reads it), its name,
   // and the properties of the loaded model.
   ownFile: null, ownName: '', properties: [], batch: null, batchFiles: [], controllerSerial: 0,
+  // A PRISM program's undefined constants (`[{ name, type, line }]`) and the values typed for them.
+  constants: [], constantValues: {},
 };
 const plots = new BoundPlots($('bound-plot'), $('gap-plot'));
 const mcPlot = new MonteCarloPlot($('mc-plot'));
@@ -185,6 +189,9 @@ async function loadProps(props, serial = state.loadSerial) {
     if (state.model) state.model.aps = reply.aps;
     showAtoms(reply.aps);
     showUnder(ui.propsError, null);
+    ui.propsRefused.hidden = !reply.refused.length;
+    ui.propsRefused.textContent = reply.refused.length
+      ? `Not computed here (the others are): ${reply.refused.map((r) => r.message).join('; ')}` : '';
   } catch (e) {
     if (serial !== state.loadSerial) return;
     state.properties = [];
@@ -201,7 +208,7 @@ function showProperties() {
   for (const [k, p] of list.entries()) {
     const opt = document.createElement('option');
     opt.value = String(k);
-    opt.textContent = `${p.name}: ${p.ltl}`;
+    opt.textContent = p.negated ? `${p.name}: Pmin, as 1 − Pmax of ${p.ltl}` : `${p.name}: ${p.ltl}`;
     ui.property.append(opt);
   }
   ui.propertyPick.hidden = list.length < 2;
@@ -272,14 +279,27 @@ function afterOwnLoad() {
   parseFormula();
 }
 
-function loadOwn() {
+/**
+ * Loads the own model. A PRISM program's undefined constants come first: a field each, and the
+ * program loads once every one has a value (an error in the program itself shows at the load).
+ */
+async function loadOwn() {
   const labels = ui.ownLabels.value.trim() || null;
   const props = { text: ui.ownProps.value, name: state.ownPropsName || '' };
-  const name = state.ownName;
-  const source = state.ownFile
-    ? { kind: 'file', name: state.ownFile.name, file: state.ownFile, labels }
-    : { kind: 'file', name, text: ui.ownText.value, labels };
-  return loadModel(source, props);
+  const text = state.ownFile ? { name: state.ownFile.name, file: state.ownFile } : { name: state.ownName, text: ui.ownText.value };
+  state.constants = await request('model_constants', text).catch(() => []);
+  renderConstants(ui.ownConstants, ui.ownConstantsFields, state.constants, state.constantValues, () => loadOwn().then(afterOwnLoad));
+  const missing = missingConstants(state.constants, state.constantValues);
+  if (missing.length) {
+    state.model = null;
+    ui.modelInfo.textContent = '';
+    const names = missing.map((c) => c.name).join(', ');
+    showUnder(ui.modelError, { message: `the program leaves ${names} undefined: give ${missing.length === 1 ? 'it a value' : 'them values'} above, then load (the command line's --const ${missing.map((c) => `${c.name}=…`).join(',')})` });
+    ui.ownConstantsFields.querySelector(`[data-const="${missing[0].name}"]`)?.focus();
+    return null;
+  }
+  const constants = constantsSpec(state.constants, state.constantValues) || null;
+  return loadModel({ kind: 'file', ...text, labels, constants }, props);
 }
 
 /**
@@ -312,6 +332,7 @@ async function takeFiles(files, where) {
   ui.model.value = 'custom';
   ui.own.hidden = false;
   showExamples('custom');
+  if (m.file.name !== state.ownName) state.constantValues = {};
   state.ownName = m.file.name;
   if (m.file.size <= SHOW_TEXT_BYTES) { ui.ownText.value = await m.file.text(); setOwnFile(null); } else { ui.ownText.value = ''; setOwnFile(m.file); }
   ui.ownLabels.value = m.labels ? await m.labels.text() : '';
@@ -427,6 +448,24 @@ function showBounds(lower, upper) {
   ui.lower.textContent = floorTo(Math.max(0, lower), 6);
   ui.lower.title = '';
   ui.upper.textContent = ceilTo(Math.min(1, upper), 6);
+  showPmin(lower, upper);
+}
+
+/**
+ * For a `Pmin=? [ φ ]` property (checked as Pmax(¬φ)): Pmin(φ) = 1 − Pmax(¬φ) over the same
+ * observation-based strategies, so its bounds are [1 − UB, 1 − LB], each rounded outward (1 − x
+ * in floating point is off by at most half an ulp of 1). `lower` null: no sound lower bound on ¬φ
+ * yet, so no upper bound on Pmin either.
+ */
+function showPmin(lower, upper) {
+  const p = state.checkedProperty;
+  ui.pmin.hidden = !p;
+  if (!p) return;
+  const lo = floorTo(Math.max(0, 1 - Math.min(1, upper) - 2 * Number.EPSILON), 6);
+  const hi = lower === null ? '…' : ceilTo(Math.min(1, 1 - Math.max(0, lower) + 2 * Number.EPSILON), 6);
+  ui.pmin.textContent = `${lo} ≤ Pmin(b₀ ⊨ φ) ≤ ${hi} for property ${p.name}, Pmin=? [ φ ]: it is 1 − Pmax(¬φ), and the bounds above are on Pmax(¬φ) = Pmax(${p.ltl})`;
+  ui.pmin.dataset.lower = lo;
+  ui.pmin.dataset.upper = hi;
 }
 
 /**
@@ -438,6 +477,7 @@ function showSolverBounds(started, progress) {
   if (started?.product?.proxy_exact === false) {
     ui.lower.textContent = '…';
     ui.lower.title = 'the solver\'s lower bound is on the reachability proxy, not on φ: the certified one comes with the certificate';
+    showPmin(null, progress.upper);
   }
 }
 
@@ -468,7 +508,8 @@ async function check() {
     // enough to share that way.
     const file = state.ownFile;
     const text = file ? (file.size <= LINK_MODEL_BYTES ? await file.text() : null) : ui.ownText.value;
-    const own = text === null ? null : await encodeOwn({ text, labels: ui.ownLabels.value.trim(), props: ui.ownProps.value, name: state.ownName }).catch(() => null);
+    const constants = constantsSpec(state.constants, state.constantValues);
+    const own = text === null ? null : await encodeOwn({ text, labels: ui.ownLabels.value.trim(), props: ui.ownProps.value, name: state.ownName, constants }).catch(() => null);
     const fits = own !== null && own.length <= OWN_LIMIT;
     writeHash({ model: 'custom', own: fits ? own : undefined, formula, ...config });
     ui.share.title = fits ? '' : 'the model is too large for a link: the link has the formula and settings only';
@@ -478,6 +519,8 @@ async function check() {
   state.episode = null;
   state.automatonSvg = null;
   state.certificate = null;
+  state.checkedProperty = state.properties.find((p) => p.negated && p.ltl === formula) ?? null;
+  showPmin(null, 1);
   clearController('the controller behind the lower bound appears here once the check is over');
   ui.certificate.textContent = '';
   stopPlaying();
@@ -843,6 +886,7 @@ async function start() {
         ui.ownLabels.value = own.labels;
         ui.ownProps.value = own.props;
         state.ownName = own.name;
+        state.constantValues = parseConstantsSpec(own.constants);
       }
     }
     const known = hash.model && (catalogEntry(hash.model) || (hash.model === 'custom' && own));

@@ -27,6 +27,16 @@ pub enum Request {
         /// Where the model comes from.
         source: ModelSource,
     },
+    /// The constants a PRISM program declares without a value (`const int N;`), in declaration
+    /// order, without exploring it: what the page asks the user for before loading. Empty for
+    /// any other format.
+    ModelConstants {
+        /// The file name, for the format (see [`ModelSource::File`]).
+        #[serde(default)]
+        name: String,
+        /// The model text.
+        text: String,
+    },
     /// Reads a PRISM/Storm property file (`Pmax=? [ φ ]`, one a line) against the loaded model:
     /// each property as an LTL formula (the labels its comparisons need are added to the model).
     LoadProps {
@@ -176,6 +186,10 @@ pub enum ModelSource {
         /// The label sidecar (JSON text) of a `.pomdp` model, if any.
         #[serde(default)]
         labels: Option<String>,
+        /// Values of a PRISM program's undefined constants, `N=5,R=3` (the command line's
+        /// `--const`); they apply to its property file too.
+        #[serde(default)]
+        constants: Option<String>,
     },
 }
 
@@ -390,8 +404,10 @@ pub struct LabelledCell {
 /// The properties of a `.props` file, as formulas.
 #[derive(Clone, Debug, Serialize)]
 pub struct PropsReply {
-    /// One entry per property, in file order.
+    /// One entry per property checked, in file order.
     pub properties: Vec<PropertyReply>,
+    /// The properties refused, in file order (the others still load).
+    pub refused: Vec<RefusedReply>,
     /// The model's propositions after the properties' labels were added.
     pub aps: Vec<String>,
 }
@@ -403,6 +419,20 @@ pub struct PropertyReply {
     pub name: String,
     /// The formula to check (Spot syntax).
     pub ltl: String,
+    /// Its line in the file.
+    pub line: usize,
+    /// `true` for `Pmin=? [ φ ]`: `ltl` is `¬φ`, and `Pmin(φ) = 1 − Pmax(¬φ)` over the same
+    /// observation-based strategies, so the page reports `[1 − UB, 1 − LB]` of the check.
+    pub negated: bool,
+}
+
+/// A property of a `.props` file that Pomcheck does not compute (a reward property, a bound).
+#[derive(Clone, Debug, Serialize)]
+pub struct RefusedReply {
+    /// Its `"name"`, else its 1-based index.
+    pub name: String,
+    /// Why, with its line and column.
+    pub message: String,
     /// Its line in the file.
     pub line: usize,
 }
@@ -608,6 +638,8 @@ pub enum Reply {
     Model(Box<ModelInfo>),
     /// `load_props`.
     Props(PropsReply),
+    /// `model_constants`.
+    Constants(Vec<crate::model::prism::UndefinedConstant>),
     /// `parse_formula`.
     Formula(ParsedFormula),
     /// `automaton`.

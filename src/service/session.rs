@@ -20,14 +20,19 @@ use super::protocol::{
     AutomatonReply, CandidateReply, CatalogEntry, CertifyReply, CheckTimings, ControllerReply,
     ErrorReply, EvaluateReply, ExportReply, GridView, LabelledCell, LoadTimings, ModelInfo,
     ModelSource, NamedFormula, Names, ParsedFormula, ProductReply, PropertyReply, PropsReply,
-    Reply, Request, Started, StepReply,
+    RefusedReply, Reply, Request, Started, StepReply,
 };
 use super::rollout;
 use crate::automaton::{self, view::AutomatonView, Dra};
 use crate::chain::ChainConfig;
 use crate::controller::{self, alpha_file, fsc, Controller};
 use crate::ltl::{self, Formula};
-use crate::model::{self, domains::GridLayout, prism::PrismModel, Pomdp};
+use crate::model::{
+    self,
+    domains::GridLayout,
+    prism::{PrismModel, Scope},
+    Pomdp,
+};
 use crate::pipeline::{self, Certificate, Check, CheckConfig, EvaluateConfig, Prepared, Stage};
 use crate::props::{self, Variables};
 use crate::solver::SolverKind;
@@ -128,6 +133,10 @@ struct LoadedModel {
     pomdp: Pomdp,
     /// A PRISM or DRN model's variables, their values and its deadlocks (for properties).
     vars: Option<OwnedVariables>,
+    /// A PRISM program's constants and formulas (for its property file's expressions).
+    scope: Option<Scope>,
+    /// The values given to the program's undefined constants (they apply to its properties).
+    constants: Vec<(String, String)>,
     layout: Option<GridLayout>,
 }
 
@@ -181,25 +190,49 @@ impl Session {
             Request::Version => Ok(Reply::Text(crate::VERSION.to_string())),
             Request::Catalog => Ok(Reply::Catalog(catalog())),
             Request::LoadModel { source } => self.load_model(&source),
+            Request::ModelConstants { name, text } => {
+                Ok(Reply::Constants(model_constants(&name, &text)?))
+            }
             Request::LoadProps { text, name } => {
                 let model = self.model.as_mut().ok_or_else(no_model)?;
                 let vars = model.vars.as_ref().map(OwnedVariables::view);
-                let queries =
-                    props::queries(&text, &mut model.pomdp, vars.unwrap_or_default(), None)
-                        .map_err(|e| {
-                            let prefix =
-                                name.as_deref().map_or(String::new(), |n| format!("{n}: "));
-                            ErrorReply::at("props", format!("{prefix}{e}"), &text, e.line, e.column)
-                        })?;
+                let prefix = name.as_deref().map_or(String::new(), |n| format!("{n}: "));
+                // The code `pomcheck check --props` runs: the file's own constants and formulas,
+                // the program's constants (with the values given to it), Pmin as 1 − Pmax(¬φ).
+                let options = props::QueryOptions {
+                    property: None,
+                    constants: &model.constants,
+                };
+                let set = props::queries_with(
+                    &text,
+                    &mut model.pomdp,
+                    vars.unwrap_or_default(),
+                    model.scope.as_ref(),
+                    &options,
+                )
+                .map_err(|e| {
+                    ErrorReply::at("props", format!("{prefix}{e}"), &text, e.line, e.column)
+                })?;
                 // The model's labels changed: a cached product of an older formula stays valid
                 // (it used none of the new labels), so the cache is kept.
                 Ok(Reply::Props(PropsReply {
-                    properties: queries
+                    properties: set
+                        .queries
                         .into_iter()
                         .map(|q| PropertyReply {
                             name: q.name,
                             ltl: q.ltl,
                             line: q.line.unwrap_or(0),
+                            negated: q.negated,
+                        })
+                        .collect(),
+                    refused: set
+                        .refused
+                        .into_iter()
+                        .map(|r| RefusedReply {
+                            message: format!("{prefix}{}", r.error),
+                            line: r.error.line,
+                            name: r.name,
                         })
                         .collect(),
                     aps: aps_of(&model.pomdp),
@@ -644,6 +677,8 @@ fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> 
         spec: None,
         pomdp,
         vars: None,
+        scope: None,
+        constants: Vec::new(),
         layout: None,
     };
     let loaded = match source {
@@ -674,7 +709,12 @@ fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> 
             "your JSON model",
             model::json::parse(text).map_err(|e| err(&e))?,
         ),
-        ModelSource::File { name, text, labels } => {
+        ModelSource::File {
+            name,
+            text,
+            labels,
+            constants,
+        } => {
             let shown = if name.is_empty() {
                 "your model"
             } else {
@@ -692,10 +732,22 @@ fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> 
                     model::json::parse(text).map_err(|e| err(&format!("{}{e}", prefix(name))))?,
                 ),
                 format => {
+                    let constants = match constants.as_deref() {
+                        Some(spec) if format == "prism" => model::prism::parse_constants(spec)
+                            .map_err(|e| {
+                                ErrorReply::new("constants", format!("{}{e}", prefix(name)))
+                            })?,
+                        _ => Vec::new(),
+                    };
+                    let config = model::prism::PrismConfig {
+                        constants: constants.clone(),
+                        ..model::prism::PrismConfig::default()
+                    };
                     let parsed = if format == "drn" {
                         model::drn::parse(text).map_err(|e| (e.line, e.column, e.to_string()))
                     } else {
-                        model::prism::parse(text).map_err(|e| (e.line, e.column, e.to_string()))
+                        model::prism::parse_with(text, &config)
+                            .map_err(|e| (e.line, e.column, e.to_string()))
                     };
                     let m = parsed.map_err(|(line, column, message)| {
                         ErrorReply::at(
@@ -706,7 +758,10 @@ fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> 
                             column,
                         )
                     })?;
-                    with_variables(format, shown, m)
+                    LoadedModel {
+                        constants,
+                        ..with_variables(format, shown, m)
+                    }
                 }
             }
         }
@@ -766,8 +821,30 @@ fn with_variables(format: &'static str, name: &str, m: PrismModel) -> LoadedMode
             valuations: m.valuations,
             deadlocks: m.deadlocks,
         }),
+        scope: Some(m.scope),
+        constants: Vec::new(),
         layout: None,
     }
+}
+
+/// The undefined constants of a PRISM program (see [`Request::ModelConstants`]); none for
+/// another format.
+fn model_constants(
+    name: &str,
+    text: &str,
+) -> Result<Vec<model::prism::UndefinedConstant>, ErrorReply> {
+    if format_of(name, text) != "prism" {
+        return Ok(Vec::new());
+    }
+    model::prism::undefined_constants(text).map_err(|e| {
+        ErrorReply::at(
+            "model",
+            format!("{}{e}", prefix(name)),
+            text,
+            e.line,
+            e.column,
+        )
+    })
 }
 
 /// The format of a model file: by the extension of `name` as `pomcheck`'s loader decides

@@ -373,6 +373,104 @@ fn prism_files_and_properties_load_with_line_column_errors() {
     );
 }
 
+/// A PRISM program with an undefined constant: from state 0, `a` reaches the goal with
+/// probability `p` (else a trap), `b` goes to the trap. Pmax(F goal) = p, Pmin(F goal) = 0.
+const PRISM_P: &str = "pomdp\nconst double p;\nobservables o endobservables\nmodule m\n  s : [0..2] init 0;\n  o : [0..1] init 0;\n  [a] s=0 -> p : (s'=1) & (o'=1) + (1-p) : (s'=2) & (o'=1);\n  [b] s=0 -> (s'=2) & (o'=1);\n  [a] s>0 -> (s'=s);\nendmodule\nlabel \"goal\" = s=1;\n";
+
+/// Steps the session's check to its end and certifies it: `(lower on φ, upper)`.
+fn finish_and_certify(s: &mut Session) -> (f64, f64) {
+    for _ in 0..500 {
+        if ask(s, json!({"kind": "step", "budget_ms": 20})).unwrap()["done"] == true {
+            break;
+        }
+    }
+    let cert = ask(s, json!({"kind": "certify"})).unwrap();
+    (
+        cert["lower"].as_f64().unwrap(),
+        cert["upper"].as_f64().unwrap(),
+    )
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn a_prism_program_asks_for_its_constants_and_its_pmin_property_is_checked_as_one_minus_pmax() {
+    let mut s = Session::new();
+    let asked = ask(
+        &mut s,
+        json!({"kind": "model_constants", "name": "p.prism", "text": PRISM_P}),
+    )
+    .unwrap();
+    assert_eq!(
+        asked,
+        json!([{"name": "p", "type": "double", "line": 2, "column": 14}]),
+        "{asked}"
+    );
+    // Other formats have none.
+    let none = ask(
+        &mut s,
+        json!({"kind": "model_constants", "name": "x.json", "text": "{}"}),
+    )
+    .unwrap();
+    assert_eq!(none, json!([]));
+    // Without a value the load fails and the message says how to give one.
+    let missing = ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "file", "name": "p.prism", "text": PRISM_P}}),
+    )
+    .unwrap_err();
+    assert!(
+        missing["message"].as_str().unwrap().contains("--const p="),
+        "{missing}"
+    );
+    let bad = ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "file", "name": "p.prism", "text": PRISM_P, "constants": "p"}}),
+    )
+    .unwrap_err();
+    assert_eq!(bad["stage"], "constants", "{bad}");
+    let info = ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "file", "name": "p.prism", "text": PRISM_P, "constants": "p=0.25"}}),
+    )
+    .unwrap();
+    assert_eq!(
+        info["states"].as_u64(),
+        Some(4),
+        "three states and the sink: {info}"
+    );
+    // The props file's own constant and the program's are both in scope; the reward property is
+    // refused, the others load.
+    let props = ask(
+        &mut s,
+        json!({"kind": "load_props", "name": "p.props", "text": "const int K = 1;\n\"max\": Pmax=? [ F s=K ]\n\"min\": Pmin=? [ F \"goal\" ]\n\"cost\": R=? [ F \"goal\" ]\n"}),
+    )
+    .unwrap();
+    let list = props["properties"].as_array().unwrap();
+    assert_eq!(list.len(), 2, "{props}");
+    assert_eq!(
+        (list[0]["negated"].as_bool(), list[1]["negated"].as_bool()),
+        (Some(false), Some(true)),
+        "{props}"
+    );
+    let refused = props["refused"].as_array().unwrap();
+    assert_eq!(refused.len(), 1, "{props}");
+    assert_eq!(refused[0]["name"], "cost");
+    assert_eq!(refused[0]["line"].as_u64(), Some(4), "{props}");
+    // Pmax(F s=1) = p = 0.25.
+    let run = |s: &mut Session, ltl: &str| {
+        ask(
+            s,
+            json!({"kind": "check", "formula": ltl, "precision": 1e-6, "max_backups": 1000, "timeout_ms": 600000}),
+        )
+        .unwrap();
+        finish_and_certify(s)
+    };
+    let (lo, hi) = run(&mut s, list[0]["ltl"].as_str().unwrap());
+    assert!(lo <= 0.25 && 0.25 <= hi && hi - lo < 1e-6, "[{lo}, {hi}]");
+    // Pmin(F goal) = 1 − Pmax(¬F goal) = 1 − 1 = 0 (play b).
+    let (lo, hi) = run(&mut s, list[1]["ltl"].as_str().unwrap());
+    assert!(lo <= 1.0 && hi >= 1.0 && hi - lo < 1e-6, "[{lo}, {hi}]");
+}
+
 #[wasm_bindgen_test(unsupported = test)]
 fn a_check_on_a_prism_model_avoids_the_sink_then_certifies_and_evaluates() {
     let mut s = Session::new();
