@@ -9,8 +9,9 @@
 //! **Two entry points.** [`queries_with`] reads the whole file — its `const`, `formula` and
 //! `label` declarations, constants given by the caller, `Pmin` (as `1 − Pmax(¬φ)`, flagged by
 //! [`Query::negated`]) — and reports the properties it refuses (reward properties, bounds)
-//! beside the ones it checks. [`queries`], the earlier interface, is kept for front ends that do
-//! not print negated queries yet: it refuses `Pmin` and fails on any refused property.
+//! beside the ones it checks; `check --props`, `bench`, `evaluate` and the page all use it.
+//! [`queries`], the earlier interface, is kept for library callers that report `Pmax` only: it
+//! refuses `Pmin` and fails on any refused property.
 //!
 //! **Errors** carry the property's line in the file and its column in that line, so a front end
 //! can put a caret under it.
