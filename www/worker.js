@@ -19,7 +19,8 @@
 // Timings: the answers of `load_model` and `check` carry `worker_timing` — when the request
 // arrived and the answer left (epoch milliseconds, performance.timeOrigin + now(), comparable with
 // the page's clock), the core calls' durations and the slices — so the page and the benchmark
-// (tests/e2e/bench.mjs) can say where a check's time went; a stopped check adds
+// (tests/e2e/bench.mjs) can say where a check's time went; `load_model`'s also carries the core's
+// linear memory (`memory_bytes`, its peak so far: wasm memory never shrinks); a stopped check adds
 // `slices_after_stop`, the slices it ran once the stop message had arrived (0: the flag is read
 // before every slice, and a message can only arrive between two).
 //
@@ -38,6 +39,12 @@
 // the paper's domains on a private session, in slices of WARM_SLICE_MS between which any request
 // is served first; a `check` cancels it. The page sends it once its own start-up is over.
 import init, * as core from './pkg/pomcheck.js';
+
+/** The wasm instance's memory (set once it is loaded). */
+let wasmMemory = null;
+
+/** The core's linear memory now, in bytes: it only grows, so this is its peak so far. */
+const memoryBytes = () => wasmMemory?.buffer.byteLength ?? null;
 
 const SLICE_MS = 40;
 const WARM_SLICE_MS = 8;
@@ -122,7 +129,9 @@ function dispatch(msg) {
   const out = call(msg, sessionOf(msg));
   if (!out.ok) return;
   if (kind === 'load_model' && out.value) {
-    out.value.worker_timing = { received: msg.received, handle_ms: performance.now() - t0, posted: clock() };
+    out.value.worker_timing = {
+      received: msg.received, handle_ms: performance.now() - t0, posted: clock(), memory_bytes: memoryBytes(),
+    };
   }
   self.postMessage({ id, kind: 'result', value: out.value });
 }
@@ -231,7 +240,8 @@ async function warmUp(id) {
 }
 
 init().then(
-  () => {
+  (exports) => {
+    wasmMemory = exports.memory;
     session = new core.Session();
     self.postMessage({ kind: 'ready', version: core.version() });
     for (const request of queue.splice(0)) dispatch(request);
