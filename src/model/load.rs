@@ -1,10 +1,14 @@
-//! One entry point for models: a built-in domain spec or a file path.
+//! One entry point for models: a built-in domain spec, a file path, or a model's text.
 //!
 //! Specs: `gridworld:N` (with optional label cells,
 //! `gridworld:5:A=5,5:B=1,5:C=3,3;3,4`), `rocksample:4:2`, `rocksample:5:3`,
 //! `rocksample:7:8`, `drone:N` and `drone:N:unrestricted`. Paths are
-//! dispatched on their extension: `.pomdp` ([`super::cassandra`]) and
-//! `.json` ([`super::json`]). Loaded models are **not** validated here: the
+//! dispatched on their extension ([`Format::of_name`]): `.pomdp` ([`super::cassandra`]),
+//! `.json` ([`super::json`]), PRISM `.prism`/`.pm` ([`super::prism`]) and Storm's `.drn`
+//! ([`super::drn`]). A text without a file name (pasted on the page) is told apart by its
+//! content ([`Format::of_text`]). The command line ([`load_model_with`]) and the page's session
+//! ([`load_text`]) both end in [`load_format`], so a file loads to the same model, with the same
+//! renormalised rows and the same errors, in both. Loaded models are **not** validated here: the
 //! caller runs [`super::validate`](fn@super::validate) (the CLI's `ModelArgs::load` does).
 //!
 //! `.pomdp` files often round probabilities to six digits (TagAvoid has rows
@@ -21,8 +25,10 @@ use super::cassandra::{self, ParseError};
 use super::domains::{
     self, AgentMoves, DomainError, DroneConfig, GridworldConfig, RockSampleConfig,
 };
+use super::drn::DrnError;
 use super::json::{self, JsonError};
 use super::pomdp::Pomdp;
+use super::prism::{PrismError, PrismModel, Scope};
 use super::sparse::SparseMatrix;
 
 /// Why a model could not be loaded.
@@ -68,6 +74,22 @@ pub enum LoadError {
         /// The error.
         source: JsonError,
     },
+    /// A PRISM program's error (syntax, an undefined constant, a deadlocking synchronisation…).
+    #[error("`{path}`: {source}")]
+    Prism {
+        /// The path.
+        path: String,
+        /// The error, at its line and column (boxed: it is large).
+        source: Box<PrismError>,
+    },
+    /// A DRN file's error.
+    #[error("`{path}`: {source}")]
+    Drn {
+        /// The path.
+        path: String,
+        /// The error, at its line and column.
+        source: DrnError,
+    },
     /// A domain generator refused its parameters.
     #[error("{spec}: {source}")]
     Domain {
@@ -76,6 +98,119 @@ pub enum LoadError {
         /// The error.
         source: DomainError,
     },
+}
+
+impl LoadError {
+    /// The 1-based line and column in the model's text, for an error that has one (a front end
+    /// puts a caret under it).
+    pub fn position(&self) -> Option<(usize, usize)> {
+        match self {
+            LoadError::Cassandra { source, .. } => Some((source.line, source.column)),
+            LoadError::Json {
+                source: JsonError::Syntax { line, column, .. },
+                ..
+            } => Some((*line, *column)),
+            LoadError::Prism { source, .. } => Some((source.line, source.column)),
+            LoadError::Drn { source, .. } => Some((source.line, source.column)),
+            _ => None,
+        }
+    }
+
+    /// The message without the path (`line 3, column 7: …` for a text error), for a front end
+    /// that names the file its own way.
+    pub fn detail(&self) -> String {
+        match self {
+            LoadError::Cassandra { source, .. } => source.to_string(),
+            LoadError::Json { source, .. } => source.to_string(),
+            LoadError::Prism { source, .. } => source.to_string(),
+            LoadError::Drn { source, .. } => source.to_string(),
+            LoadError::Format { reason, .. } => reason.clone(),
+            other => other.to_string(),
+        }
+    }
+}
+
+/// A model file's format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Cassandra's `.pomdp`.
+    Pomdp,
+    /// Pomcheck's JSON model.
+    Json,
+    /// A PRISM program (`.prism`, `.pm`).
+    Prism,
+    /// Storm's explicit DRN.
+    Drn,
+}
+
+impl Format {
+    /// `pomdp`, `json`, `prism` or `drn`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Pomdp => "pomdp",
+            Format::Json => "json",
+            Format::Prism => "prism",
+            Format::Drn => "drn",
+        }
+    }
+
+    /// The format a file name's extension says, if any.
+    pub fn of_name(name: &str) -> Option<Format> {
+        let ext = Path::new(name)
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        match ext.as_str() {
+            "pomdp" => Some(Format::Pomdp),
+            "json" => Some(Format::Json),
+            "prism" | "pm" => Some(Format::Prism),
+            "drn" => Some(Format::Drn),
+            _ => None,
+        }
+    }
+
+    /// The format of a text without a file name (pasted): JSON starts with `{`, DRN's first
+    /// directive is `@type:`, a PRISM program's first word (after `//` comments) is a model type
+    /// or `module`/`const`/`formula`/…; anything else is read as `.pomdp`.
+    pub fn of_text(text: &str) -> Format {
+        let first = text
+            .lines()
+            .map(str::trim)
+            .find(|l| !l.is_empty() && !l.starts_with("//") && !l.starts_with('#'))
+            .unwrap_or("");
+        let word = first
+            .split(|c: char| !c.is_ascii_alphanumeric() && c != '@' && c != '{')
+            .next()
+            .unwrap_or("");
+        if first.starts_with('{') {
+            Format::Json
+        } else if first.starts_with('@') {
+            Format::Drn
+        } else if matches!(
+            word,
+            "pomdp"
+                | "mdp"
+                | "dtmc"
+                | "ctmc"
+                | "smg"
+                | "module"
+                | "const"
+                | "formula"
+                | "label"
+                | "observables"
+                | "global"
+        ) {
+            Format::Prism
+        } else {
+            Format::Pomdp
+        }
+    }
+
+    /// By the name's extension, else by the text.
+    pub fn of(name: &str, text: &str) -> Format {
+        Format::of_name(name).unwrap_or_else(|| Format::of_text(text))
+    }
 }
 
 /// A parsed built-in spec.
@@ -292,6 +427,48 @@ pub struct Loaded {
     pub counts: Option<super::prism::ChoiceCounts>,
     /// What the reader noticed that is not an error.
     pub warnings: Vec<String>,
+    /// For PRISM and DRN files, what the program adds to its POMDP (for property files).
+    pub program: Option<Program>,
+}
+
+impl From<Pomdp> for Loaded {
+    /// A model that needed no change and carries nothing else (a generated one).
+    fn from(pomdp: Pomdp) -> Loaded {
+        Loaded {
+            pomdp,
+            ..Loaded::default()
+        }
+    }
+}
+
+/// What a PRISM or DRN file adds to its POMDP: the variables, their values per state, the
+/// deadlocks and (PRISM) the constants and formulas a property file may use.
+#[derive(Clone, Debug, Default)]
+pub struct Program {
+    /// The variables' names.
+    pub variables: Vec<String>,
+    /// Per state, the variables' values.
+    pub valuations: Vec<Vec<i64>>,
+    /// States that enable no command (each got a self-loop and the label `deadlock`).
+    pub deadlocks: Vec<u32>,
+    /// The program's constants (with the values given) and formulas.
+    pub scope: Scope,
+}
+
+/// The POMDP of a PRISM or DRN file and what the rest of it is kept for.
+fn from_program(m: PrismModel) -> Loaded {
+    Loaded {
+        pomdp: m.pomdp,
+        renormalised_rows: 0,
+        counts: m.counts,
+        warnings: m.warnings,
+        program: Some(Program {
+            variables: m.variables,
+            valuations: m.valuations,
+            deadlocks: m.deadlocks,
+            scope: m.scope,
+        }),
+    }
 }
 
 /// Loads a built-in spec or a file, with the default [`LoadConfig`].
@@ -299,30 +476,43 @@ pub fn load_model(spec_or_path: &str) -> Result<Pomdp, LoadError> {
     load_model_with(spec_or_path, &LoadConfig::default()).map(|l| l.pomdp)
 }
 
-/// Loads a built-in spec or a file.
+/// Loads a built-in spec or a file (its format by its extension).
 pub fn load_model_with(spec_or_path: &str, config: &LoadConfig) -> Result<Loaded, LoadError> {
     if is_spec(spec_or_path) {
-        return Ok(Loaded {
-            pomdp: generate(spec_or_path)?,
-            ..Loaded::default()
-        });
+        return Ok(Loaded::from(generate(spec_or_path)?));
     }
     let path = spec_or_path;
-    let ext = Path::new(path)
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let read = || {
-        std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+    let Some(format) = Format::of_name(path) else {
+        return Err(LoadError::Format {
             path: path.into(),
-            source,
-        })
+            reason: "unknown model file extension (expected .pomdp, .json, .prism, .pm or .drn, or a spec such as rocksample:5:3)".into(),
+        });
     };
-    match ext.as_str() {
-        "pomdp" => {
-            let mut pomdp = cassandra::parse(&read()?).map_err(|source| LoadError::Cassandra {
-                path: path.into(),
+    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+        path: path.into(),
+        source,
+    })?;
+    load_format(path, format, &text, config)
+}
+
+/// Loads a model's text: its format by `name`'s extension, else by the text itself (a pasted
+/// model has no name); see [`Format::of`].
+pub fn load_text(name: &str, text: &str, config: &LoadConfig) -> Result<Loaded, LoadError> {
+    load_format(name, Format::of(name, text), text, config)
+}
+
+/// Loads `text` as a model of `format`; `name` is what errors call it. `.pomdp` rows close to
+/// summing to one are rescaled (see [`LoadConfig`]).
+pub fn load_format(
+    name: &str,
+    format: Format,
+    text: &str,
+    config: &LoadConfig,
+) -> Result<Loaded, LoadError> {
+    match format {
+        Format::Pomdp => {
+            let mut pomdp = cassandra::parse(text).map_err(|source| LoadError::Cassandra {
+                path: name.into(),
                 source,
             })?;
             let renormalised_rows = renormalise(&mut pomdp, config.renormalise_tolerance);
@@ -332,52 +522,46 @@ pub fn load_model_with(spec_or_path: &str, config: &LoadConfig) -> Result<Loaded
                 ..Loaded::default()
             })
         }
-        "json" => Ok(Loaded {
-            pomdp: json::parse(&read()?).map_err(|source| LoadError::Json {
-                path: path.into(),
+        Format::Json => Ok(Loaded {
+            pomdp: json::parse(text).map_err(|source| LoadError::Json {
+                path: name.into(),
                 source,
             })?,
             ..Loaded::default()
         }),
-        // PRISM (`.prism`, `.pm`) and Storm's DRN (`.drn`): the errors keep
-        // their line and column in the message.
-        "prism" | "pm" | "drn" => {
-            let text = read()?;
-            let model = load_prism(path, &text, config)?;
-            Ok(Loaded {
-                pomdp: model.pomdp,
-                renormalised_rows: 0,
-                counts: model.counts,
-                warnings: model.warnings,
-            })
-        }
-        _ => Err(LoadError::Format {
-            path: path.into(),
-            reason: "unknown model file extension (expected .pomdp or .json, or a spec such as rocksample:5:3)".into(),
-        }),
+        Format::Prism | Format::Drn => Ok(from_program(load_prism_as(name, format, text, config)?)),
     }
 }
 
 /// Reads a PRISM (`.prism`, `.pm`) or DRN (`.drn`, by the extension of
 /// `path`) text with the constants of `config`, keeping what `props` needs.
-pub fn load_prism(
+pub fn load_prism(path: &str, text: &str, config: &LoadConfig) -> Result<PrismModel, LoadError> {
+    let format = match Format::of_name(path) {
+        Some(Format::Drn) => Format::Drn,
+        _ => Format::Prism,
+    };
+    load_prism_as(path, format, text, config)
+}
+
+fn load_prism_as(
     path: &str,
+    format: Format,
     text: &str,
     config: &LoadConfig,
-) -> Result<super::prism::PrismModel, LoadError> {
-    let drn = path.to_ascii_lowercase().ends_with(".drn");
-    let parsed = if drn {
-        super::drn::parse(text).map_err(|e| e.to_string())
-    } else {
-        let prism = super::prism::PrismConfig {
-            constants: config.constants.clone(),
-            ..super::prism::PrismConfig::default()
-        };
-        super::prism::parse_with(text, &prism).map_err(|e| e.to_string())
+) -> Result<PrismModel, LoadError> {
+    if format == Format::Drn {
+        return super::drn::parse(text).map_err(|source| LoadError::Drn {
+            path: path.into(),
+            source,
+        });
+    }
+    let prism = super::prism::PrismConfig {
+        constants: config.constants.clone(),
+        ..super::prism::PrismConfig::default()
     };
-    parsed.map_err(|reason| LoadError::Format {
+    super::prism::parse_with(text, &prism).map_err(|source| LoadError::Prism {
         path: path.into(),
-        reason,
+        source: Box::new(source),
     })
 }
 

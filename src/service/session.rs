@@ -30,7 +30,8 @@ use crate::ltl::{self, Formula};
 use crate::model::{
     self,
     domains::GridLayout,
-    prism::{PrismModel, Scope},
+    load::{Format, Loaded},
+    prism::Scope,
     Pomdp,
 };
 use crate::pipeline::{self, Certificate, Check, CheckConfig, EvaluateConfig, Prepared, Stage};
@@ -669,18 +670,7 @@ fn catalog() -> Vec<CatalogEntry> {
 }
 
 fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> {
-    let err = |e: &dyn std::fmt::Display| ErrorReply::new("model", e);
     let t = Instant::now();
-    let plain = |format, name: &str, pomdp| LoadedModel {
-        name: name.to_string(),
-        format,
-        spec: None,
-        pomdp,
-        vars: None,
-        scope: None,
-        constants: Vec::new(),
-        layout: None,
-    };
     let loaded = match source {
         ModelSource::Builtin { spec } => {
             if !model::load::is_spec(spec) {
@@ -689,26 +679,24 @@ fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> 
                     format!("unknown model spec `{spec}`"),
                 ));
             }
+            let pomdp = model::load::generate(spec).map_err(|e| ErrorReply::new("model", e))?;
             LoadedModel {
                 spec: Some(spec.clone()),
                 layout: model::domains::layout(spec),
-                ..plain(
-                    "builtin",
-                    spec,
-                    model::load::generate(spec).map_err(|e| err(&e))?,
-                )
+                ..loaded_model("builtin", spec, Loaded::from(pomdp), Vec::new())
             }
         }
-        ModelSource::Cassandra { text, labels } => plain(
-            "pomdp",
+        ModelSource::Cassandra { text, labels } => read_text(
+            "",
             "your .pomdp model",
-            read_cassandra("", text, labels.as_deref())?,
-        ),
-        ModelSource::Json { text } => plain(
-            "json",
-            "your JSON model",
-            model::json::parse(text).map_err(|e| err(&e))?,
-        ),
+            Format::Pomdp,
+            text,
+            labels.as_deref(),
+            None,
+        )?,
+        ModelSource::Json { text } => {
+            read_text("", "your JSON model", Format::Json, text, None, None)?
+        }
         ModelSource::File {
             name,
             text,
@@ -720,55 +708,21 @@ fn load(source: &ModelSource) -> Result<(LoadedModel, LoadTimings), ErrorReply> 
             } else {
                 name.as_str()
             };
-            match format_of(name, text) {
-                "pomdp" => plain(
-                    "pomdp",
-                    shown,
-                    read_cassandra(name, text, labels.as_deref())?,
-                ),
-                "json" => plain(
-                    "json",
-                    shown,
-                    model::json::parse(text).map_err(|e| err(&format!("{}{e}", prefix(name))))?,
-                ),
-                format => {
-                    let constants = match constants.as_deref() {
-                        Some(spec) if format == "prism" => model::prism::parse_constants(spec)
-                            .map_err(|e| {
-                                ErrorReply::new("constants", format!("{}{e}", prefix(name)))
-                            })?,
-                        _ => Vec::new(),
-                    };
-                    let config = model::prism::PrismConfig {
-                        constants: constants.clone(),
-                        ..model::prism::PrismConfig::default()
-                    };
-                    let parsed = if format == "drn" {
-                        model::drn::parse(text).map_err(|e| (e.line, e.column, e.to_string()))
-                    } else {
-                        model::prism::parse_with(text, &config)
-                            .map_err(|e| (e.line, e.column, e.to_string()))
-                    };
-                    let m = parsed.map_err(|(line, column, message)| {
-                        ErrorReply::at(
-                            "model",
-                            format!("{}{message}", prefix(name)),
-                            text,
-                            line,
-                            column,
-                        )
-                    })?;
-                    LoadedModel {
-                        constants,
-                        ..with_variables(format, shown, m)
-                    }
-                }
-            }
+            let format = Format::of(name, text);
+            read_text(
+                name,
+                shown,
+                format,
+                text,
+                labels.as_deref(),
+                constants.as_deref(),
+            )?
         }
     };
     let build_ms = ms_since(t);
     let t = Instant::now();
-    model::validate(&loaded.pomdp).map_err(|e| err(&format!("invalid model: {e}")))?;
+    model::validate(&loaded.pomdp)
+        .map_err(|e| ErrorReply::new("model", format!("invalid model: {e}")))?;
     let timings = LoadTimings {
         build_ms,
         validate_ms: ms_since(t),
@@ -786,43 +740,68 @@ fn prefix(name: &str) -> String {
     }
 }
 
-/// A `.pomdp` text with its rows renormalised as the CLI's loader does and its label sidecar
-/// applied; errors at a line and column carry the caret.
-fn read_cassandra(name: &str, text: &str, labels: Option<&str>) -> Result<Pomdp, ErrorReply> {
-    let mut m = model::cassandra::parse(text).map_err(|e| {
-        ErrorReply::at(
-            "model",
-            format!("{}{e}", prefix(name)),
-            text,
-            e.line,
-            e.column,
-        )
+/// A model's text through the core's one loader ([`model::load::load_format`], what `pomcheck`
+/// runs on a file): `.pomdp` rows renormalised, a PRISM program with the `constants` given
+/// (`N=6,R=2`), then the label sidecar (`.pomdp`) applied; errors at a line and column carry the
+/// caret.
+fn read_text(
+    name: &str,
+    shown: &str,
+    format: Format,
+    text: &str,
+    labels: Option<&str>,
+    constants: Option<&str>,
+) -> Result<LoadedModel, ErrorReply> {
+    let constants = match constants {
+        Some(spec) if format == Format::Prism => model::prism::parse_constants(spec)
+            .map_err(|e| ErrorReply::new("constants", format!("{}{e}", prefix(name))))?,
+        _ => Vec::new(),
+    };
+    let config = model::load::LoadConfig {
+        constants: constants.clone(),
+        ..model::load::LoadConfig::default()
+    };
+    let mut loaded = model::load::load_format(name, format, text, &config).map_err(|e| {
+        let message = format!("{}{}", prefix(name), e.detail());
+        match e.position() {
+            Some((line, column)) => ErrorReply::at("model", message, text, line, column),
+            None => ErrorReply::new("model", message),
+        }
     })?;
-    model::load::renormalise(
-        &mut m,
-        model::load::LoadConfig::default().renormalise_tolerance,
-    );
-    if let Some(labels) = labels.filter(|l| !l.trim().is_empty()) {
+    if let Some(labels) = labels.filter(|l| !l.trim().is_empty() && format == Format::Pomdp) {
         let err = |e: &dyn std::fmt::Display| ErrorReply::new("model", format!("labels: {e}"));
         let spec = model::labels::parse_sidecar(labels).map_err(|e| err(&e))?;
-        model::labels::apply(&mut m, &spec).map_err(|e| err(&e))?;
+        model::labels::apply(&mut loaded.pomdp, &spec).map_err(|e| err(&e))?;
     }
-    Ok(m)
+    Ok(loaded_model(format.name(), shown, loaded, constants))
 }
 
-fn with_variables(format: &'static str, name: &str, m: PrismModel) -> LoadedModel {
+/// The session's model from the loader's.
+fn loaded_model(
+    format: &'static str,
+    name: &str,
+    loaded: Loaded,
+    constants: Vec<(String, String)>,
+) -> LoadedModel {
+    let (vars, scope) = match loaded.program {
+        Some(p) => (
+            Some(OwnedVariables {
+                names: p.variables,
+                valuations: p.valuations,
+                deadlocks: p.deadlocks,
+            }),
+            Some(p.scope),
+        ),
+        None => (None, None),
+    };
     LoadedModel {
         name: name.to_string(),
         format,
         spec: None,
-        pomdp: m.pomdp,
-        vars: Some(OwnedVariables {
-            names: m.variables,
-            valuations: m.valuations,
-            deadlocks: m.deadlocks,
-        }),
-        scope: Some(m.scope),
-        constants: Vec::new(),
+        pomdp: loaded.pomdp,
+        vars,
+        scope,
+        constants,
         layout: None,
     }
 }
@@ -833,7 +812,7 @@ fn model_constants(
     name: &str,
     text: &str,
 ) -> Result<Vec<model::prism::UndefinedConstant>, ErrorReply> {
-    if format_of(name, text) != "prism" {
+    if Format::of(name, text) != Format::Prism {
         return Ok(Vec::new());
     }
     model::prism::undefined_constants(text).map_err(|e| {
@@ -845,42 +824,6 @@ fn model_constants(
             e.column,
         )
     })
-}
-
-/// The format of a model file: by the extension of `name` as `pomcheck`'s loader decides
-/// (`.pomdp`, `.json`, `.prism`/`.pm`, `.drn`), else by the text (pasted models): JSON starts
-/// with `{`, DRN's first directive is `@type:`, a PRISM file's first word (after `//` comments)
-/// is a model type or `module`/`const`; anything else is read as `.pomdp`.
-fn format_of(name: &str, text: &str) -> &'static str {
-    let ext = name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("pomdp") => return "pomdp",
-        Some("json") => return "json",
-        Some("prism") | Some("pm") => return "prism",
-        Some("drn") => return "drn",
-        _ => {}
-    }
-    let first = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with("//") && !l.starts_with('#'))
-        .unwrap_or("");
-    let word = first
-        .split(|c: char| !c.is_ascii_alphanumeric() && c != '@' && c != '{')
-        .next()
-        .unwrap_or("");
-    if first.starts_with('{') {
-        "json"
-    } else if first.starts_with('@') {
-        "drn"
-    } else if matches!(
-        word,
-        "pomdp" | "mdp" | "dtmc" | "ctmc" | "smg" | "module" | "const" | "formula" | "label"
-    ) {
-        "prism"
-    } else {
-        "pomdp"
-    }
 }
 
 fn aps_of(m: &Pomdp) -> Vec<String> {
