@@ -34,8 +34,9 @@
 //! sweeps times its edges, within [`super::ChainConfig::max_work`] edge
 //! visits in all; past the budget each remaining component gets one sweep.
 
-use crate::graph::interval::{error_bound, next_down, next_up, tighten};
+use crate::graph::interval::tighten;
 use crate::graph::{prob0_max, strongly_connected_components, Mdp};
+use crate::util::rounding::{next_down, next_up, row_error};
 
 /// Per-state bounds on the probability of reaching an accepting state.
 #[derive(Clone, Debug, PartialEq)]
@@ -73,7 +74,7 @@ pub(crate) fn reach_bounds(
         .map(|s| {
             let c = mdp.choices(s).start;
             let sum: f64 = mdp.probabilities(c).iter().sum();
-            error_bound(mdp.successors(c).len(), sum)
+            row_error(mdp.successors(c).len(), sum)
         })
         .collect();
     let mut work = 0u64;

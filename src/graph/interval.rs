@@ -46,6 +46,7 @@
 use super::mec::{maximal_end_components, Mecs};
 use super::reach::{prob0_max, prob1_max};
 use super::Mdp;
+use crate::util::rounding::{next_down, next_up, row_error};
 
 /// Options of [`interval_iteration`].
 #[derive(Clone, Debug, PartialEq)]
@@ -162,7 +163,7 @@ pub fn sound_expectation(b: &[(u32, f64)], lower: &[f64], upper: &[f64]) -> (f64
         sl += p * lower[s as usize];
         sh += p * upper[s as usize];
     }
-    let e = error_bound(b.len(), sum);
+    let e = row_error(b.len(), sum);
     // A normalised average of equal values is that value exactly.
     let all = |v: &[f64], x: f64| b.iter().all(|&(s, _)| v[s as usize] == x);
     let lo = if all(lower, 1.0) {
@@ -192,35 +193,6 @@ pub(crate) fn tighten(lo: &mut f64, hi: &mut f64, new_lo: f64, new_hi: f64) -> b
         moved = true;
     }
     moved
-}
-
-/// The error bound `|S̃ − 1| + 3 γ_k max(1, S̃)`, rounded up.
-pub(crate) fn error_bound(k: usize, sum: f64) -> f64 {
-    let u = f64::EPSILON / 2.0;
-    let ku = k as f64 * u;
-    let gamma = ku / (1.0 - ku);
-    next_up((sum - 1.0).abs() + 3.0 * gamma * sum.max(1.0))
-}
-
-/// The next representable `f64` above `x` (for finite `x`).
-pub(crate) fn next_up(x: f64) -> f64 {
-    if x.is_nan() || x == f64::INFINITY {
-        return x;
-    }
-    if x == 0.0 {
-        return f64::from_bits(1);
-    }
-    let bits = x.to_bits();
-    if x > 0.0 {
-        f64::from_bits(bits + 1)
-    } else {
-        f64::from_bits(bits - 1)
-    }
-}
-
-/// The next representable `f64` below `x` (for finite `x`).
-pub(crate) fn next_down(x: f64) -> f64 {
-    -next_up(-x)
 }
 
 /// The MEC quotient of the `maybe` states: classes `0..n_classes`, then the
@@ -288,7 +260,7 @@ impl Quotient {
                     }
                     let probs = mdp.probabilities(c);
                     q.error
-                        .push(error_bound(probs.len(), probs.iter().sum::<f64>()));
+                        .push(row_error(probs.len(), probs.iter().sum::<f64>()));
                     for (&t, &p) in mdp.successors(c).iter().zip(probs) {
                         let ct = class_of(t);
                         if ct != zero {
@@ -349,16 +321,6 @@ fn sweep_order(mdp: &Mdp, maybe: &[bool], prob1: &[bool], class: &[u32], k: usiz
 mod tests {
     use super::*;
     use crate::graph::tests::mdp;
-
-    #[test]
-    fn next_up_and_down_move_one_ulp() {
-        assert!(next_up(1.0) > 1.0);
-        assert_eq!(next_up(1.0), 1.0 + f64::EPSILON);
-        assert!(next_down(1.0) < 1.0);
-        assert!(next_up(0.0) > 0.0);
-        assert!(next_down(0.0) < 0.0);
-        assert_eq!(next_down(next_up(0.3)), 0.3);
-    }
 
     #[test]
     fn picks_the_better_gamble() {

@@ -8,8 +8,9 @@
 //! `u`, and a recursive sum of `n` terms (products included) is off by at most
 //! `γₙ · Σ|terms|` with `γₙ = n·u / (1 − n·u)`.
 //!
-//! The solver modules use two helpers: [`gamma`] for that constant and
-//! [`Magnitudes`], the problem-wide quantities (largest value a plan can have,
+//! The error model itself (`UNIT`, [`gamma`], [`up`], the dot products) lives in
+//! [`crate::util::rounding`], shared with the MDP's interval iteration and the chains, and is
+//! re-exported here; this module adds [`Magnitudes`], the problem-wide quantities (largest value a plan can have,
 //! longest sum, largest row sum) that turn a relative bound into an absolute
 //! margin. Margins are a few units in the 10th–14th decimal on the classic
 //! benchmarks: far below any precision a user asks for, so we pay for
@@ -19,55 +20,7 @@
 
 use crate::model::Pomdp;
 
-/// The unit roundoff of `f64`, `2⁻⁵³`.
-pub const UNIT: f64 = f64::EPSILON / 2.0;
-
-/// `γₙ = n·u / (1 − n·u)`: the relative error bound of an `n`-term sum.
-///
-/// Returns infinity when `n·u ≥ 1`, which no real problem reaches.
-pub fn gamma(n: usize) -> f64 {
-    let nu = n as f64 * UNIT;
-    if nu >= 1.0 {
-        f64::INFINITY
-    } else {
-        nu / (1.0 - nu)
-    }
-}
-
-/// Rounds `x` up by a relative `4u` plus the smallest subnormal: a cheap
-/// outward step that covers the rounding of the one operation that made `x`.
-pub fn up(x: f64) -> f64 {
-    x + x.abs() * 4.0 * UNIT + f64::MIN_POSITIVE
-}
-
-/// Rounds `x` down, the mirror image of [`up`].
-pub fn down(x: f64) -> f64 {
-    x - x.abs() * 4.0 * UNIT - f64::MIN_POSITIVE
-}
-
-/// `Σ b(s)·x(s)` over a sparse `b`, and a proven bound on its rounding error.
-pub fn dot_with_error(b: &[(u32, f64)], x: &[f64]) -> (f64, f64) {
-    dot_with_error_by(b, |s| x[s as usize])
-}
-
-/// [`dot_with_error`] with the dense vector given as a function of the
-/// state.
-pub fn dot_with_error_by(b: &[(u32, f64)], x: impl Fn(u32) -> f64) -> (f64, f64) {
-    let mut sum = 0.0;
-    let mut abs = 0.0;
-    for &(s, p) in b {
-        let t = p * x(s);
-        sum += t;
-        abs += t.abs();
-    }
-    (sum, up(gamma(b.len() + 1) * abs))
-}
-
-/// `Σ b(s)` rounded up: the L1 norm of a non-negative sparse vector.
-pub fn l1_up(b: &[(u32, f64)]) -> f64 {
-    let s: f64 = b.iter().map(|&(_, p)| p.abs()).sum();
-    up(s * (1.0 + gamma(b.len() + 1)))
-}
+pub use crate::util::rounding::{dot_with_error, dot_with_error_by, down, gamma, l1_up, up, UNIT};
 
 /// Problem-wide magnitudes that turn relative error bounds into margins.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,28 +92,5 @@ impl Magnitudes {
     /// `R(s,a) + γ Σ T·O·α_o(s')` when every `|α_o| ≤ amax`.
     pub fn alpha_backup_error(&self, discount: f64, amax: f64) -> f64 {
         up(2.0 * self.rel() * (self.reward + discount * self.mass * amax))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn gamma_grows_linearly_and_saturates() {
-        assert!(gamma(1) > UNIT && gamma(1) < 1.01 * UNIT);
-        assert!((gamma(1000) / gamma(1) - 1000.0).abs() < 1e-6);
-        assert!(gamma(usize::MAX).is_infinite());
-    }
-
-    #[test]
-    fn dot_error_covers_the_exact_sum() {
-        // 0.1 + 0.2 + ... is not exact in binary; the bound must cover the
-        // difference to the exact rational sum, computed here in i128 units.
-        let b: Vec<(u32, f64)> = (0..10).map(|i| (i, 0.1)).collect();
-        let x = vec![1.0; 10];
-        let (s, e) = dot_with_error(&b, &x);
-        assert!((s - 1.0).abs() <= e);
-        assert!(up(1.0) > 1.0 && down(1.0) < 1.0 && down(0.0) < 0.0);
     }
 }
