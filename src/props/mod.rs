@@ -670,13 +670,7 @@ impl<'v, 'a> Context<'v, 'a> {
         if is_pure(n) {
             return self.expression_bits(n);
         }
-        let type_err = |what: &str| {
-            PropsError::at(
-                n.line,
-                n.col,
-                PropsErrorKind::Expression(format!("type error: {what}")),
-            )
-        };
+        let type_err = |what: &str| type_error(n, what);
         Ok(match &n.kind {
             Kind::Label(l) => {
                 self.label(l, n.line, n.col)?;
@@ -783,13 +777,7 @@ impl<'v, 'a> Context<'v, 'a> {
             }
             return Ok(quote(&self.expression_label(n)?));
         }
-        let type_err = |what: &str| {
-            PropsError::at(
-                n.line,
-                n.col,
-                PropsErrorKind::Expression(format!("type error: {what}")),
-            )
-        };
+        let type_err = |what: &str| type_error(n, what);
         Ok(match &n.kind {
             Kind::Label(l) => {
                 self.label(l, n.line, n.col)?;
@@ -860,6 +848,15 @@ impl<'v, 'a> Context<'v, 'a> {
             negated,
         })
     }
+}
+
+/// A type error at `n` (a Boolean where a number is needed, or the reverse).
+fn type_error(n: &Node, what: &str) -> PropsError {
+    PropsError::at(
+        n.line,
+        n.col,
+        PropsErrorKind::Expression(format!("type error: {what}")),
+    )
 }
 
 /// Whether a subformula has no labels and no temporal operators (a PRISM

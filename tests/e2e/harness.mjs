@@ -104,3 +104,16 @@ export async function dropFiles(page, files, selector = 'body') {
     }
   }, { files, selector });
 }
+
+/** Waits until the page's check is over: the Check button enabled, no run state in progress. */
+export async function waitIdle(page, ms = 180000) {
+  await page.waitForFunction(() => !document.getElementById('check-button').disabled
+    && !/solving|loading|certifying/.test(document.getElementById('run-state').textContent), null, { timeout: ms });
+}
+
+/** A new page of `session` at `path` whose core has started (its status names the version). */
+export async function corePage(session, path = '') {
+  const page = await openPage(session, path);
+  await page.getByTestId('core-status').filter({ hasText: 'pomcheck' }).waitFor({ timeout: 30000 });
+  return page;
+}

@@ -8,7 +8,7 @@ import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
 import { existsSync } from 'node:fs';
 import { readFile } from 'node:fs/promises';
-import { startSession, openPage, cliBinary, dropFiles, screenshot } from './harness.mjs';
+import { startSession, corePage, cliBinary, dropFiles, screenshot, waitIdle } from './harness.mjs';
 
 const SRC = '/work/shared/benchmarks/prism-src';
 
@@ -16,16 +16,7 @@ let session;
 before(async () => { session = await startSession(); });
 after(async () => { await session?.close(); });
 
-async function freshPage(path = '') {
-  const page = await openPage(session, path);
-  await page.getByTestId('core-status').filter({ hasText: 'pomcheck' }).waitFor({ timeout: 30000 });
-  return page;
-}
-
-async function waitIdle(page, ms = 180000) {
-  await page.waitForFunction(() => !document.getElementById('check-button').disabled
-    && !/solving|loading|certifying/.test(document.getElementById('run-state').textContent), null, { timeout: ms });
-}
+const freshPage = (path = '') => corePage(session, path);
 
 function cli(args) {
   const bin = cliBinary();
