@@ -178,6 +178,14 @@ impl BeliefStore {
         self.len() == 0
     }
 
+    /// Bytes held (an upper estimate: the arena, the offsets and the
+    /// index, a hash map entry counted at 64 bytes).
+    pub fn bytes(&self) -> usize {
+        self.entries.capacity() * std::mem::size_of::<(u32, f64)>()
+            + self.offsets.capacity() * 8
+            + self.len() * 64
+    }
+
     /// The stored belief `id`.
     pub fn get(&self, id: BeliefId) -> &[(u32, f64)] {
         let i = id.0 as usize;

@@ -159,9 +159,12 @@ impl Fixed {
                     &self.prep.mags,
                     best_a,
                     &best_choice,
+                    None,
                     &mut p.scratch,
                 );
-                self.lower.push_backup(best_a, values, err, &best_choice);
+                let own = best(&self.lower, &b).0;
+                self.lower
+                    .push_backup(best_a, values, err, &best_choice, Some(own));
             }
         }
         p.cursor = end;

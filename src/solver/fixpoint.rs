@@ -168,6 +168,8 @@ pub(crate) struct Fixpoint {
     pub passes: u64,
     /// Work of the exactness checks not yet charged to a pass.
     exact_work: u64,
+    /// Bytes of the exact beliefs and flags held (see [`Fixpoint::bytes`]).
+    held: usize,
 }
 
 /// A node's exact belief: a dyadic vector proportional to the belief the
@@ -179,6 +181,17 @@ struct ExactBelief {
     /// An upper bound on `‖b̂_n − β̂_n‖₁` (the stored belief normalised
     /// against the exact one normalised); 0 when `β` is the stored belief.
     distance: f64,
+}
+
+impl ExactBelief {
+    /// Bytes held (an upper estimate).
+    fn bytes(&self) -> usize {
+        48 + self
+            .weights
+            .iter()
+            .map(|w| 48 + 8 * w.1.limbs())
+            .sum::<usize>()
+    }
 }
 
 /// Limbs an inherited exact belief may have per entry; beyond, the node
@@ -246,6 +259,22 @@ impl Fixpoint {
             row_o: vec![vec![None; n]; n_a],
             ..Fixpoint::default()
         }
+    }
+
+    /// Bytes held between passes: exact beliefs, exactness flags, row sums
+    /// (an upper estimate). A pass allocates its finite MDP on top, about
+    /// [`Fixpoint::pass_bytes`].
+    pub fn bytes(&self) -> usize {
+        let rows: usize = self.row_t.iter().chain(&self.row_o).map(Vec::len).sum();
+        self.held + rows * 48 + (self.beliefs.len() + self.exact.len()) * 32
+    }
+
+    /// Drops the exact beliefs and exactness flags (a later pass assigns
+    /// them again: any assignment is sound, see the module doc).
+    pub fn shrink(&mut self) {
+        self.beliefs = Vec::new();
+        self.exact = Vec::new();
+        self.held = 0;
     }
 
     /// Whether a pass is due after `trials` trials and `backups` backups
@@ -472,7 +501,9 @@ impl Fixpoint {
                     })
                     .and_then(|w| Fixpoint::inherited(w, b));
                 self.exact_work += 16 * b.len() as u64 * (1 + beta.weights.len() as u64);
-                self.beliefs[slot] = Some(inherited.unwrap_or_else(|| Fixpoint::own(b)));
+                let exact = inherited.unwrap_or_else(|| Fixpoint::own(b));
+                self.held += exact.bytes();
+                self.beliefs[slot] = Some(exact);
             }
         }
     }
@@ -557,6 +588,9 @@ impl Fixpoint {
             .iter()
             .map(|v| v.iter().map(|&x| x == Exact::Yes).collect())
             .collect();
+        if self.exact[n as usize].is_none() {
+            self.held += cached.iter().map(|v| 24 + v.len()).sum::<usize>() + 24;
+        }
         self.exact[n as usize] = Some(cached);
         flags
     }
@@ -577,7 +611,9 @@ impl Fixpoint {
         }
         for n in 0..n_graph as u32 {
             if self.beliefs[n as usize].is_none() {
-                self.beliefs[n as usize] = Some(Fixpoint::own(view.belief(n)));
+                let exact = Fixpoint::own(view.belief(n));
+                self.held += exact.bytes();
+                self.beliefs[n as usize] = Some(exact);
             }
             if view.edges(n).is_some() {
                 self.assign_children(pomdp, view, n);

@@ -31,22 +31,38 @@
 //! passes take a bounded share of the run and their vectors a bounded
 //! share of the memory.
 
+use std::collections::HashSet;
+
 use super::lower::{Link, LowerBound};
 use super::rounding::{Magnitudes, UNIT};
 use crate::model::Pomdp;
 
-/// The most dense entries (members × states) one family may hold.
+/// The most entries (members × states of their supports) one family may
+/// hold.
 pub const MAX_ENTRIES: usize = 4_000_000;
 
 /// One node of the controller.
 #[derive(Clone, Debug)]
 pub struct Member {
-    /// The states of the member's belief: where its entries are computed.
+    /// The states of the member's belief, sorted: where its entries are
+    /// computed.
     pub support: Vec<u32>,
     /// The action it takes.
     pub action: u32,
-    /// Per observation, what comes next.
-    pub links: Vec<Link>,
+    /// What comes next after an observation not in `links`.
+    pub default: Link,
+    /// `(observation, what comes next)`, sorted by observation.
+    pub links: Vec<(u32, Link)>,
+}
+
+impl Member {
+    /// What comes next after observation `o`.
+    pub fn next(&self, o: u32) -> Link {
+        match self.links.binary_search_by_key(&o, |l| l.0) {
+            Ok(i) => self.links[i].1,
+            Err(_) => self.default,
+        }
+    }
 }
 
 /// Sets each member's `support` to the states it can be in: the pairs
@@ -54,12 +70,10 @@ pub struct Member {
 /// on the model (after the member's action, a successor state with an
 /// observation that links to another member).
 pub fn fill_supports(pomdp: &Pomdp, members: &mut [Member], starts: &[(u32, u32)]) {
-    let n_states = pomdp.n_states();
-    let mut seen = vec![vec![false; n_states]; members.len()];
+    let mut seen: HashSet<(u32, u32)> = HashSet::new();
     let mut stack: Vec<(u32, u32)> = Vec::new();
     for &(k, s) in starts {
-        if !seen[k as usize][s as usize] {
-            seen[k as usize][s as usize] = true;
+        if seen.insert((k, s)) {
             stack.push((k, s));
         }
     }
@@ -71,24 +85,204 @@ pub fn fill_supports(pomdp: &Pomdp, members: &mut [Member], starts: &[(u32, u32)
                 if q <= 0.0 {
                     continue;
                 }
-                if let Link::Member(j) = m.links[o as usize] {
-                    if !seen[j as usize][s2 as usize] {
-                        seen[j as usize][s2 as usize] = true;
+                if let Link::Member(j) = m.next(o) {
+                    if seen.insert((j, s2)) {
                         stack.push((j, s2));
                     }
                 }
             }
         }
     }
-    for (m, row) in members.iter_mut().zip(&seen) {
-        m.support = (0..n_states as u32).filter(|&s| row[s as usize]).collect();
+    for m in members.iter_mut() {
+        m.support.clear();
+    }
+    for (k, s) in seen {
+        members[k as usize].support.push(s);
+    }
+    for m in members.iter_mut() {
+        m.support.sort_unstable();
     }
 }
 
-/// The values of the controller `members` (one dense vector per member) and
-/// a bound on how far they may exceed the exact values; see the module doc.
-/// Stops when a sweep changes no entry by more than `tolerance`, or after
-/// `max_work` term evaluations (any iterate is sound).
+/// The entry of member `m`'s values `x` at state `s` (0 outside its
+/// support).
+pub fn value_at(m: &Member, x: &[f64], s: u32) -> f64 {
+    match m.support.binary_search(&s) {
+        Ok(i) => x[i],
+        Err(_) => 0.0,
+    }
+}
+
+/// Where a resolved link goes: a member, a vector of the set (by position),
+/// or the anchor of the observation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Target {
+    Member(usize),
+    Leaf(usize),
+    Anchor,
+}
+
+/// An evaluation of a controller in progress (see [`evaluate`]): Jacobi
+/// sweeps that may stop after any member and go on at the next call, so
+/// that a large controller is evaluated over several units of work. The
+/// set's vectors must keep their positions meanwhile (no pruning).
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    links: Vec<(Target, Vec<(u32, Target)>)>,
+    x: Vec<Vec<f64>>,
+    fresh: Vec<Vec<f64>>,
+    err: f64,
+    leaf_amax: f64,
+    leaf_err: f64,
+    /// The member the current sweep goes on with, and its largest change.
+    next: usize,
+    change: f64,
+    work: u64,
+    tolerance: f64,
+    max_work: u64,
+    done: bool,
+}
+
+impl Evaluation {
+    /// Starts evaluating `members` against `lower` (their leaves).
+    pub fn new(
+        pomdp: &Pomdp,
+        lower: &LowerBound,
+        members: &[Member],
+        tolerance: f64,
+        max_work: u64,
+    ) -> Evaluation {
+        let (mut leaf_amax, mut leaf_err) = (0.0f64, 0.0f64);
+        let mut anchored = false;
+        let mut resolve = |link: Link| -> Target {
+            match link {
+                Link::Member(j) => Target::Member(j as usize),
+                Link::Vector(id) => {
+                    let i = lower
+                        .position(id)
+                        .expect("a leaf links to a vector in the set");
+                    let v = &lower.vectors()[i];
+                    leaf_amax = leaf_amax.max(v.amax);
+                    leaf_err = leaf_err.max(v.err);
+                    Target::Leaf(i)
+                }
+                Link::Anchor => {
+                    anchored = true;
+                    Target::Anchor
+                }
+            }
+        };
+        let links = members
+            .iter()
+            .map(|m| {
+                (
+                    resolve(m.default),
+                    m.links.iter().map(|&(o, l)| (o, resolve(l))).collect(),
+                )
+            })
+            .collect();
+        if anchored {
+            for o in 0..pomdp.n_observations() as u32 {
+                let v = &lower.vectors()[lower.anchor_position(o)];
+                leaf_amax = leaf_amax.max(v.amax);
+                leaf_err = leaf_err.max(v.err);
+            }
+        }
+        let x: Vec<Vec<f64>> = members.iter().map(|m| vec![0.0; m.support.len()]).collect();
+        Evaluation {
+            links,
+            fresh: x.clone(),
+            x,
+            err: 0.0,
+            leaf_amax,
+            leaf_err,
+            next: 0,
+            change: 0.0,
+            work: 0,
+            tolerance,
+            max_work,
+            done: members.is_empty(),
+        }
+    }
+
+    fn target(&self, k: usize, o: u32) -> Target {
+        let (default, l) = &self.links[k];
+        match l.binary_search_by_key(&o, |e| e.0) {
+            Ok(i) => l[i].1,
+            Err(_) => *default,
+        }
+    }
+
+    /// Goes on for about `chunk` term evaluations (whole members); returns
+    /// whether the evaluation is done.
+    pub fn run(
+        &mut self,
+        pomdp: &Pomdp,
+        mags: &Magnitudes,
+        lower: &LowerBound,
+        members: &[Member],
+        chunk: u64,
+    ) -> bool {
+        let until = self.work.saturating_add(chunk);
+        while !self.done && self.work < until {
+            let k = self.next;
+            let m = &members[k];
+            let a = m.action as usize;
+            let (t, obs, r) = (
+                &pomdp.transitions[a],
+                &pomdp.observation_probs[a],
+                &pomdp.rewards[a],
+            );
+            for (i, &s) in m.support.iter().enumerate() {
+                let mut v = r[s as usize];
+                for (s2, p) in t.row(s as usize).iter() {
+                    let g: f64 = obs
+                        .row(s2 as usize)
+                        .iter()
+                        .map(|(o, q)| {
+                            q * match self.target(k, o) {
+                                Target::Member(j) => value_at(&members[j], &self.x[j], s2),
+                                Target::Leaf(l) => lower.entry(l, s2),
+                                Target::Anchor => lower.entry(lower.anchor_position(o), s2),
+                            }
+                        })
+                        .sum();
+                    v += p * g;
+                    self.work += 1 + obs.row(s2 as usize).len() as u64;
+                }
+                self.change = self.change.max((v - self.x[k][i]).abs());
+                self.fresh[k][i] = v;
+            }
+            self.next += 1;
+            if self.next == members.len() {
+                // A sweep is complete.
+                let amax = self
+                    .x
+                    .iter()
+                    .flatten()
+                    .fold(self.leaf_amax, |m, v| m.max(v.abs()));
+                std::mem::swap(&mut self.x, &mut self.fresh);
+                self.err = mags.alpha_backup_error(1.0, amax)
+                    + mags.mass * self.err.max(self.leaf_err) * (1.0 + 4.0 * UNIT);
+                self.done = self.change <= self.tolerance || self.work >= self.max_work;
+                self.next = 0;
+                self.change = 0.0;
+            }
+        }
+        self.done
+    }
+
+    /// The values (the last complete sweep) and their error bound.
+    pub fn finish(self) -> (Vec<Vec<f64>>, f64) {
+        (self.x, self.err)
+    }
+}
+
+/// The values of the controller `members` (one vector per member, aligned
+/// with its support) and a bound on how far they may exceed the exact
+/// values; see the module doc. Stops when a sweep changes no entry by more
+/// than `tolerance`, or after `max_work` term evaluations (any iterate is
+/// sound).
 pub fn evaluate(
     pomdp: &Pomdp,
     mags: &Magnitudes,
@@ -98,76 +292,9 @@ pub fn evaluate(
     max_work: u64,
 ) -> (Vec<Vec<f64>>, f64) {
     debug_assert!(pomdp.discount >= 1.0);
-    let n = pomdp.n_states();
-    // The leaves' vectors (`Link::Vector` resolved to an index into
-    // `leaves`, as `Err`; `leaves` holds their positions in the set), their
-    // largest entry and error.
-    let (mut leaf_amax, mut leaf_err) = (0.0f64, 0.0f64);
-    let mut leaves: Vec<usize> = Vec::new();
-    let mut index = std::collections::HashMap::new();
-    let links: Vec<Vec<Result<usize, usize>>> = members
-        .iter()
-        .map(|m| {
-            m.links
-                .iter()
-                .map(|link| match *link {
-                    Link::Member(j) => Ok(j as usize),
-                    Link::Vector(id) => Err(*index.entry(id).or_insert_with(|| {
-                        let i = lower
-                            .position(id)
-                            .expect("a leaf links to a vector in the set");
-                        let v = &lower.vectors()[i];
-                        leaf_amax = leaf_amax.max(v.amax);
-                        leaf_err = leaf_err.max(v.err);
-                        leaves.push(i);
-                        leaves.len() - 1
-                    })),
-                })
-                .collect()
-        })
-        .collect();
-    let mut x = vec![vec![0.0f64; n]; members.len()];
-    let mut next = x.clone();
-    let mut err = 0.0f64;
-    let mut work = 0u64;
-    loop {
-        let amax = x.iter().flatten().fold(leaf_amax, |m, v| m.max(v.abs()));
-        let mut change = 0.0f64;
-        for (k, m) in members.iter().enumerate() {
-            let a = m.action as usize;
-            let (t, obs, r) = (
-                &pomdp.transitions[a],
-                &pomdp.observation_probs[a],
-                &pomdp.rewards[a],
-            );
-            for &s in &m.support {
-                let mut v = r[s as usize];
-                for (s2, p) in t.row(s as usize).iter() {
-                    let g: f64 = obs
-                        .row(s2 as usize)
-                        .iter()
-                        .map(|(o, q)| {
-                            q * match links[k][o as usize] {
-                                Ok(j) => x[j][s2 as usize],
-                                Err(l) => lower.column(s2)[leaves[l]],
-                            }
-                        })
-                        .sum();
-                    v += p * g;
-                    work += 1 + obs.row(s2 as usize).len() as u64;
-                }
-                change = change.max((v - x[k][s as usize]).abs());
-                next[k][s as usize] = v;
-            }
-        }
-        std::mem::swap(&mut x, &mut next);
-        err =
-            mags.alpha_backup_error(1.0, amax) + mags.mass * err.max(leaf_err) * (1.0 + 4.0 * UNIT);
-        if change <= tolerance || work >= max_work {
-            break;
-        }
-    }
-    (x, err)
+    let mut e = Evaluation::new(pomdp, lower, members, tolerance, max_work);
+    while !e.run(pomdp, mags, lower, members, u64::MAX) {}
+    e.finish()
 }
 
 #[cfg(test)]
@@ -179,7 +306,8 @@ mod tests {
     fn a_looping_controller_is_valued_from_below_and_kept_whole() {
         let pomdp = retry();
         let mags = Magnitudes::of(&pomdp);
-        let mut set = LowerBound::default();
+        let layout = crate::solver::lower::Layout::dense(2, 2);
+        let mut set = LowerBound::default().with_layout(std::sync::Arc::new(layout));
         let zero = set.push_blind(1, vec![0.0, 0.0], 0.0);
         // Member k goes and, while still `here`, hands over to member
         // k + 1 (mod 3): a loop of three, exact value 1 in `s`.
@@ -187,20 +315,29 @@ mod tests {
             .map(|k| Member {
                 support: vec![0],
                 action: 0,
-                links: vec![Link::Member((k + 1) % 3), Link::Vector(zero)],
+                default: Link::Vector(zero),
+                links: vec![(0, Link::Member((k + 1) % 3))],
             })
             .collect();
         let (x, err) = evaluate(&pomdp, &mags, &set, &members, 1e-12, 1_000_000);
-        for v in &x {
+        for (v, m) in x.iter().zip(&members) {
             assert!(v[0] <= 1.0 + err && v[0] >= 1.0 - 1e-9, "{x:?}");
-            assert_eq!(v[1], 0.0, "`done` is outside the supports");
+            assert_eq!(value_at(m, v, 1), 0.0, "`done` is outside the supports");
         }
         // Cut short, the value is that of a truncated controller: lower.
         let (y, _) = evaluate(&pomdp, &mags, &set, &members, 0.0, 10);
         assert!(y[0][0] > 0.0 && y[0][0] < 0.9, "{y:?}");
         let actions: Vec<u32> = members.iter().map(|m| m.action).collect();
-        let links: Vec<Vec<Link>> = members.iter().map(|m| m.links.clone()).collect();
-        let ids = set.push_family(&actions, x, err, &links);
+        let links: Vec<(Link, Vec<(u32, Link)>)> = members
+            .iter()
+            .map(|m| (m.default, m.links.clone()))
+            .collect();
+        let entries = members
+            .iter()
+            .zip(&x)
+            .map(|(m, v)| set.entries_on(&m.support, v, 2))
+            .collect();
+        let ids = set.push_family(&actions, entries, err, &links);
         // Keeping the first member keeps the others (newer vectors, the
         // third reached only through the second) and the leaf, so the plan
         // stays executable.

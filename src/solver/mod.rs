@@ -49,6 +49,7 @@ mod graph_plan;
 mod guide;
 pub mod lovejoy;
 pub mod lower;
+mod memoryless;
 pub mod policy_xml;
 mod problem;
 pub mod rounding;
@@ -87,11 +88,14 @@ pub enum StopReason {
     /// [`SolverConfig::max_backups`] backups were done (at the first unit
     /// of work that reached it).
     MaxBackups,
+    /// The solver's structures reached [`SolverConfig::memory`] (after
+    /// dropping what it could); the bounds are those reached so far.
+    Memory,
 }
 
 impl StopReason {
     /// A lower-case name (`converged`, `timeout`, `stalled`, `stopped`,
-    /// `max-backups`).
+    /// `max-backups`, `memory`).
     pub fn name(self) -> &'static str {
         match self {
             StopReason::Converged => "converged",
@@ -99,6 +103,7 @@ impl StopReason {
             StopReason::Stalled => "stalled",
             StopReason::Stopped => "stopped",
             StopReason::MaxBackups => "max-backups",
+            StopReason::Memory => "memory",
         }
     }
 }
@@ -217,7 +222,21 @@ pub struct SolverConfig {
     /// own (default true): the value is the same, the bounds close faster
     /// ([`settle`]). Off only to measure what it does.
     pub reveal_settled: bool,
+    /// Bytes the solver's growing structures may hold (default
+    /// [`DEFAULT_MEMORY`]; `None`: no limit). Counted as they grow, by
+    /// estimates that are upper bounds (never the process's RSS); the
+    /// solver prunes first, then stops with [`StopReason::Memory`] and the
+    /// bounds reached so far.
+    pub memory: Option<u64>,
 }
+
+/// The default of [`SolverConfig::memory`]: 1 GiB in a wasm32 tab (whose
+/// whole heap is at most 4 GiB, in practice 2), 4 GiB natively.
+pub const DEFAULT_MEMORY: u64 = if cfg!(target_arch = "wasm32") {
+    1 << 30
+} else {
+    4 << 30
+};
 
 /// The default of [`SolverConfig::max_grid_points`].
 pub const DEFAULT_MAX_GRID_POINTS: usize = 100_000;
@@ -232,6 +251,7 @@ impl Default for SolverConfig {
             seed: 0,
             max_backups: None,
             reveal_settled: true,
+            memory: Some(DEFAULT_MEMORY),
         }
     }
 }

@@ -256,7 +256,8 @@ pub(crate) fn prepare(
         let best = fib.iter().map(|q| q[s]).fold(f64::NEG_INFINITY, f64::max);
         *c = c.min(best);
     }
-    let lower = lower::blind(&pomdp, &mags, tol, caps.blind_sweeps, None);
+    let layout = Arc::new(lower::Layout::of(&pomdp));
+    let lower = lower::blind(&pomdp, &mags, tol, caps.blind_sweeps, None).with_layout(layout);
     let qmax = fib
         .iter()
         .chain(&qmdp)

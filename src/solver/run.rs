@@ -71,14 +71,44 @@ pub(crate) trait Method: Send {
     fn upper_at(&self, b: &[(u32, f64)]) -> f64;
     /// A certified lower bound at `b`.
     fn lower_at(&self, b: &[(u32, f64)]) -> f64;
+    /// One deterministic unit of the work that ends a run (SARSOP: a last
+    /// graph-plan pass, whose family makes the exported plan compact);
+    /// returns whether it is done. Never reads the clock.
+    fn wrap_up(&mut self) -> bool {
+        true
+    }
+    /// Bytes held by what the method grows (an upper estimate, cheap).
+    fn bytes(&self) -> usize {
+        0
+    }
+    /// Frees what can be rebuilt or dropped without loosening a bound
+    /// (caches, dominated vectors), when the memory budget is near.
+    fn shrink(&mut self) {}
 }
 
 /// The stop rules of a run, from [`SolverConfig`].
 #[derive(Clone, Copy, Debug)]
 struct Limits {
     precision: f64,
+    /// When the main work stops (the deadline less the wrap-up's share).
+    work_until: Option<Instant>,
+    /// When the wrap-up stops, done or not.
     deadline: Option<Instant>,
     max_backups: Option<u64>,
+    /// Bytes the method may hold.
+    memory: Option<u64>,
+}
+
+/// The share of the timeout kept for the wrap-up, and its most.
+const WRAP_UP: (f64, f64) = (0.1, 3.0);
+
+/// Where a run is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    Working,
+    /// Stopped for the reason; the wrap-up is under way.
+    WrappingUp(StopReason),
+    Done(StopReason),
 }
 
 /// A method with the shared step loop; the [`Solver`] of every kind.
@@ -89,19 +119,26 @@ pub(crate) struct Run<M> {
     best_lower: f64,
     best_upper: f64,
     stalled: bool,
-    stop: Option<StopReason>,
+    phase: Phase,
 }
 
 impl<M: Method> Run<M> {
     /// Wraps `method` with the stop rules of its settings.
     pub fn new(method: M) -> Self {
         let prep = method.prepared();
+        let work_until = prep.deadline.map(|d| {
+            let t = prep.config.timeout.unwrap_or(0.0);
+            let share = (t * WRAP_UP.0).min(WRAP_UP.1);
+            d.checked_sub(Duration::from_secs_f64(share)).unwrap_or(d)
+        });
         let (start, limits) = (
             prep.start,
             Limits {
                 precision: prep.config.precision,
+                work_until,
                 deadline: prep.deadline,
                 max_backups: prep.config.max_backups,
+                memory: prep.config.memory,
             },
         );
         let mut run = Run {
@@ -111,7 +148,7 @@ impl<M: Method> Run<M> {
             best_lower: f64::NEG_INFINITY,
             best_upper: f64::INFINITY,
             stalled: false,
-            stop: None,
+            phase: Phase::Working,
         };
         run.update_root();
         run
@@ -136,7 +173,7 @@ impl<M: Method> Run<M> {
 
     /// Why the run must stop now, if it must: precision first, then the
     /// work budget, a stall, the deadline.
-    fn must_stop(&self) -> Option<StopReason> {
+    fn must_stop(&mut self) -> Option<StopReason> {
         if self.best_upper - self.best_lower <= self.limits.precision {
             Some(StopReason::Converged)
         } else if self
@@ -147,10 +184,32 @@ impl<M: Method> Run<M> {
             Some(StopReason::MaxBackups)
         } else if self.stalled {
             Some(StopReason::Stalled)
-        } else if self.limits.deadline.is_some_and(|d| Instant::now() >= d) {
+        } else if self.limits.work_until.is_some_and(|d| Instant::now() >= d) {
             Some(StopReason::Timeout)
+        } else if self.over_memory() {
+            Some(StopReason::Memory)
         } else {
             None
+        }
+    }
+
+    /// Whether the method holds more than the budget, after shrinking.
+    fn over_memory(&mut self) -> bool {
+        let Some(budget) = self.limits.memory else {
+            return false;
+        };
+        if self.method.bytes() as u64 <= budget {
+            return false;
+        }
+        self.method.shrink();
+        self.method.bytes() as u64 > budget
+    }
+
+    /// The stop reason, once the run has stopped.
+    fn stopped(&self) -> Option<StopReason> {
+        match self.phase {
+            Phase::Done(r) => Some(r),
+            _ => None,
         }
     }
 }
@@ -160,20 +219,39 @@ impl<M: Method> Solver for Run<M> {
         let until = Instant::now() + budget;
         loop {
             self.update_root();
-            if self.stop.is_some() {
-                break;
-            }
-            if let Some(reason) = self.must_stop() {
-                self.stop = Some(reason);
-                break;
-            }
-            if self.method.work() == Work::Stalled {
-                self.stalled = true;
+            match self.phase {
+                Phase::Done(_) => break,
+                Phase::Working => {
+                    if let Some(reason) = self.must_stop() {
+                        // Over the memory budget: no wrap-up (no room).
+                        self.phase = match reason {
+                            StopReason::Memory => Phase::Done(reason),
+                            _ => Phase::WrappingUp(reason),
+                        };
+                        continue;
+                    }
+                    if self.method.work() == Work::Stalled {
+                        self.stalled = true;
+                    }
+                }
+                Phase::WrappingUp(reason) => {
+                    let late = self.limits.deadline.is_some_and(|d| Instant::now() >= d);
+                    if late || self.method.wrap_up() {
+                        self.update_root();
+                        self.phase = Phase::Done(reason);
+                        break;
+                    }
+                }
             }
             if Instant::now() >= until {
                 self.update_root();
-                if self.stop.is_none() {
-                    self.stop = self.must_stop();
+                if self.phase == Phase::Working {
+                    if let Some(reason) = self.must_stop() {
+                        self.phase = match reason {
+                            StopReason::Memory => Phase::Done(reason),
+                            _ => Phase::WrappingUp(reason),
+                        };
+                    }
                 }
                 break;
             }
@@ -190,13 +268,13 @@ impl<M: Method> Solver for Run<M> {
             belief_points: c.belief_points,
             elapsed: self.start.elapsed().as_secs_f64(),
             backups: c.backups,
-            stop: self.stop,
+            stop: self.stopped(),
         }
     }
 
     fn stop(&mut self) {
-        if self.stop.is_none() {
-            self.stop = Some(StopReason::Stopped);
+        if !matches!(self.phase, Phase::Done(_)) {
+            self.phase = Phase::Done(StopReason::Stopped);
         }
     }
 

@@ -82,7 +82,7 @@
 //! node value is rescanned once). `gridworld:3` φ1 after 60 s: root gap
 //! 1.69e-3 against 2.6e-3 without; `gridworld:10` φ1 at 1e-3: 9.8 s
 //! against 30.8 s (docs/results.md, fourth round). The lower bound
-//! starts from a memoryless plan ([`super::lower::memoryless`]), and at
+//! starts from a memoryless plan ([`super::memoryless`]), and at
 //! geometrically spaced backup counts takes the graph's own policy as a
 //! plan (`graph_plan.rs`; the walk that reads it goes on over units of
 //! work, `GRAPH_PLAN_CHUNK` refreshed nodes each: one whole walk on
@@ -118,7 +118,8 @@ use super::belief::{BeliefId, BeliefStore, Splitter};
 use super::fixpoint::{Child, Edge, Fixpoint, View};
 use super::graph_plan;
 use super::guide::{Guide, GuideConfig};
-use super::lower::{self, Link, LowerBound};
+use super::lower::{Link, LowerBound};
+use super::memoryless;
 use super::problem::{self, InitConfig, Prepared, WorkCaps};
 use super::rounding::{dot_with_error, l1_up, up};
 use super::run::{Counters, Method, Work};
@@ -202,6 +203,37 @@ pub struct Sarsop {
     graph_plan: Option<GraphPlanPass>,
     /// Trials from the corner beliefs (γ = 1).
     corners: Corners,
+    /// Children of all expanded nodes (for [`Sarsop::bytes`]).
+    children: usize,
+    /// The plan behind the printed lower bound: the vector whose certified
+    /// value at `b0` was the best seen, and that value. It is what
+    /// [`Method::policy`] exports (at γ = 1), so the printed bound is always
+    /// the exported plan's.
+    root_plan: Option<(u64, f64)>,
+    /// Whether the wrap-up's graph-plan pass has started.
+    wrapping: bool,
+    /// Whether the graph-plan pass under way is the wrap-up's.
+    final_pass: bool,
+}
+
+/// Bytes held by a solver's growing structures, by part.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Bytes {
+    /// The belief store and the graph's nodes and edges.
+    pub beliefs: usize,
+    /// The α-vectors.
+    pub lower: usize,
+    /// The sawtooth points.
+    pub upper: usize,
+    /// The fixpoint's exact beliefs and caches.
+    pub fixpoint: usize,
+}
+
+impl Bytes {
+    /// The sum.
+    pub fn total(&self) -> usize {
+        self.beliefs + self.lower + self.upper + self.fixpoint
+    }
 }
 
 /// The corner beliefs `e_s` as extra roots of trials (γ = 1): every
@@ -297,6 +329,10 @@ const SWEEP_EVERY: u64 = 4;
 /// as much).
 const SWEEP_CHUNK: u32 = 1024;
 
+/// The share of the memory budget the α set may fill with dense vectors
+/// before it turns to class vectors (see [`Sarsop::compact_lower`]).
+const DENSE_SHARE: f64 = 0.125;
+
 /// The first graph-plan pass runs after this many backups, the next one
 /// after twice as many as the last ran at (γ = 1; see
 /// [`Sarsop::graph_plan_step`]): passes at geometrically spaced counts take
@@ -306,6 +342,11 @@ const GRAPH_PLAN_FIRST: u64 = 256;
 
 /// The most term evaluations one graph-plan evaluation may take.
 const GRAPH_PLAN_WORK: u64 = 100_000_000;
+
+/// The term evaluations of a graph-plan evaluation per unit of work (about
+/// 50 ms): the evaluation goes on over units, so that no unit runs long past
+/// a deadline (one evaluation of 2,300 members on drone-5-3 took 2.7 s).
+const GRAPH_PLAN_EVAL_CHUNK: u64 = 4_000_000;
 
 /// The nodes whose lower value a graph-plan walk refreshes per unit of work
 /// before it goes on at the next unit (about 100 members, 50 to 100 ms on
@@ -420,6 +461,10 @@ impl Sarsop {
                 backups: 0,
                 next_apply: CORNER_APPLY_FIRST,
             },
+            children: 0,
+            root_plan: None,
+            wrapping: false,
+            final_pass: false,
             prep,
         };
         s.refresh(0);
@@ -428,6 +473,20 @@ impl Sarsop {
 
     fn gamma(&self) -> f64 {
         self.prep.pomdp.discount
+    }
+
+    /// Bytes held by what grows (an upper estimate, in O(1)): the belief
+    /// store, the nodes and their edges, both bounds, the fixpoint caches.
+    pub fn memory(&self) -> Bytes {
+        let nodes = self.nodes.capacity() * (std::mem::size_of::<Node>() + 2)
+            + self.n_expanded * self.prep.pomdp.n_actions() * std::mem::size_of::<Edge>()
+            + self.children * std::mem::size_of::<Child>();
+        Bytes {
+            beliefs: self.store.bytes() + nodes,
+            lower: self.lower.bytes(),
+            upper: self.upper.bytes(),
+            fixpoint: self.fixpoint.bytes(),
+        }
     }
 
     /// Brings a node's cached bounds up to date with the α set and the
@@ -498,6 +557,7 @@ impl Sarsop {
             }
             edges.push(Edge { reward, children });
         }
+        self.children += edges.iter().map(|e| e.children.len()).sum::<usize>();
         self.nodes[n as usize].edges = Some(edges);
         self.n_expanded += 1;
         for &(s, p) in self.store.get(BeliefId(n)) {
@@ -599,25 +659,42 @@ impl Sarsop {
         };
         if self.q_low[a_star] > node.lower + 1e-12 * (1.0 + node.lower.abs()) + min_gain {
             let own = node.alpha.expect("refreshed").0;
-            let default = self.position(own);
-            self.choice.fill(default);
+            // A class vector once the α set is large (see
+            // `Sarsop::compact_lower`), else dense.
+            let b = self.store.get(BeliefId(n));
+            let hint = self.lower.layout().class_of_belief(b);
+            let class = hint.filter(|_| self.lower.is_sparse());
+            // The anchors after the observations the backup does not
+            // choose for (at γ = 1, see `LowerBound::set_anchors`), else
+            // the node's own vector.
+            let default = if class.is_some() && self.lower.has_anchors() {
+                self.lower.anchor_choice(&mut self.choice);
+                None
+            } else {
+                let d = self.position(own);
+                self.choice.fill(d);
+                Some(d)
+            };
             let edges = node.edges.as_ref().expect("expanded");
             for c in &edges[a_star].children {
                 let id = self.nodes[c.node as usize].alpha.expect("refreshed").0;
                 self.choice[c.observation as usize] = self.position(id);
             }
+            let b = self.store.get(BeliefId(n));
             let (values, err) = self.lower.backup(
                 &pomdp,
                 &self.prep.mags,
                 a_star as u32,
                 &self.choice,
+                class,
                 &mut self.scratch,
             );
-            let b = self.store.get(BeliefId(n));
-            let v: f64 = b.iter().map(|&(s, p)| p * values[s as usize]).sum();
             let id = self
                 .lower
-                .push_backup(a_star as u32, values, err, &self.choice);
+                .push_backup(a_star as u32, values, err, &self.choice, default);
+            self.lower.set_origin(id, n, hint);
+            let i = self.lower.len() - 1;
+            let v: f64 = b.iter().map(|&(s, p)| p * self.lower.entry(i, s)).sum();
             let node = &mut self.nodes[n as usize];
             if v > node.lower {
                 node.lower = v;
@@ -643,13 +720,27 @@ impl Sarsop {
     }
 
     /// The certified root bounds now.
+    /// The lower one is that of [`Sarsop::root_plan`], the best plan seen at
+    /// the root, which is the one exported.
     fn root_bounds(&mut self) -> (f64, f64) {
         self.refresh(0);
         let root = &self.nodes[0];
-        let l = root.alpha.map_or(f64::NEG_INFINITY, |(id, _)| {
-            self.lower.certified(id, self.store.get(BeliefId(0)))
-        });
-        (l, root.upper)
+        if let Some((id, _)) = root.alpha {
+            self.offer_root_plan(id);
+        }
+        (
+            self.root_plan.map_or(f64::NEG_INFINITY, |p| p.1),
+            self.nodes[0].upper,
+        )
+    }
+
+    /// Makes vector `id` the root's plan if its certified value at `b0` is
+    /// above the current plan's (ties keep the current one).
+    fn offer_root_plan(&mut self, id: u64) {
+        let l = self.lower.certified(id, self.store.get(BeliefId(0)));
+        if self.root_plan.is_none_or(|p| l > p.1) {
+            self.root_plan = Some((id, l));
+        }
     }
 
     /// One trial from the root, then backups along its path.
@@ -904,13 +995,25 @@ impl Sarsop {
     /// ends the walk.
     fn graph_plan_step(&mut self) {
         let n_states = self.prep.pomdp.n_states();
-        let n_obs = self.prep.pomdp.n_observations();
-        let cap = (graph_plan::MAX_ENTRIES / n_states.max(1)).max(1);
+        // Members' entries at most: a dense member stores every state, a
+        // class member its class (see `lower::Layout`).
+        let limit = (graph_plan::MAX_ENTRIES / n_states.max(1)).max(1) * n_states;
+        let weight = |lower: &LowerBound, b: &[(u32, f64)]| match lower.layout().class_of_belief(b)
+        {
+            Some(c) => lower.layout().class(c).len(),
+            None => n_states,
+        };
         let mut pass = self.graph_plan.take().unwrap_or_else(|| GraphPlanPass {
             order: vec![0],
             member_of: vec![0],
             members: Vec::new(),
+            entries: weight(&self.lower, self.store.get(BeliefId(0))),
+            evaluation: None,
         });
+        if pass.evaluation.is_some() || pass.members.len() == pass.order.len() {
+            self.evaluate_graph_plan(pass);
+            return;
+        }
         pass.member_of.resize(self.nodes.len(), u32::MAX);
         let mut work = 0u64;
         while pass.members.len() < pass.order.len() {
@@ -938,37 +1041,81 @@ impl Sarsop {
                     best = (a, lo);
                 }
             }
-            let mut links = vec![Link::Vector(own); n_obs];
+            let mut links = Vec::with_capacity(edges[best.0].children.len());
             for c in &edges[best.0].children {
                 let child = c.node as usize;
                 let expanded = self.nodes[child].edges.is_some();
-                if pass.member_of[child] == u32::MAX && expanded && pass.order.len() < cap {
+                if pass.member_of[child] == u32::MAX && expanded && pass.entries < limit {
                     pass.member_of[child] = pass.order.len() as u32;
                     pass.order.push(c.node);
+                    pass.entries += weight(&self.lower, self.store.get(BeliefId(c.node)));
                 }
-                links[c.observation as usize] = if pass.member_of[child] != u32::MAX {
-                    Link::Member(pass.member_of[child])
+                // A leaf goes on with the plan of the node that made its
+                // best vector, as a member: the family then names no
+                // vector with a history of its own (see `set_anchors`).
+                let leaf = self.nodes[child].alpha.expect("refreshed").0;
+                let origin = self.lower.get(leaf).map_or(u32::MAX, |v| v.origin);
+                let mut target = pass.member_of[child];
+                if target == u32::MAX && origin != u32::MAX {
+                    let m = origin as usize;
+                    if pass.member_of[m] == u32::MAX && pass.entries < limit {
+                        pass.member_of[m] = pass.order.len() as u32;
+                        pass.order.push(origin);
+                        pass.entries += weight(&self.lower, self.store.get(BeliefId(origin)));
+                    }
+                    target = pass.member_of[m];
+                }
+                let link = if target != u32::MAX {
+                    Link::Member(target)
+                } else if origin != u32::MAX && self.lower.has_anchors() {
+                    Link::Anchor
                 } else {
-                    Link::Vector(self.nodes[child].alpha.expect("refreshed").0)
+                    Link::Vector(leaf)
                 };
+                links.push((c.observation, link));
             }
             self.nodes[n as usize].edges = Some(edges);
             pass.members.push(graph_plan::Member {
                 support: Vec::new(),
                 action: best.0 as u32,
+                default: if self.lower.has_anchors() {
+                    Link::Anchor
+                } else {
+                    Link::Vector(own)
+                },
                 links,
             });
         }
-        self.finish_graph_plan(pass);
+        self.evaluate_graph_plan(pass);
     }
 
-    /// The end of a graph-plan pass: the controller is evaluated and added
-    /// where it raises a member's value. (No vector it links to was pruned
-    /// while the walk went on: [`Sarsop::prune`] waits for the walk.)
-    fn finish_graph_plan(&mut self, pass: GraphPlanPass) {
-        let GraphPlanPass {
-            order, mut members, ..
-        } = pass;
+    /// The evaluation of a graph-plan pass whose walk is done: started at
+    /// the first call, then [`GRAPH_PLAN_EVAL_CHUNK`] terms a unit of work;
+    /// at its end the family is added where it raises a member's value.
+    /// (No vector it links to is pruned meanwhile: [`Sarsop::prune`] waits
+    /// for the pass.)
+    fn evaluate_graph_plan(&mut self, mut pass: GraphPlanPass) {
+        let pomdp = self.prep.pomdp.clone();
+        if pass.evaluation.is_none() {
+            self.start_evaluation(&mut pass);
+        }
+        let e = pass.evaluation.as_mut().expect("started");
+        if e.run(
+            &pomdp,
+            &self.prep.mags,
+            &self.lower,
+            &pass.members,
+            GRAPH_PLAN_EVAL_CHUNK,
+        ) {
+            self.finish_graph_plan(pass);
+        } else {
+            self.graph_plan = Some(pass);
+        }
+    }
+
+    /// The supports of a walked graph plan and the start of its evaluation.
+    fn start_evaluation(&mut self, pass: &mut GraphPlanPass) {
+        let GraphPlanPass { order, members, .. } = pass;
         // Entries where the controller can be: each member's own belief, and
         // every (member, state) reachable from the root's.
         let starts: Vec<(u32, u32)> = order
@@ -982,44 +1129,107 @@ impl Sarsop {
             })
             .collect();
         let pomdp = self.prep.pomdp.clone();
-        graph_plan::fill_supports(&pomdp, &mut members, &starts);
+        graph_plan::fill_supports(&pomdp, members, &starts);
         // Tighter than the initial plans (`problem::init_tolerance`): the
         // controller loops, where Jacobi's last changes are small long before
         // it is near its limit; `GRAPH_PLAN_WORK` bounds the cost.
         let tolerance = (self.prep.config.precision * 1e-6).max(1e-13);
-        let (values, err) = graph_plan::evaluate(
+        pass.evaluation = Some(graph_plan::Evaluation::new(
             &pomdp,
-            &self.prep.mags,
             &self.lower,
-            &members,
+            members,
             tolerance,
             GRAPH_PLAN_WORK,
-        );
+        ));
+    }
+
+    /// The end of a graph-plan pass: the family is added where it raises a
+    /// member's value.
+    fn finish_graph_plan(&mut self, pass: GraphPlanPass) {
+        let GraphPlanPass {
+            order,
+            members,
+            evaluation,
+            ..
+        } = pass;
+        let pomdp = self.prep.pomdp.clone();
+        let (values, err) = evaluation.expect("evaluated").finish();
         // Added only where it raises a member's value (by the backups'
         // threshold, `MIN_GAIN`).
         let gains: Vec<Option<f64>> = order
             .iter()
             .zip(&values)
-            .map(|(&n, x)| {
+            .zip(&members)
+            .map(|((&n, x), m)| {
                 let node = &self.nodes[n as usize];
                 let b = self.store.get(BeliefId(n));
-                let v: f64 = b.iter().map(|&(s, p)| p * x[s as usize]).sum();
+                let v: f64 = b
+                    .iter()
+                    .map(|&(s, p)| p * graph_plan::value_at(m, x, s))
+                    .sum();
                 let min_gain = MIN_GAIN * (node.upper - node.lower).max(0.0);
                 (v > node.lower + 1e-12 * (1.0 + node.lower.abs()) + min_gain).then_some(v)
             })
             .collect();
-        if gains.iter().all(Option::is_none) {
+        let last = std::mem::take(&mut self.final_pass);
+        if gains.iter().all(Option::is_none) && !last {
             return;
         }
         let actions: Vec<u32> = members.iter().map(|m| m.action).collect();
-        let links: Vec<Vec<Link>> = members.into_iter().map(|m| m.links).collect();
-        let ids = self.lower.push_family(&actions, values, err, &links);
+        let n = pomdp.n_states();
+        let entries = members
+            .iter()
+            .zip(&values)
+            .map(|(m, x)| self.lower.entries_on(&m.support, x, n))
+            .collect();
+        let links: Vec<(Link, Vec<(u32, Link)>)> =
+            members.into_iter().map(|m| (m.default, m.links)).collect();
+        let ids = self.lower.push_family(&actions, entries, err, &links);
+        for (&n, &id) in order.iter().zip(&ids) {
+            let hint = self
+                .lower
+                .layout()
+                .class_of_belief(self.store.get(BeliefId(n)));
+            self.lower.set_origin(id, n, hint);
+        }
+        if last {
+            // The wrap-up: the family's root member is the exported plan
+            // unless the current one is certified higher.
+            let l = self.lower.certified(ids[0], self.store.get(BeliefId(0)));
+            if self.root_plan.is_none_or(|p| l >= p.1) {
+                self.root_plan = Some((ids[0], l));
+            }
+        }
         for ((&n, id), gain) in order.iter().zip(ids).zip(gains) {
             if let Some(v) = gain {
                 let node = &mut self.nodes[n as usize];
                 node.lower = v;
                 node.alpha = Some((id, v));
             }
+        }
+    }
+
+    /// At γ = 1, once the α set holds [`DENSE_SHARE`] of the memory budget,
+    /// turns its dense vectors into class vectors and makes class vectors
+    /// from then on ([`LowerBound::compact`]); every node's cached best
+    /// vector is rescanned. Dense vectors generalise further (a plan's value
+    /// at the states of other observations: drone \[5,5\] `G !det & F b`
+    /// at 3,000 backups, lower 0.9952 dense against 0.9749 in classes from
+    /// the start), class vectors are smaller and faster to scan (drone-5-3,
+    /// 5,044 states in 1,849 classes: 40 KB a dense vector, 2.7 states a
+    /// class; 0.9838 against 0.9816 after 20 s).
+    fn compact_lower(&mut self) {
+        if self.lower.is_sparse() || self.guide.is_none() {
+            return;
+        }
+        let budget = self.prep.config.memory.unwrap_or(super::DEFAULT_MEMORY);
+        if (self.lower.bytes() as f64) < DENSE_SHARE * budget as f64 {
+            return;
+        }
+        self.lower.compact();
+        for node in &mut self.nodes {
+            node.alpha = None;
+            node.alpha_stamp = 0;
         }
     }
 
@@ -1168,7 +1378,10 @@ impl Sarsop {
         }
         pass.witnesses.sort_unstable();
         pass.witnesses.dedup();
-        let witnessed = |id: u64| id >= pass.stamp || pass.witnesses.binary_search(&id).is_ok();
+        let root_plan = self.root_plan.map_or(u64::MAX, |p| p.0);
+        let witnessed = |id: u64| {
+            id >= pass.stamp || id == root_plan || pass.witnesses.binary_search(&id).is_ok()
+        };
         if self.gamma() < 1.0 {
             // Greedy acting is the policy at γ < 1: no plan closure.
             self.lower.retain_values(witnessed);
@@ -1229,6 +1442,10 @@ struct GraphPlanPass {
     order: Vec<u32>,
     member_of: Vec<u32>,
     members: Vec<graph_plan::Member>,
+    /// The members' entries (see [`Sarsop::graph_plan_step`]).
+    entries: usize,
+    /// The evaluation, once the walk is done.
+    evaluation: Option<graph_plan::Evaluation>,
 }
 
 /// An α-vector pruning pass in progress: the next node to take a witness
@@ -1306,7 +1523,8 @@ impl View for Sarsop {
     }
 }
 
-/// Entries of the memoryless family at most (`|O| · |S|`), and its work.
+/// Entries of the memoryless family at most (`|O| · |S|` where vectors
+/// are dense, far fewer where observations are classes), and its work.
 const MEMORYLESS_ENTRIES: usize = 4_000_000;
 const MEMORYLESS_WORK: u64 = 200_000_000;
 
@@ -1314,14 +1532,10 @@ const MEMORYLESS_WORK: u64 = 200_000_000;
 /// guidance prefers (after observation `z`, the action with the highest
 /// mean `Q_h` over the states where `z` can be seen) to the lower bound:
 /// a plan of unbounded depth, which backups then build on (see
-/// [`lower::memoryless`]). Skipped on models too large for `|O| · |S|`
-/// entries.
+/// [`super::memoryless`]). Skipped when its entries would exceed
+/// [`MEMORYLESS_ENTRIES`].
 fn add_memoryless(pomdp: &Pomdp, prep: &Prepared, guide: &Guide, lower: &mut LowerBound) {
-    let (n, n_o) = (pomdp.n_states(), pomdp.n_observations());
-    if n.saturating_mul(n_o) > MEMORYLESS_ENTRIES {
-        return;
-    }
-    let policy: Vec<Option<u32>> = lower::observable_states(pomdp)
+    let policy: Vec<Option<u32>> = memoryless::observable_states(pomdp)
         .iter()
         .map(|states| {
             if states.is_empty() {
@@ -1334,11 +1548,27 @@ fn add_memoryless(pomdp: &Pomdp, prep: &Prepared, guide: &Guide, lower: &mut Low
                 .map(|(a, _)| a as u32)
         })
         .collect();
+    if memoryless::entries(pomdp, lower, &policy) > MEMORYLESS_ENTRIES {
+        return;
+    }
     let tolerance = problem::init_tolerance(prep.config.precision);
-    if let Some((values, err)) =
-        lower::memoryless(pomdp, &prep.mags, &policy, tolerance, MEMORYLESS_WORK)
-    {
-        lower.push_memoryless(&policy, values, err);
+    if let Some(family) = memoryless::memoryless(
+        pomdp,
+        &prep.mags,
+        lower,
+        &policy,
+        tolerance,
+        MEMORYLESS_WORK,
+    ) {
+        // The family's members become the anchors: a plan continues with
+        // the memoryless policy after an observation it did not plan for.
+        let mut ids = family.push(lower).into_iter();
+        let first = lower.vectors()[0].id;
+        let anchors = policy
+            .iter()
+            .map(|a| a.and_then(|_| ids.next()).unwrap_or(first))
+            .collect();
+        lower.set_anchors(anchors);
     }
 }
 
@@ -1369,6 +1599,7 @@ impl Method for Sarsop {
             self.discount_one_upkeep();
         }
         self.prune();
+        self.compact_lower();
         Work::Continue
     }
 
@@ -1380,8 +1611,46 @@ impl Method for Sarsop {
         }
     }
 
+    /// At γ = 1 the plan behind the root's lower bound (its vector and
+    /// those its plan continues with): the vectors no plan from `b0` uses
+    /// are not exported (on drone-5-3 the whole set, dense, was 2 GB); at
+    /// γ < 1, where the policy is greedy, every vector.
     fn policy(&self) -> AlphaPolicy {
-        self.lower.policy()
+        match self.root_plan {
+            Some((id, _)) if self.gamma() >= 1.0 => self.lower.plan_of(id),
+            _ => self.lower.policy(),
+        }
+    }
+
+    /// At γ = 1, one last graph-plan pass (a fresh one: a pass under way
+    /// is dropped), one chunk a call, whose family becomes the root's plan
+    /// when its certified value at `b0` is not below the current plan's.
+    /// The family links only to its members, the anchors and vectors
+    /// without a history (`graph_plan_step`), so the exported plan has at
+    /// most one vector per explored belief (drone-5-3 after 20 s: 4,500
+    /// vectors with the anchors, against 42,000 in the root vector's plan).
+    fn wrap_up(&mut self) -> bool {
+        if self.guide.is_none() || self.nodes[0].edges.is_none() {
+            return true;
+        }
+        if !self.wrapping {
+            self.wrapping = true;
+            self.graph_plan = None;
+            self.final_pass = true;
+        }
+        self.graph_plan_step();
+        self.graph_plan.is_none()
+    }
+
+    fn bytes(&self) -> usize {
+        self.memory().total()
+    }
+
+    /// Drops the fixpoint's caches (rebuilt on the next pass) and asks for
+    /// an α pruning pass.
+    fn shrink(&mut self) {
+        self.fixpoint.shrink();
+        self.alpha_after_prune = 0;
     }
 
     fn upper_at(&self, b: &[(u32, f64)]) -> f64 {

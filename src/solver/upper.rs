@@ -459,6 +459,16 @@ impl UpperBound {
         self.restart_at = self.log.len();
     }
 
+    /// Bytes held (an upper estimate: points, their index, the log, a hash
+    /// map entry counted at 48 bytes).
+    pub fn bytes(&self) -> usize {
+        self.points.capacity() * std::mem::size_of::<Point>()
+            + self.points.len() * (48 + 4)
+            + self.log.capacity() * 4
+            + self.by_top.len() * 24
+            + (self.corners.len() + self.fib.iter().map(Vec::len).sum::<usize>()) * 8
+    }
+
     /// The margin to add to a backed-up value at a belief of L1 norm `l1`.
     pub fn margin(&self, l1: f64) -> f64 {
         self.mags.upper_margin(l1)
