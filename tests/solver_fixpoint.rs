@@ -223,3 +223,41 @@ fn a_loop_through_an_inexact_belief_that_returns_to_a_known_one_is_solved() {
         assert!(p.upper - p.lower <= 1e-6, "{p:?}");
     }
 }
+
+/// The ring of [`ring`] with a non-dyadic hidden bit, (0.1, 0.9) as stored
+/// in floating point, and a clock that says nothing: after every action
+/// `tick` is seen with 0.37 and `tock` with 0.63, whatever the state. Each
+/// posterior points the same way as its parent, but its exact weights are
+/// the parent's times 0.37 or 0.63: 53 more bits a step, so along a ring of
+/// 40 positions the exact beliefs outgrow any fixed size long before the
+/// loop closes. They used to fall back to the stored floating-point belief
+/// there, which is a unit or so off in the last place, so the loop through
+/// it was not exact and the bound stuck at 1 (this test, before the
+/// exact weights had their common factor taken out). The true value is
+/// 0.9, the mass on bit 1: nothing ever reveals the bit.
+fn ticking_ring(len: u32) -> Pomdp {
+    let mut pomdp = ring(len);
+    let n = pomdp.n_states();
+    let obs = SparseMatrix::from_rows(2, (0..n).map(|_| vec![(0, 0.37), (1, 0.63)]));
+    pomdp.observations = vec!["tick".into(), "tock".into()];
+    pomdp.observation_probs = vec![obs; 4];
+    pomdp.initial = vec![(0, 0.1), (1, 0.9)];
+    pomdp
+}
+
+#[test]
+fn a_loop_of_non_dyadic_beliefs_whose_weights_grow_closes_at_its_value() {
+    let pomdp = Arc::new(ticking_ring(40));
+    let p = solver::solve(
+        SolverKind::Sarsop,
+        pomdp.clone(),
+        bounds(&pomdp),
+        config(100_000),
+    )
+    .unwrap()
+    .progress;
+    let value = pomdp.initial[1].1;
+    assert!(p.lower <= value && p.upper >= value - 1e-12, "{p:?}");
+    assert_eq!(p.stop, Some(StopReason::Converged), "{p:?}");
+    assert!(p.upper - value <= 1e-6, "{p:?}");
+}

@@ -218,6 +218,180 @@ impl Dyadic {
     }
 }
 
+/// Divides every weight by the same positive rational so that the weights'
+/// integer parts are coprime (their greatest common divisor, powers of two
+/// included, taken out): the vector's *direction*, which is all a belief's
+/// exact weights mean, stays the same, and a belief that comes back along
+/// a loop comes back to the same small numbers (its weights had grown by
+/// the product of the loop's probabilities). Exact: a GCD and exact
+/// divisions on integers.
+pub(crate) fn reduce_common(weights: &mut [(u32, Dyadic)]) {
+    let Some(exp) = weights
+        .iter()
+        .filter(|w| !w.1.is_zero())
+        .map(|w| w.1.exp)
+        .min()
+    else {
+        return;
+    };
+    let ints: Vec<Vec<u64>> = weights
+        .iter()
+        .map(|w| {
+            let mut v = if w.1.is_zero() {
+                Vec::new()
+            } else {
+                w.1.shifted((w.1.exp - exp) as u64)
+            };
+            big::trim(&mut v);
+            v
+        })
+        .collect();
+    let mut g: Vec<u64> = Vec::new();
+    for v in &ints {
+        g = big::gcd(&g, v);
+    }
+    if g.is_empty() {
+        return;
+    }
+    for (w, v) in weights.iter_mut().zip(ints) {
+        let mut q = big::div_exact(&v, &g);
+        big::trim(&mut q);
+        w.1 = Dyadic { limbs: q, exp: 0 };
+        w.1.trim();
+    }
+}
+
+/// Unsigned integers as little-endian 64-bit limbs (no leading zero limbs
+/// after [`big::trim`]), with the few operations [`reduce_common`] needs.
+mod big {
+    use std::cmp::Ordering;
+
+    pub fn trim(v: &mut Vec<u64>) {
+        while v.last() == Some(&0) {
+            v.pop();
+        }
+    }
+
+    fn cmp(a: &[u64], b: &[u64]) -> Ordering {
+        a.len()
+            .cmp(&b.len())
+            .then_with(|| a.iter().rev().cmp(b.iter().rev()))
+    }
+
+    /// `a -= b` for `a ≥ b`.
+    fn sub(a: &mut Vec<u64>, b: &[u64]) {
+        let mut borrow = 0u64;
+        for (i, x) in a.iter_mut().enumerate() {
+            let y = b.get(i).copied().unwrap_or(0);
+            let (d1, b1) = x.overflowing_sub(y);
+            let (d2, b2) = d1.overflowing_sub(borrow);
+            *x = d2;
+            borrow = (b1 as u64) + (b2 as u64);
+        }
+        debug_assert_eq!(borrow, 0, "a ≥ b");
+        trim(a);
+    }
+
+    fn trailing_zeros(a: &[u64]) -> u64 {
+        let mut n = 0;
+        for &x in a {
+            if x == 0 {
+                n += 64;
+            } else {
+                return n + x.trailing_zeros() as u64;
+            }
+        }
+        n
+    }
+
+    fn shr(a: &mut Vec<u64>, bits: u64) {
+        let (words, rem) = ((bits / 64) as usize, (bits % 64) as u32);
+        if words >= a.len() {
+            a.clear();
+            return;
+        }
+        a.drain(..words);
+        if rem > 0 {
+            for i in 0..a.len() {
+                let hi = a.get(i + 1).copied().unwrap_or(0);
+                a[i] = (a[i] >> rem) | (hi << (64 - rem));
+            }
+        }
+        trim(a);
+    }
+
+    fn shl(a: &[u64], bits: u64) -> Vec<u64> {
+        let (words, rem) = ((bits / 64) as usize, (bits % 64) as u32);
+        let mut out = vec![0u64; words + a.len() + 1];
+        for (i, &l) in a.iter().enumerate() {
+            out[words + i] |= l << rem;
+            if rem > 0 {
+                out[words + i + 1] |= l >> (64 - rem);
+            }
+        }
+        trim(&mut out);
+        out
+    }
+
+    /// Stein's binary GCD; `gcd(0, b) = b`.
+    pub fn gcd(a: &[u64], b: &[u64]) -> Vec<u64> {
+        let (mut a, mut b) = (a.to_vec(), b.to_vec());
+        trim(&mut a);
+        trim(&mut b);
+        if a.is_empty() {
+            return b;
+        }
+        if b.is_empty() {
+            return a;
+        }
+        let za = trailing_zeros(&a);
+        let zb = trailing_zeros(&b);
+        let k = za.min(zb);
+        shr(&mut a, za);
+        shr(&mut b, zb);
+        loop {
+            // Both odd here.
+            match cmp(&a, &b) {
+                Ordering::Equal => break,
+                Ordering::Greater => {
+                    sub(&mut a, &b);
+                    let z = trailing_zeros(&a);
+                    shr(&mut a, z);
+                }
+                Ordering::Less => {
+                    sub(&mut b, &a);
+                    let z = trailing_zeros(&b);
+                    shr(&mut b, z);
+                }
+            }
+        }
+        shl(&a, k)
+    }
+
+    /// `a / d` for a `d` that divides `a` (shift and subtract).
+    pub fn div_exact(a: &[u64], d: &[u64]) -> Vec<u64> {
+        let bits = 64 * a.len() as u64;
+        let mut q = vec![0u64; a.len()];
+        let mut r: Vec<u64> = Vec::new();
+        for bit in (0..bits).rev() {
+            r = shl(&r, 1);
+            if (a[(bit / 64) as usize] >> (bit % 64)) & 1 == 1 {
+                if r.is_empty() {
+                    r.push(1);
+                } else {
+                    r[0] |= 1;
+                }
+            }
+            if cmp(&r, d) != Ordering::Less {
+                sub(&mut r, d);
+                q[(bit / 64) as usize] |= 1 << (bit % 64);
+            }
+        }
+        debug_assert!(r.is_empty(), "d divides a");
+        q
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -254,5 +428,29 @@ mod tests {
         let third = Dyadic::of(1.0 / 3.0).times(3.0);
         assert_ne!(third.compare(&Dyadic::of(1.0)), Ordering::Equal);
         assert_eq!(Dyadic::zero().compare(&Dyadic::of(0.0)), Ordering::Equal);
+    }
+
+    #[test]
+    fn a_common_factor_comes_out_and_the_direction_stays() {
+        // (7, 3, 3) times a factor of many limbs, and a power of two.
+        let mut f = Dyadic::of(0.3);
+        for _ in 0..40 {
+            f = f.mul(&Dyadic::of(0.7)).mul(&Dyadic::of(1.0 / 3.0));
+        }
+        assert!(f.limbs() > 20);
+        let mut w: Vec<(u32, Dyadic)> = [7.0, 3.0, 3.0, 0.0]
+            .iter()
+            .enumerate()
+            .map(|(s, &x)| (s as u32, f.times(x).times(2f64.powi(-30))))
+            .collect();
+        reduce_common(&mut w);
+        for (k, want) in [7.0, 3.0, 3.0, 0.0].iter().enumerate() {
+            assert_eq!(w[k].1.compare(&Dyadic::of(*want)), Ordering::Equal, "{k}");
+        }
+        // Coprime already: unchanged up to the exponent.
+        let mut v = vec![(0, Dyadic::of(0.75)), (1, Dyadic::of(0.5))];
+        reduce_common(&mut v);
+        assert_eq!(v[0].1.compare(&Dyadic::of(3.0)), Ordering::Equal);
+        assert_eq!(v[1].1.compare(&Dyadic::of(2.0)), Ordering::Equal);
     }
 }

@@ -427,10 +427,15 @@ impl Fixpoint {
                     w = w.mul(x);
                 }
             }
-            if w.limbs() > MAX_LIMBS {
-                return None;
-            }
             out.push((*s2, w));
+        }
+        // Only the direction counts: a common factor (the probabilities of
+        // a loop, say) comes out before the size cap applies.
+        if out.iter().any(|w| w.1.limbs() > MAX_LIMBS / 2) {
+            super::dyadic::reduce_common(&mut out);
+        }
+        if out.iter().any(|w| w.1.limbs() > MAX_LIMBS) {
+            return None;
         }
         Some(out)
     }

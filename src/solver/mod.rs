@@ -45,6 +45,7 @@ pub mod belief;
 mod dyadic;
 pub mod fixed;
 mod fixpoint;
+mod frontier;
 mod graph_plan;
 mod guide;
 pub mod lovejoy;

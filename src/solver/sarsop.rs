@@ -116,6 +116,7 @@ use rand::{Rng, SeedableRng};
 
 use super::belief::{BeliefId, BeliefStore, Splitter};
 use super::fixpoint::{Child, Edge, Fixpoint, View};
+use super::frontier;
 use super::graph_plan;
 use super::guide::{Guide, GuideConfig};
 use super::lower::{Link, LowerBound};
@@ -214,6 +215,11 @@ pub struct Sarsop {
     wrapping: bool,
     /// Whether the graph-plan pass under way is the wrap-up's.
     final_pass: bool,
+    /// Roots of the next frontier trials, the last first ([`super::frontier`]).
+    frontier: Vec<u32>,
+    /// Whether the last frontier was empty (cleared when a trial finds new
+    /// beliefs).
+    frontier_dry: bool,
 }
 
 /// Bytes held by a solver's growing structures, by part.
@@ -387,6 +393,15 @@ const EXPLORE: (f64, f64) = (0.25, 0.05);
 /// without a new belief, counts as idle for exploration (γ = 1).
 const CREEP: f64 = 1e-3;
 
+/// Idle trials in a row (γ = 1) after which trials start from the frontier
+/// ([`Sarsop::frontier_trial`]).
+const FRONTIER_IDLE: u32 = 16;
+
+/// Frontier beliefs taken from one computation, and the least score (a
+/// share of the root gap) worth a trial.
+const FRONTIER_COUNT: usize = 16;
+const FRONTIER_CUT: f64 = 1e-6;
+
 /// Trials in a row that change nothing before the solver reports
 /// [`StopReason::Stalled`] (γ < 1, γ = 1).
 const IDLE_LIMIT: (u32, u32) = (1000, 100_000);
@@ -465,6 +480,8 @@ impl Sarsop {
             root_plan: None,
             wrapping: false,
             final_pass: false,
+            frontier: Vec::new(),
+            frontier_dry: false,
             prep,
         };
         s.refresh(0);
@@ -837,6 +854,9 @@ impl Sarsop {
         let (l1, u1) = (self.nodes[0].lower, self.nodes[0].upper);
         let changed = self.nodes.len() > nodes_before || l1 != l0 || u1 != u0;
         self.idle_trials = if changed { 0 } else { self.idle_trials + 1 };
+        if changed {
+            self.frontier_dry = false;
+        }
         // At γ = 1 a trial that only crept along a loop of the graph (the
         // root moved by less than a thousandth of its gap, no new belief)
         // makes the next one explore: otherwise trials repeat the same
@@ -1233,6 +1253,40 @@ impl Sarsop {
         }
     }
 
+    /// After [`FRONTIER_IDLE`] idle trials (γ = 1): one trial from the next
+    /// belief of the frontier ([`super::frontier`]), computed afresh when
+    /// the last one is used up. Returns `false` when the frontier is empty
+    /// (every belief the upper bound's optimal actions reach is expanded or
+    /// has no gap): then the usual trials go on, and after
+    /// [`IDLE_LIMIT`] of them the run reports itself stalled.
+    fn frontier_trial(&mut self) -> bool {
+        if self.frontier.is_empty() {
+            if self.frontier_dry {
+                return false;
+            }
+            let root_gap = (self.nodes[0].upper - self.nodes[0].lower).max(0.0);
+            self.frontier = frontier::frontier(&*self, 0, FRONTIER_COUNT, FRONTIER_CUT * root_gap)
+                .into_iter()
+                .rev()
+                .map(|x| x.0)
+                .collect();
+            if self.frontier.is_empty() {
+                self.frontier_dry = true;
+                return false;
+            }
+        }
+        let r = self.frontier.pop().expect("not empty");
+        let before = self.nodes.len();
+        self.trials += 1;
+        self.refresh(r);
+        self.trial_from(r);
+        self.refresh(0);
+        if self.nodes.len() > before {
+            self.idle_trials = 0;
+        }
+        true
+    }
+
     /// Whether the corner trials are behind their share of the backups
     /// ([`CORNER_SHARE`], γ = 1).
     fn corner_trial_due(&self) -> bool {
@@ -1589,6 +1643,12 @@ impl Method for Sarsop {
         } else {
             IDLE_LIMIT.1
         };
+        if self.guide.is_some() && self.idle_trials >= FRONTIER_IDLE && self.frontier_trial() {
+            self.discount_one_upkeep();
+            self.prune();
+            self.compact_lower();
+            return Work::Continue;
+        }
         if self.idle_trials >= idle_limit {
             return Work::Stalled;
         }
