@@ -22,8 +22,6 @@
 //! `|A| · |S|` numbers stored. The rejected alternative, a random tie-break,
 //! needs exponentially many trials to walk a corridor.
 
-use web_time::Instant;
-
 use crate::model::Pomdp;
 
 /// Heuristic action values `q[a][s]` at discount `gamma`.
@@ -45,13 +43,13 @@ pub(crate) struct GuideConfig {
 
 impl Guide {
     /// Runs value iteration from 0 on the rewards and transitions of
-    /// `pomdp` at `config.gamma`, in place, until it settles, the sweep
-    /// cap or `deadline`.
-    pub fn new(pomdp: &Pomdp, config: GuideConfig, deadline: Option<Instant>) -> Guide {
+    /// `pomdp` at `config.gamma`, in place, until it settles or the sweep
+    /// cap (a count, never the clock: see `run.rs`).
+    pub fn new(pomdp: &Pomdp, config: GuideConfig) -> Guide {
         let n = pomdp.n_states();
         let n_a = pomdp.n_actions();
         let mut v = vec![0.0f64; n];
-        for sweep in 0..config.max_sweeps {
+        for _ in 0..config.max_sweeps {
             let mut change = 0.0f64;
             for s in 0..n {
                 let best = (0..n_a)
@@ -62,9 +60,7 @@ impl Guide {
                 change = change.max((best - v[s]).abs());
                 v[s] = best;
             }
-            if change <= config.tolerance
-                || (sweep % 8 == 7 && deadline.is_some_and(|d| Instant::now() >= d))
-            {
+            if change <= config.tolerance {
                 break;
             }
         }
@@ -114,7 +110,7 @@ mod tests {
             tolerance: 1e-12,
             max_sweeps: 1000,
         };
-        let g = Guide::new(&pomdp, config, None);
+        let g = Guide::new(&pomdp, config);
         assert!(g.score(&[(0, 1.0)], 1) > g.score(&[(0, 1.0)], 0));
         assert!(g.score(&[(1, 1.0)], 1) > g.score(&[(0, 1.0)], 1));
         assert!((g.score(&[(1, 1.0)], 1) - 1.0).abs() < 1e-12);

@@ -57,8 +57,6 @@ use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::Arc;
 use std::time::Duration;
 
-use web_time::Instant;
-
 use super::belief::Splitter;
 use super::lower::LowerBound;
 use super::problem::{self, InitConfig, Prepared};
@@ -542,7 +540,7 @@ impl Grid {
         };
         let mut points = Points::new();
         let mut values = Vec::new();
-        let build_start = Instant::now();
+        let build = super::run::Clock::stopwatch();
         let mut root_interp = Interp::default();
         root_interp.margin = builder.interpolate(
             &pomdp.initial,
@@ -562,7 +560,7 @@ impl Grid {
         let mut point_margin = Vec::new();
         let mut b = Vec::new();
         while point_margin.len() < points.len() {
-            if point_margin.len() % 256 == 255 && prep.timed_out() {
+            if point_margin.len() % 256 == 255 && prep.clock.expired() {
                 break;
             }
             let i = point_margin.len() as u32;
@@ -572,7 +570,7 @@ impl Grid {
         }
         debug_assert_eq!(rows.reward.len(), point_margin.len() * n_a);
         let expanded = point_margin.len();
-        let build_seconds = build_start.elapsed().as_secs_f64();
+        let build_seconds = build.seconds();
         let root_margin = prep.mags.upper_margin(l1_up(&pomdp.initial));
         let lower = prep.lower.clone();
         Ok(Grid {

@@ -56,8 +56,6 @@
 
 use std::sync::Arc;
 
-use web_time::Instant;
-
 use super::alpha::{AlphaPolicy, AlphaVector};
 use super::rounding::{dot_with_error_by, l1_up, Magnitudes, UNIT};
 use crate::model::Pomdp;
@@ -1002,13 +1000,13 @@ impl LowerBound {
 
 /// The blind-policy vectors, one per action: `α_a ← R_a + γ T_a α_a`,
 /// iterated from a valid start (see the module doc) until the largest change
-/// is below `tolerance`, `max_iterations` or `deadline`.
+/// is below `tolerance` or after `max_iterations` (a count, never the
+/// clock: see `run.rs`).
 pub fn blind(
     pomdp: &Pomdp,
     mags: &Magnitudes,
     tolerance: f64,
     max_iterations: usize,
-    deadline: Option<Instant>,
 ) -> LowerBound {
     let n = pomdp.n_states();
     let gamma = pomdp.discount;
@@ -1030,7 +1028,7 @@ pub fn blind(
         let r = &pomdp.rewards[a];
         let mut alpha = vec![start; n];
         let mut err = start_err;
-        for it in 0..max_iterations {
+        for _ in 0..max_iterations {
             let amax = alpha.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let mut change = 0.0f64;
             for (s, cell) in next.iter_mut().enumerate() {
@@ -1040,9 +1038,7 @@ pub fn blind(
             std::mem::swap(&mut alpha, &mut next);
             err =
                 mags.alpha_backup_error(gamma, amax) + gamma * mags.mass * err * (1.0 + 4.0 * UNIT);
-            if change <= tolerance
-                || (it % 16 == 15 && deadline.is_some_and(|d| Instant::now() >= d))
-            {
+            if change <= tolerance {
                 break;
             }
         }

@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 
-use web_time::{Duration, Instant};
+use super::run::Clock;
 
 use super::lower::{self, LowerBound};
 use super::rounding::Magnitudes;
@@ -25,8 +25,8 @@ pub(crate) struct Prepared {
     pub observations: usize,
     pub config: SolverConfig,
     pub mags: Magnitudes,
-    pub start: Instant,
-    pub deadline: Option<Instant>,
+    /// When the solver was created, and its deadline ([`Clock`]).
+    pub clock: Clock,
     /// Sound state values: `corners[s] ≥ V*(e_s)`.
     pub corners: Vec<f64>,
     /// QMDP action values `Q[a][s]` from the state values.
@@ -209,7 +209,7 @@ pub(crate) fn prepare(
     config: SolverConfig,
     init: InitConfig,
 ) -> Result<Prepared, SolverError> {
-    let start = Instant::now();
+    let clock = Clock::start(config.timeout);
     check(&pomdp, &bounds, &config)?;
     let observations = pomdp.n_observations();
     let revealed = config
@@ -217,9 +217,6 @@ pub(crate) fn prepare(
         .then(|| settle::reveal(&pomdp))
         .flatten();
     let pomdp = revealed.map_or(pomdp, Arc::new);
-    let deadline = config
-        .timeout
-        .map(|t| start + Duration::from_secs_f64(t.min(1e9)));
     // Initialisation is capped by work, never by the clock, so that it
     // computes the same bounds on every machine (see `super::run`).
     let caps = WorkCaps::of(&pomdp);
@@ -229,7 +226,7 @@ pub(crate) fn prepare(
     let mut corners = if g < 1.0 {
         let scale = (mags.reward / (1.0 - g)).max(1.0);
         let vi_tol = (config.precision * 1e-2 * (1.0 - g)).max(1e-13 * scale);
-        upper::mdp_values(&pomdp, &mags, vi_tol, caps.mdp_sweeps, None)
+        upper::mdp_values(&pomdp, &mags, vi_tol, caps.mdp_sweeps)
     } else {
         bounds
             .upper
@@ -248,7 +245,7 @@ pub(crate) fn prepare(
         .max(corners.iter().fold(0.0f64, |m, x| m.max(x.abs())));
     let qmdp = upper::qmdp(&pomdp, &mags, &corners);
     let fib = if init.fib {
-        upper::fib(&pomdp, &mags, qmdp.clone(), tol, caps.fib_sweeps, None)
+        upper::fib(&pomdp, &mags, qmdp.clone(), tol, caps.fib_sweeps)
     } else {
         qmdp.clone()
     };
@@ -257,7 +254,7 @@ pub(crate) fn prepare(
         *c = c.min(best);
     }
     let layout = Arc::new(lower::Layout::of(&pomdp));
-    let lower = lower::blind(&pomdp, &mags, tol, caps.blind_sweeps, None).with_layout(layout);
+    let lower = lower::blind(&pomdp, &mags, tol, caps.blind_sweeps).with_layout(layout);
     let qmax = fib
         .iter()
         .chain(&qmdp)
@@ -280,21 +277,12 @@ pub(crate) fn prepare(
         observations,
         config,
         mags,
-        start,
-        deadline,
+        clock,
         corners,
         qmdp,
         fib,
         lower,
     })
-}
-
-impl Prepared {
-    /// Whether the timeout has passed (for work that must stop early, such
-    /// as Lovejoy's grid construction; the step loop has its own check).
-    pub fn timed_out(&self) -> bool {
-        self.deadline.is_some_and(|d| Instant::now() >= d)
-    }
 }
 
 /// Iteration caps of the initial bounds, from the model's size: about

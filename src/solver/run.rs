@@ -35,6 +35,46 @@ use web_time::Instant;
 use super::problem::Prepared;
 use super::{AlphaPolicy, Progress, Solver, StopReason};
 
+/// The one clock of the solvers: when a solver was created, its deadline,
+/// and seconds for reports. Nothing outside this module reads the time
+/// (`Instant::now`), so nothing a method computes can depend on it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Clock {
+    start: Instant,
+    deadline: Option<Instant>,
+}
+
+impl Clock {
+    /// Starts now, with a deadline `timeout` seconds on.
+    pub fn start(timeout: Option<f64>) -> Clock {
+        let start = Instant::now();
+        Clock {
+            start,
+            deadline: timeout.map(|t| start + Duration::from_secs_f64(t.clamp(0.0, 1e9))),
+        }
+    }
+
+    /// Seconds since the start (for reports only).
+    pub fn seconds(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// Whether the deadline has passed. Read by one computation outside the
+    /// step loop: Lovejoy's grid construction, which runs when the solver
+    /// is created, before the first unit of work, and stops at the
+    /// deadline every 256 points (so where a grid cut by the timeout
+    /// stops depends on the machine; a complete grid does not).
+    pub fn expired(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// A stopwatch started now (for reports only, such as Lovejoy's build
+    /// time; never consulted by a computation).
+    pub fn stopwatch() -> Clock {
+        Clock::start(None)
+    }
+}
+
 /// What one unit of work reported.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Work {
@@ -126,17 +166,17 @@ impl<M: Method> Run<M> {
     /// Wraps `method` with the stop rules of its settings.
     pub fn new(method: M) -> Self {
         let prep = method.prepared();
-        let work_until = prep.deadline.map(|d| {
+        let work_until = prep.clock.deadline.map(|d| {
             let t = prep.config.timeout.unwrap_or(0.0);
             let share = (t * WRAP_UP.0).min(WRAP_UP.1);
             d.checked_sub(Duration::from_secs_f64(share)).unwrap_or(d)
         });
         let (start, limits) = (
-            prep.start,
+            prep.clock.start,
             Limits {
                 precision: prep.config.precision,
                 work_until,
-                deadline: prep.deadline,
+                deadline: prep.clock.deadline,
                 max_backups: prep.config.max_backups,
                 memory: prep.config.memory,
             },

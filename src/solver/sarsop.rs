@@ -427,7 +427,7 @@ impl Sarsop {
                 max_sweeps: GUIDE.max_sweeps.min(WorkCaps::of(&pomdp).guide_sweeps),
                 ..GUIDE
             };
-            Guide::new(&pomdp, config, None)
+            Guide::new(&pomdp, config)
         });
         if let Some(guide) = &guide {
             add_memoryless(&pomdp, &prep, guide, &mut lower);

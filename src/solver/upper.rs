@@ -44,8 +44,6 @@
 //! cache their value and the position in an update log, so a refresh only
 //! scans the points that changed since.
 
-use web_time::Instant;
-
 use super::belief::{BeliefId, BeliefStore};
 use super::rounding::{dot_with_error, l1_up, up, Magnitudes, UNIT};
 use crate::model::Pomdp;
@@ -57,7 +55,6 @@ pub fn mdp_values(
     mags: &Magnitudes,
     tolerance: f64,
     max_iterations: usize,
-    deadline: Option<Instant>,
 ) -> Vec<f64> {
     let gamma = pomdp.discount;
     debug_assert!(gamma < 1.0);
@@ -70,7 +67,7 @@ pub fn mdp_values(
     let n = pomdp.n_states();
     let mut v = vec![start; n];
     let mut next = vec![0.0; n];
-    for it in 0..max_iterations {
+    for _ in 0..max_iterations {
         let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let margin = mags.alpha_backup_error(gamma, vmax);
         let mut change = 0.0f64;
@@ -83,7 +80,7 @@ pub fn mdp_values(
             change = change.max(v[s] - *cell);
         }
         std::mem::swap(&mut v, &mut next);
-        if change <= tolerance || (it % 16 == 15 && deadline.is_some_and(|d| Instant::now() >= d)) {
+        if change <= tolerance {
             break;
         }
     }
@@ -106,14 +103,13 @@ pub fn qmdp(pomdp: &Pomdp, mags: &Magnitudes, v: &[f64]) -> Vec<Vec<f64>> {
 }
 
 /// FIB iterations from sound action values `q` (see the module doc), until
-/// the largest change is below `tolerance`, `max_iterations` or `deadline`.
+/// the largest change is below `tolerance` or after `max_iterations`.
 pub fn fib(
     pomdp: &Pomdp,
     mags: &Magnitudes,
     mut q: Vec<Vec<f64>>,
     tolerance: f64,
     max_iterations: usize,
-    deadline: Option<Instant>,
 ) -> Vec<Vec<f64>> {
     let gamma = pomdp.discount;
     let (n_a, n_o) = (pomdp.n_actions(), pomdp.n_observations());
@@ -159,7 +155,7 @@ pub fn fib(
             }
         }
         q = next;
-        if change <= tolerance || deadline.is_some_and(|d| Instant::now() >= d) {
+        if change <= tolerance {
             break;
         }
     }
