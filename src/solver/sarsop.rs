@@ -82,7 +82,7 @@
 //! node value is rescanned once). `gridworld:3` φ1 after 60 s: root gap
 //! 1.69e-3 against 2.6e-3 without; `gridworld:10` φ1 at 1e-3: 9.8 s
 //! against 30.8 s (docs/results.md, fourth round). The lower bound
-//! starts from a memoryless plan ([`super::memoryless`]), and at
+//! starts from a memoryless plan (`memoryless.rs`), and at
 //! geometrically spaced backup counts takes the graph's own policy as a
 //! plan (`graph_plan.rs`; the walk that reads it goes on over units of
 //! work, `GRAPH_PLAN_CHUNK` refreshed nodes each: one whole walk on
