@@ -1035,6 +1035,8 @@ impl Sarsop {
             return;
         }
         pass.member_of.resize(self.nodes.len(), u32::MAX);
+        // Whether this is the wrap-up's pass (see the leaf links below).
+        let compact = self.final_pass;
         let mut work = 0u64;
         while pass.members.len() < pass.order.len() {
             if work >= GRAPH_PLAN_CHUNK {
@@ -1070,11 +1072,20 @@ impl Sarsop {
                     pass.order.push(c.node);
                     pass.entries += weight(&self.lower, self.store.get(BeliefId(c.node)));
                 }
-                // A leaf goes on with the plan of the node that made its
-                // best vector, as a member: the family then names no
-                // vector with a history of its own (see `set_anchors`).
+                // In the wrap-up's pass, a leaf goes on with the plan of
+                // the node that made its best vector, as a member: the
+                // family then names no vector with a history of its own
+                // (see `set_anchors`), so the exported plan is compact.
+                // Elsewhere a leaf keeps its own best vector: the remap
+                // costs value (drone \[5,5\] `GF b & FG !det` at 3,000
+                // backups: root lower 0.893 with it in every pass, 0.987
+                // with it in the wrap-up only).
                 let leaf = self.nodes[child].alpha.expect("refreshed").0;
-                let origin = self.lower.get(leaf).map_or(u32::MAX, |v| v.origin);
+                let origin = if compact {
+                    self.lower.get(leaf).map_or(u32::MAX, |v| v.origin)
+                } else {
+                    u32::MAX
+                };
                 let mut target = pass.member_of[child];
                 if target == u32::MAX && origin != u32::MAX {
                     let m = origin as usize;
@@ -1098,7 +1109,7 @@ impl Sarsop {
             pass.members.push(graph_plan::Member {
                 support: Vec::new(),
                 action: best.0 as u32,
-                default: if self.lower.has_anchors() {
+                default: if compact && self.lower.has_anchors() {
                     Link::Anchor
                 } else {
                     Link::Vector(own)
