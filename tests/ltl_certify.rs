@@ -431,3 +431,24 @@ fn the_certified_controller_simulated_meets_the_lower_bound() {
         );
     }
 }
+
+#[test]
+fn a_memory_budget_ends_the_check_with_a_certified_controller() {
+    // Drone [5,5] with 4 MiB for the solver (it holds ~16 MiB at 19,000
+    // backups): the solver stops on the budget after some work, and the
+    // check still names a controller whose exact value is the lower bound.
+    let m = load_model("drone:5").unwrap();
+    let config = CheckConfig {
+        precision: 1e-4,
+        timeout: None,
+        max_backups: Some(100_000),
+        memory: Some(4 << 20),
+        ..CheckConfig::default()
+    };
+    let c = pipeline::check_full(&m, "GF b & FG !det", &config).unwrap();
+    let r = &c.report;
+    assert_eq!(r.stop, "memory", "{r:?}");
+    assert!(r.backups > 0 && r.backups < 100_000, "{r:?}");
+    assert_eq!(r.lower_source, "plan+supports", "{r:?}");
+    assert!(r.lower > 0.5 && r.lower <= r.upper, "{r:?}");
+}

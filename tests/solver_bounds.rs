@@ -597,3 +597,20 @@ fn a_zero_budget_step_does_one_unit_of_work() {
         }
     }
 }
+
+#[test]
+fn a_memory_budget_reached_stops_with_sound_bounds() {
+    // A budget below what the solver holds at once: it prunes, then stops
+    // with the reason `memory` and the bounds it has, which still bracket
+    // the value (checked at every step by `run_checked`), and no panic.
+    let (acc, alarm) = (0.7, 0.02);
+    let truth = doors_value(acc, alarm);
+    let pomdp = doors(acc, alarm);
+    let bounds = reach_upper(&pomdp, &[3, 4]);
+    let cfg = SolverConfig {
+        memory: Some(1),
+        ..budget(1e-4, 1_000)
+    };
+    let p = run_checked(SolverKind::Sarsop, pomdp, bounds, cfg, truth, 1e-9);
+    assert_eq!(p.stop, Some(StopReason::Memory), "{p:?}");
+}

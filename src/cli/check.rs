@@ -47,6 +47,12 @@ pub struct SolveOptions {
     /// bounds, policy and backups) is the same on every machine.
     #[arg(long, value_name = "N")]
     pub max_backups: Option<u64>,
+    /// The solver's memory budget in MiB (its α-vectors, beliefs, belief
+    /// graph and caches, counted as they grow; default 4096): past it the
+    /// solver prunes, then stops with the bounds reached so far and the stop
+    /// reason `memory`.
+    #[arg(long, value_name = "MIB")]
+    pub memory: Option<u64>,
     /// The most belief supports the certificate explores for a formula whose
     /// proxy is not exact (default 10,000; their product states are capped at
     /// 50·N). Beyond it supports count as not winning: raise it when the
@@ -71,6 +77,9 @@ impl SolveOptions {
             max_backups: self.max_backups,
             ..CheckConfig::default()
         };
+        if let Some(mib) = self.memory {
+            config.memory = Some(mib.saturating_mul(1 << 20));
+        }
         if let Some(n) = self.max_supports {
             let supports = &mut config.certify.supports;
             supports.max_supports = n;

@@ -64,6 +64,9 @@ pub struct CheckConfig {
     pub max_grid_points: usize,
     /// Stop the solver after this many backups (see [`SolverConfig::max_backups`]).
     pub max_backups: Option<u64>,
+    /// Bytes the solver's growing structures may hold (see
+    /// [`SolverConfig::memory`]; default [`crate::solver::DEFAULT_MEMORY`]).
+    pub memory: Option<u64>,
     /// Limits of the certified lower bound on φ ([`certify`](fn@certify)).
     pub certify: CertifyConfig,
 }
@@ -77,6 +80,7 @@ impl CheckConfig {
             seed: self.seed,
             max_grid_points: self.max_grid_points,
             max_backups: self.max_backups,
+            memory: self.memory,
             ..SolverConfig::default()
         }
     }
@@ -93,6 +97,7 @@ impl Default for CheckConfig {
             seed: 0,
             max_grid_points: SolverConfig::default().max_grid_points,
             max_backups: None,
+            memory: SolverConfig::default().memory,
             certify: CertifyConfig::default(),
         }
     }
