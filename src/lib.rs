@@ -19,6 +19,9 @@
 //!    discount 1, with sound fully observable MDP values.
 //! 5. [`solver`]: SARSOP (lower and upper bounds), QMDP, FIB and Lovejoy's grid.
 //! 6. [`policy`]: α-vector policies, belief updates and Monte Carlo estimates.
+//! 7. [`chain`], [`support`], [`search`], [`bound`]: bounds on φ itself where the
+//!    proxy is not exact — controllers evaluated exactly, found by plan, belief
+//!    supports or search, and an upper bound by backups on φ's own value.
 //!
 //! [`pipeline`] runs all of it as one call.
 //!
@@ -28,6 +31,7 @@
 #![deny(missing_docs)]
 
 pub mod automaton;
+pub mod bound;
 pub mod chain;
 pub mod controller;
 pub mod graph;
@@ -38,6 +42,7 @@ pub mod pipeline;
 pub mod policy;
 pub mod product;
 pub mod props;
+pub mod search;
 pub mod service;
 pub mod solver;
 pub mod support;

@@ -138,12 +138,28 @@ fn planning_towards_a_winning_support_finds_the_sensing_action() {
     // "guess" with a `look` action that reveals x or y at a 10% risk (and
     // loses when repeated): the proxy (1) guesses blindly, the truth (0.9)
     // looks once, then keeps the revealed side.
+    // The controller search finds it too ("look, then play the side seen"
+    // is memoryless observation-based): without it, the support planner must.
     let m = model("sense.json");
-    let c = check(&m, "G p");
+    let mut config = CheckConfig {
+        precision: 1e-6,
+        timeout: None,
+        max_backups: Some(100_000),
+        ..CheckConfig::default()
+    };
+    config.certify.search = None;
+    let c = pipeline::check_full(&m, "G p", &config).unwrap();
     assert!(c.report.proxy_lower > 0.999);
     assert!(c.report.lower <= 0.9, "{:?}", c.report);
     assert!(c.report.lower > 0.9 - 1e-9, "{:?}", c.report);
     assert_eq!(c.report.lower_source, "support plan");
+    let c = check(&m, "G p");
+    assert!(c.report.lower > 0.9 - 1e-9, "{:?}", c.report);
+    assert!(
+        c.report.upper < 0.9 + 1e-9,
+        "the safety fixpoint: {:?}",
+        c.report
+    );
 }
 
 #[test]

@@ -182,6 +182,7 @@ pub fn report_json(r: &CheckReport) -> Value {
         "proxy_lower": r.proxy_lower,
         "proxy_exact": r.proxy_exact,
         "lower_source": r.lower_source,
+        "upper_source": r.upper_source,
         "chain_states": r.chain_states,
         "certify_seconds": r.certify_seconds,
         "alpha_vectors": r.alpha_vectors,
@@ -212,13 +213,13 @@ pub fn certificate_json(c: &Certificate) -> Value {
         .iter()
         .map(|k| {
             json!({
-                "controller": k.name,
+                "controller": k.name.to_string(),
                 "lower": k.value.map(|v| v.0),
                 "upper": k.value.map(|v| v.1),
                 "nodes": k.nodes,
                 "chain_states": k.chain_states,
                 "seconds": k.seconds,
-                "error": k.error,
+                "error": k.error.as_ref().map(|e| e.to_string()),
             })
         })
         .collect();
@@ -231,19 +232,54 @@ pub fn certificate_json(c: &Certificate) -> Value {
             "seconds": s.seconds,
         })
     });
+    let search = c.search.as_ref().map(|s| {
+        let families: Vec<Value> = s
+            .families
+            .iter()
+            .map(|f| {
+                json!({
+                    "family": f.family.to_string(),
+                    "how": f.how.to_string(),
+                    "evaluations": f.evaluations,
+                    "best": f.best,
+                    "complete": f.complete,
+                })
+            })
+            .collect();
+        json!({
+            "evaluations": s.evaluations,
+            "best": s.best,
+            "families": families,
+            "cut": s.cut.map(|c| c.to_string()),
+            "seconds": s.seconds,
+        })
+    });
+    let objective_upper = c.objective_upper.as_ref().map(|u| {
+        json!({
+            "upper": u.upper,
+            "mdp_upper": u.mdp_upper,
+            "safety": u.safety,
+            "backups": u.backups,
+            "beliefs": u.beliefs,
+            "cut": u.cut.map(|c| c.to_string()),
+            "seconds": u.seconds,
+        })
+    });
     json!({
         "controller_nodes": c.controller.as_ref().map(|k| k.nodes.len()),
         "candidates": candidates,
         "supports": supports,
+        "search": search,
+        "objective_upper": objective_upper,
+        "proxy_upper": c.proxy_upper,
+        "cut": c.cut.map(|x| x.to_string()),
+        "work": c.work,
     })
 }
 
 /// Whether the lower bound is the solver's own plan (expressible as α-vectors).
 fn lower_is_plan(checked: &Checked) -> bool {
-    matches!(
-        checked.certificate.source.as_str(),
-        "proxy plan" | "proxy plan (discounted)" | "plan"
-    )
+    checked.certificate.source.is_plan()
 }
 
 /// Writes the policy to `path` in the format its extension says (see [`Args::policy_out`]).
@@ -304,6 +340,15 @@ fn controller_dot(checked: &Checked) -> Result<String, CliError> {
     Ok(controller::view::to_dot(&v, None))
 }
 
+/// Whether the certificate was cut by the deadline or its work budget (the
+/// best controller proved so far stands).
+pub fn cut_line(cert: &Certificate) -> Option<String> {
+    let cut = cert.cut?;
+    Some(format!(
+        "certificate: stopped early ({cut}); the lower bound is the best controller proved by then"
+    ))
+}
+
 /// What the support exploration found, when it hit its cap (the certificate
 /// may then be weaker than it could be: `--max-supports` raises the cap).
 pub fn supports_line(cert: &Certificate) -> Option<String> {
@@ -334,6 +379,12 @@ pub fn report_lines(r: &CheckReport) -> Vec<String> {
         ));
     } else {
         lines.push(format!("lower bound: {}", r.lower_source));
+    }
+    if r.upper_source != "proxy" {
+        lines.push(format!(
+            "upper bound: {} (backups from above on φ's own value, below the proxy's)",
+            r.upper_source
+        ));
     }
     if !r.proxy_exact && r.discount >= 1.0 {
         if r.proxy_lower > r.lower + 1e-9 {
@@ -457,6 +508,9 @@ pub fn run(args: Args) -> CliResult {
                 println!("{lo:.6} ≤ Pr^min(b0 ⊨ φ) = 1 − Pr^max(b0 ⊨ ¬φ) ≤ {hi:.6} (Pmin=? is checked as Pmax of the negation above)");
             }
             if let Some(line) = supports_line(&c.certificate) {
+                println!("{line}");
+            }
+            if let Some(line) = cut_line(&c.certificate) {
                 println!("{line}");
             }
         }

@@ -1,5 +1,6 @@
-//! The certified lower bound on `Pr^max(b0 ⊨ φ)` itself: the best of several
-//! finite-state controllers, each evaluated exactly.
+//! Certified bounds on `Pr^max(b0 ⊨ φ)` itself: the best of several
+//! finite-state controllers, each evaluated exactly, below; the smaller of
+//! the proxy's bound and φ's own backed-up bound, above.
 //!
 //! The solver's lower bound is the value of a plan on the *reachability
 //! problem* (the proxy). It bounds `Pr^max(φ)` only when reaching success
@@ -8,48 +9,65 @@
 //! be unable to stay in an accepting end component it cannot see, and the
 //! proxy overstates φ ("guess": proxy 1, truth ½). So [`certify`]:
 //!
-//! - when the proxy is exact, takes the proxy's lower bound (the plan's
-//!   value; reaching success is satisfying φ) — no chain is built, so
-//!   Table 1 stays as cheap as it was. On PRISM models, whose formulas carry
-//!   `G !"__disabled"`, the proxy is exact among the enabled actions when
-//!   the agent sees which are disabled ([`ReachabilityProblem::avoid_disabled`]);
-//!   the named controller is then the plan with disabled actions replaced
-//!   (`proxy plan, disabled actions replaced`: [`controller::avoid_disabled`]
-//!   says why it is worth at least the plan's value);
-//! - otherwise evaluates, with [`crate::chain`], the controllers
-//!   1. `plan`: the solver's plan from `b0` (α-vector links; a greedy
-//!      policy's explored belief controller when there are none),
-//!   2. `plan+supports`: the same plan, switching to the almost-sure winning
-//!      support strategy ([`crate::support`]) once the belief support is
-//!      winning for some Rabin pair,
-//!   3. `uniform`: the memoryless uniform random strategy,
-//!   4. `always <a>` for each action (when there are at most 16),
+//! - when the proxy is exact, takes the proxy's bounds (the plan's value;
+//!   reaching success is satisfying φ) — no chain is built, so Table 1 and
+//!   the peer rows stay as cheap as they were. On PRISM models, whose
+//!   formulas carry `G !"__disabled"`, the proxy is exact among the enabled
+//!   actions when the agent sees which are disabled
+//!   ([`ReachabilityProblem::avoid_disabled`]); the named controller is then
+//!   the plan with disabled actions replaced ([`Source::ProxyPlanEnabled`]:
+//!   [`controller::avoid_disabled`] says why it is worth at least the plan's
+//!   value);
+//! - otherwise evaluates, with [`crate::chain`], cheapest first:
+//!   1. `uniform` and `always <a>` (at most 16 actions): memoryless;
+//!   2. the **upper bound on φ** itself ([`crate::bound`]: backups from
+//!      above on the product without success absorption; exact in the
+//!      limit for safety formulas), which every later step aims at;
+//!   3. `plan+supports`: the solver's plan, switching to the almost-sure
+//!      winning support strategy ([`crate::support`]) once the belief
+//!      support is winning for some Rabin pair (`plan` alone when that
+//!      cannot be evaluated; the supports are explored from the initial
+//!      support and, guided, from the supports the plan visits);
+//!   4. `search`: small finite-state controllers ([`crate::search`]:
+//!      memoryless observation-based, 2 and 3 nodes, deterministic and
+//!      randomised; exhaustive where the family is small, local improvement
+//!      seeded from the plan and the support strategy where not);
 //!   5. `support plan`: when some belief support is winning but the initial
-//!      one is not, SARSOP's plan on the problem "reach a winning support"
-//!      ([`crate::support::plan`]), switching to the support strategy there,
+//!      one is not and the others fall short of the proxy's own lower bound,
+//!      SARSOP's plan on "reach a winning support"
+//!      ([`crate::support::plan`]), switching to the support strategy there;
 //!
-//!   cheapest first; `plan` only when `plan+supports` could not be evaluated
-//!   (it is never worse), and `support plan` (a solver run) only when the
-//!   others fall short of the proxy's own lower bound; nothing after the
-//!   memoryless ones once one of them meets the MDP's upper bound at `b0`
-//!   (no controller can do better),
+//!   stopping as soon as a controller meets the upper bound (no controller
+//!   can do better), and reports the best certified value and which
+//!   controller achieved it. A controller whose chain exceeds the limits is
+//!   skipped with its error recorded; with none evaluated the certified
+//!   lower bound is 0.
 //!
-//!   and reports the best certified value and which controller achieved it.
-//!   A controller whose chain exceeds the limits is skipped with its error
-//!   recorded; with none evaluated the certified lower bound is 0.
+//! **Bounded.** Every phase spends one [`Budget`]: a deadline
+//! ([`CertifyConfig::deadline`], set from the check's `--timeout`) and a
+//! work allowance ([`CertifyConfig::max_work`], chain states and
+//! transitions, support states, belief entries), checked between
+//! candidates and inside the long phases (support exploration, search,
+//! upper-bound trials; chains get the work left as their state limit; the
+//! support planner the time left). A cut certificate says so
+//! ([`Certificate::cut`]) and the best controller proved so far stands.
 //!
-//! The upper bound stays the proxy's certified upper bound (sound for every
-//! formula, `ltl-semantics.md` §1). Cost: the support exploration plus one
-//! chain per candidate; memoryless chains have at most `|S × Q|` states.
+//! The upper bound printed is the smaller of the proxy's certified upper
+//! bound (sound for every formula, `ltl-semantics.md` §1) and φ's own
+//! ([`Certificate::upper_source`] says which).
+
+use std::fmt;
 
 use web_time::Instant;
 
 use crate::automaton::Dra;
-use crate::chain::{self, ChainConfig};
+use crate::bound::{self, UpperConfig, UpperOutcome};
+use crate::chain::{self, ChainConfig, ChainError};
 use crate::controller::{self, Controller};
 use crate::model::Pomdp;
-use crate::product::ReachabilityProblem;
-use crate::solver::{self, AlphaPolicy, SolverConfig, SolverKind, StateBounds};
+use crate::product::{ProductError, ReachabilityProblem};
+use crate::search::{self, Budget, Cut, Family, How, SearchConfig};
+use crate::solver::{self, AlphaPolicy, SolverConfig, SolverError, SolverKind, StateBounds};
 use crate::support::{self, SupportConfig};
 
 /// Limits of the certification.
@@ -70,6 +88,17 @@ pub struct CertifyConfig {
     pub planner: Option<SolverConfig>,
     /// The most states of the support-augmented problem (default 200,000).
     pub max_planning_states: usize,
+    /// The controller search (`None` skips it).
+    pub search: Option<SearchConfig>,
+    /// The upper bound on φ itself (`None` skips it).
+    pub upper: Option<UpperConfig>,
+    /// The deadline of the whole certificate (`None`: none). Set by
+    /// [`super::solve_prepared`] from the check's timeout.
+    pub deadline: Option<Instant>,
+    /// The work budget of the whole certificate, in chain states and
+    /// transitions, support states and belief entries (default `5·10⁷`,
+    /// seconds; see [`crate::search::budget`]).
+    pub max_work: u64,
 }
 
 impl Default for CertifyConfig {
@@ -81,15 +110,135 @@ impl Default for CertifyConfig {
             always_evaluate: false,
             planner: None,
             max_planning_states: 200_000,
+            search: Some(SearchConfig::default()),
+            upper: Some(UpperConfig::default()),
+            deadline: None,
+            max_work: 50_000_000,
         }
     }
+}
+
+/// Which controller a lower bound comes from. `Display` gives the names the
+/// reports print (`proxy plan`, `plan+supports`, `always a`, …).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// Nothing was certified (the lower bound is 0).
+    None,
+    /// The solver's plan, where the proxy is exact (no chain needed).
+    ProxyPlan,
+    /// The plan with PRISM's disabled actions replaced by enabled ones,
+    /// where the proxy is exact among the enabled actions.
+    ProxyPlanEnabled,
+    /// The plan's value on the discounted success value (`--discount`).
+    ProxyPlanDiscounted,
+    /// The solver's plan, evaluated on φ.
+    Plan,
+    /// The plan, switching to the support strategy once winning.
+    PlanSupports,
+    /// The support strategy alone (no plan).
+    SupportStrategy,
+    /// SARSOP's plan towards a winning support, then the support strategy.
+    SupportPlan,
+    /// The memoryless uniform random strategy.
+    Uniform,
+    /// The memoryless strategy playing this action.
+    Always(String),
+    /// A controller found by [`crate::search`].
+    Search {
+        /// Its family.
+        family: Family,
+        /// How the family was searched.
+        how: How,
+    },
+}
+
+impl Source {
+    /// Whether this is the solver's own plan (expressible as α-vectors).
+    pub fn is_plan(&self) -> bool {
+        matches!(
+            self,
+            Source::ProxyPlan | Source::ProxyPlanDiscounted | Source::Plan
+        )
+    }
+}
+
+impl fmt::Display for Source {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Source::None => f.write_str("none"),
+            Source::ProxyPlan => f.write_str("proxy plan"),
+            Source::ProxyPlanEnabled => f.write_str("proxy plan, disabled actions replaced"),
+            Source::ProxyPlanDiscounted => f.write_str("proxy plan (discounted)"),
+            Source::Plan => f.write_str("plan"),
+            Source::PlanSupports => f.write_str("plan+supports"),
+            Source::SupportStrategy => f.write_str("support strategy"),
+            Source::SupportPlan => f.write_str("support plan"),
+            Source::Uniform => f.write_str("uniform"),
+            Source::Always(a) => write!(f, "always {a}"),
+            Source::Search { family, how } => write!(f, "search: {family} ({how})"),
+        }
+    }
+}
+
+/// Which bound the printed upper bound is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UpperSource {
+    /// The reachability proxy's certified upper bound.
+    Proxy,
+    /// Backups from above on φ's own value, for a safety formula (they
+    /// converge to it).
+    Safety,
+    /// Backups from above on φ's own value, for another formula.
+    Backups,
+}
+
+impl fmt::Display for UpperSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            UpperSource::Proxy => "proxy",
+            UpperSource::Safety => "safety fixpoint",
+            UpperSource::Backups => "backups on φ",
+        })
+    }
+}
+
+/// Why a candidate controller could not be evaluated.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CandidateError {
+    /// Its chain could not be built (over the limits).
+    #[error(transparent)]
+    Chain(#[from] ChainError),
+    /// The support exploration failed.
+    #[error(transparent)]
+    Product(#[from] ProductError),
+    /// The support planner refused its problem.
+    #[error("support planner: {0}")]
+    Solver(#[from] SolverError),
+    /// The combined controller would exceed its node limit.
+    #[error("more than {limit} controller nodes")]
+    TooManyNodes {
+        /// The limit.
+        limit: usize,
+    },
+    /// No support is winning, or the augmented problem is too large.
+    #[error("no winning support, or more than {limit} augmented states")]
+    NoWinningSupport {
+        /// The augmented states' limit.
+        limit: usize,
+    },
+    /// The planner returned no policy.
+    #[error("the planner returned no policy")]
+    NoPolicy,
+    /// Not tried: the budget ran out first.
+    #[error("not tried: {0}")]
+    Cut(Cut),
 }
 
 /// One evaluated controller.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Candidate {
-    /// Its name (`plan`, `plan+supports`, `uniform`, `always a`).
-    pub name: String,
+    /// Which controller.
+    pub name: Source,
     /// The certified interval of its satisfaction probability, when
     /// evaluated.
     pub value: Option<(f64, f64)>,
@@ -100,7 +249,7 @@ pub struct Candidate {
     /// Seconds to build and evaluate it.
     pub seconds: f64,
     /// Why it could not be evaluated.
-    pub error: Option<String>,
+    pub error: Option<CandidateError>,
 }
 
 /// What the support analysis found.
@@ -118,16 +267,37 @@ pub struct SupportStats {
     pub seconds: f64,
 }
 
-/// The certified lower bound on `Pr^max(b0 ⊨ φ)` and where it comes from.
+/// What the controller search did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchStats {
+    /// Controllers evaluated.
+    pub evaluations: u64,
+    /// Per family searched.
+    pub families: Vec<search::FamilyRun>,
+    /// The best certified value it found (0 when none).
+    pub best: f64,
+    /// Why it stopped early, if it did.
+    pub cut: Option<Cut>,
+    /// Seconds.
+    pub seconds: f64,
+}
+
+/// The certified bounds on `Pr^max(b0 ⊨ φ)` and where they come from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Certificate {
     /// A certified lower bound on `Pr^max(b0 ⊨ φ)`.
     pub lower: f64,
-    /// The controller that achieved it (`proxy plan` when the proxy is
-    /// exact, `none` when nothing was certified).
-    pub source: String,
+    /// The controller that achieved it.
+    pub source: Source,
+    /// A certified upper bound on `Pr^max(b0 ⊨ φ)`: the smaller of the
+    /// proxy's and φ's own.
+    pub upper: f64,
+    /// Which bound `upper` is.
+    pub upper_source: UpperSource,
     /// The reachability problem's own lower bound.
     pub proxy_lower: f64,
+    /// The reachability problem's certified upper bound.
+    pub proxy_upper: f64,
     /// Whether the proxy's lower bound is a lower bound on φ.
     pub proxy_exact: bool,
     /// The controller behind `lower`, restricted to the nodes its chain
@@ -138,22 +308,41 @@ pub struct Certificate {
     pub used: Vec<(u32, u32, u32)>,
     /// States of the winning candidate's chain (0 when none was built).
     pub chain_states: usize,
-    /// Seconds spent on supports and chains.
+    /// Seconds spent on supports, chains, the search and the upper bound.
     pub seconds: f64,
     /// Every controller evaluated.
     pub candidates: Vec<Candidate>,
     /// The support analysis, when it ran.
     pub supports: Option<SupportStats>,
+    /// The controller search, when it ran.
+    pub search: Option<SearchStats>,
+    /// The upper bound on φ itself, when it ran.
+    pub objective_upper: Option<UpperOutcome>,
+    /// Why the certificate stopped before trying everything, if it did.
+    pub cut: Option<Cut>,
+    /// Work units spent.
+    pub work: u64,
 }
 
 impl Certificate {
-    /// The certificate of a discounted check: the bounds are on the discounted success value,
-    /// the proxy's plan value is the lower bound asked for, and φ itself is not what is bounded.
-    pub fn discounted(proxy_lower: f64, proxy_exact: bool) -> Certificate {
+    /// The certificate of a discounted check: the proxy's bounds, the
+    /// plan's value (φ itself is not what is bounded).
+    pub fn discounted(proxy_lower: f64, proxy_upper: f64, proxy_exact: bool) -> Certificate {
         Certificate {
+            source: Source::ProxyPlanDiscounted,
             lower: proxy_lower,
-            source: "proxy plan (discounted)".into(),
+            ..Certificate::empty(proxy_lower, proxy_upper, proxy_exact)
+        }
+    }
+
+    fn empty(proxy_lower: f64, proxy_upper: f64, proxy_exact: bool) -> Certificate {
+        Certificate {
+            lower: 0.0,
+            source: Source::None,
+            upper: proxy_upper,
+            upper_source: UpperSource::Proxy,
             proxy_lower,
+            proxy_upper,
             proxy_exact,
             controller: None,
             used: Vec::new(),
@@ -161,6 +350,10 @@ impl Certificate {
             seconds: 0.0,
             candidates: Vec::new(),
             supports: None,
+            search: None,
+            objective_upper: None,
+            cut: None,
+            work: 0,
         }
     }
 }
@@ -190,19 +383,19 @@ pub fn plan_controller(
     }
 }
 
-/// The certified lower bound for a solved problem (see the module doc).
-/// `dra` is the automaton of φ (`None` for the reachability shortcut, which
-/// is always exact); `proxy_lower` the solver's certified lower bound at
-/// `b0`.
+/// The certified bounds for a solved problem (see the module doc). `dra` is
+/// the automaton of φ (`None` for the reachability shortcut, which is always
+/// exact); `proxy` the solver's certified `(lower, upper)` at `b0`.
 pub fn certify(
     model: &Pomdp,
     dra: Option<&Dra>,
     problem: &ReachabilityProblem,
     policy: &AlphaPolicy,
-    proxy_lower: f64,
+    proxy: (f64, f64),
     config: &CertifyConfig,
 ) -> Certificate {
     let start = Instant::now();
+    let (proxy_lower, proxy_upper) = proxy;
     let exact = problem.proxy_exact || dra.is_none();
     // The plan's controller: always when the α-vectors carry plan links
     // (cheap); a greedy policy's belief exploration only when it is evaluated.
@@ -211,18 +404,7 @@ pub fn certify(
     } else {
         None
     };
-    let mut cert = Certificate {
-        lower: 0.0,
-        source: "none".into(),
-        proxy_lower,
-        proxy_exact: exact,
-        controller: None,
-        used: Vec::new(),
-        chain_states: 0,
-        seconds: 0.0,
-        candidates: Vec::new(),
-        supports: None,
-    };
+    let mut cert = Certificate::empty(proxy_lower, proxy_upper, exact);
     if exact {
         cert.lower = proxy_lower.max(0.0);
         match &problem.avoid_disabled {
@@ -230,30 +412,278 @@ pub fn certify(
             // the plan with disabled actions replaced, worth at least as
             // much (`controller::enabled`).
             Some(disabled) => {
-                cert.source = "proxy plan, disabled actions replaced".into();
+                cert.source = Source::ProxyPlanEnabled;
                 cert.controller = plan
                     .as_ref()
                     .map(|c| controller::avoid_disabled(c, disabled));
             }
             _ => {
-                cert.source = "proxy plan".into();
+                cert.source = Source::ProxyPlan;
                 cert.controller = plan.clone();
             }
         }
     }
-    let Some(dra) = dra else {
-        cert.seconds = start.elapsed().as_secs_f64();
-        return cert;
+    let dra = match dra {
+        Some(dra) if !exact || config.always_evaluate => dra,
+        _ => {
+            cert.seconds = start.elapsed().as_secs_f64();
+            return cert;
+        }
     };
-    if exact && !config.always_evaluate {
-        cert.seconds = start.elapsed().as_secs_f64();
-        return cert;
+    let mut run = Run {
+        model,
+        dra,
+        config,
+        budget: Budget::new(config.deadline, config.max_work),
+        cert,
+    };
+    run.candidates(problem, plan.as_ref(), proxy_lower);
+    let mut cert = run.cert;
+    cert.cut = run.budget.cut();
+    cert.work = run.budget.spent();
+    if exact && proxy_lower > cert.lower {
+        // Evaluated for the report only: the proxy's plan value still holds.
+        cert.lower = proxy_lower;
+        cert.source = Source::ProxyPlan;
+        cert.controller = plan;
+        cert.used.clear();
     }
-    let (n_a, n_o) = (model.n_actions(), model.n_observations());
-    let run = |name: &str, c: Result<Controller, String>, made: f64, cert: &mut Certificate| {
+    cert.seconds = start.elapsed().as_secs_f64();
+    cert
+}
+
+/// One certification in progress.
+struct Run<'a> {
+    model: &'a Pomdp,
+    dra: &'a Dra,
+    config: &'a CertifyConfig,
+    budget: Budget,
+    cert: Certificate,
+}
+
+impl Run<'_> {
+    /// The best any controller can reach: the certified upper bound.
+    fn target(&self, problem: &ReachabilityProblem) -> f64 {
+        self.cert.upper.min(problem.mdp_value().1)
+    }
+
+    /// Whether nothing is left to gain: a controller meets the upper bound
+    /// (within 1e-9: both are outward rounded, and stopping decides only what
+    /// else is tried, never what is claimed).
+    fn closed(&self, problem: &ReachabilityProblem) -> bool {
+        self.cert.source != Source::None && self.cert.lower >= self.target(problem) - 1e-9
+    }
+
+    /// Tries the candidates in order (module doc).
+    fn candidates(
+        &mut self,
+        problem: &ReachabilityProblem,
+        plan: Option<&Controller>,
+        proxy_lower: f64,
+    ) {
+        let (model, dra) = (self.model, self.dra);
+        let (n_a, n_o) = (model.n_actions(), model.n_observations());
+        // Cheap first: the memoryless strategies (chains of at most |S × Q|).
+        // `uniform` is always evaluated, so every certificate has a
+        // controller unless its chain is over the limits.
+        let uniform: Vec<(u32, f64)> = (0..n_a as u32).map(|a| (a, 1.0 / n_a as f64)).collect();
+        self.evaluate(
+            Source::Uniform,
+            Ok(controller::memoryless(uniform, n_a, n_o)),
+            0.0,
+            true,
+        );
+        if n_a <= 16 {
+            for a in 0..n_a as u32 {
+                let name = Source::Always(model.actions[a as usize].clone());
+                let c = controller::memoryless(vec![(a, 1.0)], n_a, n_o);
+                self.evaluate(name, Ok(c), 0.0, false);
+            }
+        }
+        // φ's own upper bound: what every later candidate aims at.
+        if let Some(upper) = &self.config.upper {
+            if !self.closed(problem) && !self.budget.exhausted() {
+                let mut part = self.budget.share(self.budget.left() / 4);
+                if let Ok(u) = bound::objective_upper(model, dra, self.cert.lower, upper, &mut part)
+                {
+                    if u.upper < self.cert.upper {
+                        self.cert.upper = u.upper;
+                        self.cert.upper_source = if u.safety {
+                            UpperSource::Safety
+                        } else {
+                            UpperSource::Backups
+                        };
+                    }
+                    self.cert.objective_upper = Some(u);
+                }
+                self.budget.absorb(&part);
+            }
+        }
+        if self.closed(problem) {
+            return;
+        }
+        // The plan with the support strategy once winning: never worse than
+        // the plan alone (the support strategy wins surely where it takes
+        // over), so the plan alone is evaluated only when this one cannot be.
+        let t = Instant::now();
+        let mut sup_config = self.config.supports.clone();
+        sup_config.deadline = self.budget.deadline();
+        sup_config.max_entries = sup_config
+            .max_entries
+            .min(self.budget.left().min(usize::MAX as u64) as usize);
+        let supports = if self.budget.exhausted() {
+            None
+        } else {
+            Some(support::winning_guided(model, dra, plan, &sup_config))
+        };
+        let made = t.elapsed().as_secs_f64();
+        let mut combined_done = false;
+        let mut strategy = None;
+        match &supports {
+            Some(Ok(sup)) => {
+                self.budget.spend(sup.entries() as u64);
+                self.cert.supports = Some(SupportStats {
+                    supports: sup.len(),
+                    winning: (0..dra.pairs.len()).map(|i| sup.winning_count(i)).collect(),
+                    initial_wins: sup.initial_wins(),
+                    truncated: sup.truncated,
+                    seconds: sup.seconds,
+                });
+                strategy = sup.strategy();
+                if let Some(plan) = plan {
+                    let limit = self.config.supports.max_nodes;
+                    let combined = sup
+                        .combine(plan, limit)
+                        .ok_or(CandidateError::TooManyNodes { limit });
+                    combined_done = self.evaluate(Source::PlanSupports, combined, made, false);
+                } else if let Some(s) = &strategy {
+                    self.evaluate(Source::SupportStrategy, Ok(s.clone()), made, false);
+                }
+            }
+            Some(Err(e)) => {
+                self.evaluate(Source::PlanSupports, Err(e.clone().into()), made, false);
+            }
+            None => {}
+        }
+        if !combined_done && !self.closed(problem) {
+            if let Some(plan) = plan {
+                self.evaluate(Source::Plan, Ok(plan.clone()), 0.0, false);
+            }
+        }
+        // Small controllers, searched directly.
+        if let Some(search_config) = &self.config.search {
+            if !self.closed(problem) && !self.budget.exhausted() {
+                let t = Instant::now();
+                let mut seeds: Vec<&Controller> = Vec::new();
+                seeds.extend(plan);
+                seeds.extend(strategy.as_ref());
+                let target = self.target(problem);
+                let mut part = self.budget.share(self.budget.left() / 2);
+                let out = search::search(
+                    model,
+                    dra,
+                    &seeds,
+                    target,
+                    search_config,
+                    &self.config.chain,
+                    &mut part,
+                );
+                self.budget.absorb(&part);
+                let seconds = t.elapsed().as_secs_f64();
+                self.cert.search = Some(SearchStats {
+                    evaluations: out.evaluations,
+                    families: out.families.clone(),
+                    best: out.best.as_ref().map_or(0.0, |f| f.evaluation.lower),
+                    cut: out.cut,
+                    seconds,
+                });
+                match out.best {
+                    Some(found) => {
+                        let name = Source::Search {
+                            family: found.family,
+                            how: found.how,
+                        };
+                        let e = &found.evaluation;
+                        self.cert.candidates.push(Candidate {
+                            name: name.clone(),
+                            value: Some((e.lower, e.upper)),
+                            chain_states: e.states,
+                            nodes: found.controller.nodes.len(),
+                            seconds,
+                            error: None,
+                        });
+                        if e.lower > self.cert.lower || self.cert.source == Source::None {
+                            adopt(
+                                &mut self.cert,
+                                name,
+                                &found.controller,
+                                &found.chain,
+                                e.lower,
+                                e.states,
+                            );
+                        }
+                    }
+                    None => {
+                        if let Some(e) = out.error {
+                            self.cert.candidates.push(Candidate {
+                                name: Source::Search {
+                                    family: Family {
+                                        memory: 1,
+                                        reads_observation: true,
+                                    },
+                                    how: How::Exhaustive,
+                                },
+                                value: None,
+                                chain_states: 0,
+                                nodes: 0,
+                                seconds,
+                                error: Some(e.into()),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        // Planning towards winning supports costs a solver run: only when the
+        // controllers so far fall short of the proxy's own lower bound.
+        if let (Some(Ok(sup)), Some(planner)) = (&supports, &self.config.planner) {
+            if !sup.initial_wins() && self.cert.lower < proxy_lower - 1e-9 && !self.closed(problem)
+            {
+                if self.budget.exhausted() {
+                    let cut = self.budget.cut().unwrap_or(Cut::Work);
+                    self.evaluate(
+                        Source::SupportPlan,
+                        Err(CandidateError::Cut(cut)),
+                        0.0,
+                        false,
+                    );
+                } else {
+                    let t = Instant::now();
+                    let mut planner = planner.clone();
+                    if let Some(left) = self.budget.seconds_left() {
+                        planner.timeout = Some(planner.timeout.map_or(left, |t| t.min(left)));
+                    }
+                    let c =
+                        support_plan(model, dra, sup, &planner, self.config.max_planning_states);
+                    self.evaluate(Source::SupportPlan, c, t.elapsed().as_secs_f64(), false);
+                }
+            }
+        }
+    }
+
+    /// Evaluates one candidate (unless the budget is spent and `always` is
+    /// false); adopts it when it is the best so far. Returns whether it was
+    /// evaluated.
+    fn evaluate(
+        &mut self,
+        name: Source,
+        c: Result<Controller, CandidateError>,
+        made: f64,
+        always: bool,
+    ) -> bool {
         let t = Instant::now();
         let mut cand = Candidate {
-            name: name.to_string(),
+            name: name.clone(),
             value: None,
             chain_states: 0,
             nodes: 0,
@@ -261,107 +691,39 @@ pub fn certify(
             error: None,
         };
         let mut evaluated = false;
-        match c {
-            Err(e) => cand.error = Some(e),
-            Ok(c) => {
+        let cut = (!always && self.budget.exhausted()).then(|| self.budget.cut());
+        match (c, cut) {
+            (_, Some(cut)) => cand.error = Some(CandidateError::Cut(cut.unwrap_or(Cut::Work))),
+            (Err(e), None) => cand.error = Some(e),
+            (Ok(c), None) => {
                 cand.nodes = c.nodes.len();
-                match chain::evaluate(model, dra, &c, &config.chain) {
-                    Err(e) => cand.error = Some(e.to_string()),
+                let mut config = self.config.chain.clone();
+                if !always {
+                    config.max_states = config
+                        .max_states
+                        .min(self.budget.left().max(1).min(usize::MAX as u64) as usize);
+                }
+                match chain::evaluate(self.model, self.dra, &c, &config) {
+                    Err(e) => {
+                        self.budget.spend(cand.nodes as u64);
+                        cand.error = Some(e.into());
+                    }
                     Ok((e, ch)) => {
+                        self.budget.spend((e.states + e.transitions) as u64);
                         evaluated = true;
                         cand.value = Some((e.lower, e.upper));
                         cand.chain_states = e.states;
-                        if e.lower > cert.lower || cert.source == "none" {
-                            adopt(cert, name, &c, &ch, e.lower, e.states);
+                        if e.lower > self.cert.lower || self.cert.source == Source::None {
+                            adopt(&mut self.cert, name, &c, &ch, e.lower, e.states);
                         }
                     }
                 }
             }
         }
         cand.seconds = made + t.elapsed().as_secs_f64();
-        cert.candidates.push(cand);
+        self.cert.candidates.push(cand);
         evaluated
-    };
-    // Cheap first: the memoryless strategies (chains of at most |S × Q|).
-    let uniform: Vec<(u32, f64)> = (0..n_a as u32).map(|a| (a, 1.0 / n_a as f64)).collect();
-    run(
-        "uniform",
-        Ok(controller::memoryless(uniform, n_a, n_o)),
-        0.0,
-        &mut cert,
-    );
-    if n_a <= 16 {
-        for a in 0..n_a as u32 {
-            let name = format!("always {}", model.actions[a as usize]);
-            run(
-                &name,
-                Ok(controller::memoryless(vec![(a, 1.0)], n_a, n_o)),
-                0.0,
-                &mut cert,
-            );
-        }
     }
-    // No controller beats the MDP's upper bound: once one meets it, the
-    // search ends (gridworld:10 `GF A & GF B`: `uniform` is optimal, and the
-    // support exploration and the plan's chain cost seconds for nothing).
-    // (Within 1e-9: both are outward rounded, and stopping decides only what
-    // else is tried, never what is claimed.)
-    if cert.lower >= problem.mdp_value().1 - 1e-9 {
-        cert.seconds = start.elapsed().as_secs_f64();
-        return cert;
-    }
-    // The plan with the support strategy once winning: never worse than the
-    // plan alone (the support strategy wins surely where it takes over), so
-    // the plan alone is evaluated only when this one cannot be.
-    let t = Instant::now();
-    let supports = support::winning(model, dra, &config.supports);
-    let made = t.elapsed().as_secs_f64();
-    let mut combined_done = false;
-    match &supports {
-        Ok(sup) => {
-            cert.supports = Some(SupportStats {
-                supports: sup.len(),
-                winning: (0..dra.pairs.len()).map(|i| sup.winning_count(i)).collect(),
-                initial_wins: sup.initial_wins(),
-                truncated: sup.truncated,
-                seconds: sup.seconds,
-            });
-            if let Some(plan) = &plan {
-                let combined = sup.combine(plan, config.supports.max_nodes).ok_or_else(|| {
-                    format!("more than {} controller nodes", config.supports.max_nodes)
-                });
-                combined_done = run("plan+supports", combined, made, &mut cert);
-            } else if let Some(s) = sup.strategy() {
-                run("support strategy", Ok(s), made, &mut cert);
-            }
-        }
-        Err(e) => {
-            run("plan+supports", Err(e.to_string()), made, &mut cert);
-        }
-    }
-    if !combined_done {
-        if let Some(plan) = &plan {
-            run("plan", Ok(plan.clone()), 0.0, &mut cert);
-        }
-    }
-    // Planning towards winning supports costs a solver run: only when the
-    // controllers so far fall short of the proxy's own lower bound.
-    if let (Ok(sup), Some(planner)) = (&supports, &config.planner) {
-        if !sup.initial_wins() && cert.lower < proxy_lower - 1e-9 {
-            let t = Instant::now();
-            let c = support_plan(model, dra, sup, planner, config.max_planning_states);
-            run("support plan", c, t.elapsed().as_secs_f64(), &mut cert);
-        }
-    }
-    if exact && proxy_lower > cert.lower {
-        // Evaluated for the report only: the proxy's plan value still holds.
-        cert.lower = proxy_lower;
-        cert.source = "proxy plan".into();
-        cert.controller = plan;
-        cert.used.clear();
-    }
-    cert.seconds = start.elapsed().as_secs_f64();
-    cert
 }
 
 /// The controller "plan towards a winning support, then play the support
@@ -373,17 +735,15 @@ fn support_plan(
     sup: &support::Supports,
     planner: &SolverConfig,
     max_states: usize,
-) -> Result<Controller, String> {
-    let problem = support::winning_support_problem(model, dra, sup, max_states)
-        .map_err(|e| e.to_string())?
-        .ok_or_else(|| format!("no winning support, or more than {max_states} augmented states"))?;
+) -> Result<Controller, CandidateError> {
+    let problem = support::winning_support_problem(model, dra, sup, max_states)?
+        .ok_or(CandidateError::NoWinningSupport { limit: max_states })?;
     let bounds = StateBounds {
         upper: Some(problem.state_upper.clone()),
         lower: Some(problem.state_lower.clone()),
     };
     let pomdp = std::sync::Arc::new(problem.pomdp.clone());
-    let mut s = solver::create(SolverKind::Sarsop, pomdp, bounds, planner.clone())
-        .map_err(|e| e.to_string())?;
+    let mut s = solver::create(SolverKind::Sarsop, pomdp, bounds, planner.clone())?;
     loop {
         let p = s.step(std::time::Duration::from_millis(250));
         if p.stop.is_some() {
@@ -391,17 +751,16 @@ fn support_plan(
         }
     }
     let policy = s.policy();
-    let plan = plan_controller(&problem, &policy, model, 10_000)
-        .ok_or_else(|| "the planner returned no policy".to_string())?;
+    let plan = plan_controller(&problem, &policy, model, 10_000).ok_or(CandidateError::NoPolicy)?;
     sup.combine(&plan, usize::MAX)
-        .ok_or_else(|| "the combined controller is too large".to_string())
+        .ok_or(CandidateError::TooManyNodes { limit: usize::MAX })
 }
 
 /// Makes `c` (evaluated on `ch` to `lower`) the certificate's controller,
 /// restricted to the nodes its chain visits.
 fn adopt(
     cert: &mut Certificate,
-    name: &str,
+    name: Source,
     c: &Controller,
     ch: &chain::Chain,
     lower: f64,
@@ -419,6 +778,6 @@ fn adopt(
         .collect();
     cert.controller = Some(c.restrict(&keep));
     cert.lower = lower;
-    cert.source = name.to_string();
+    cert.source = name;
     cert.chain_states = states;
 }

@@ -38,6 +38,10 @@ use super::{validate, CheckConfig, CheckReport, Checked, PipelineError, Prepared
 use crate::model::Pomdp;
 use crate::solver::{self, AlphaPolicy, Progress, Solver, SolverConfig, StateBounds};
 
+/// Seconds the certificate may run past the check's deadline (its cheap
+/// candidates, and the unit of work under way when the deadline passes).
+const CERTIFY_GRACE: f64 = 1.0;
+
 /// The share of [`CheckConfig::timeout`] the solver gets when the proxy is not exact and a
 /// certificate must follow it (the certificate has the rest).
 pub const SOLVER_SHARE: f64 = 0.75;
@@ -276,21 +280,30 @@ impl Check {
         let (proxy_lower, upper) = (progress.lower.max(0.0), progress.upper.min(1.0));
         let policy = self.solver.policy();
         let certificate = if self.pomdp.discount < 1.0 {
-            Certificate::discounted(proxy_lower, problem.proxy_exact)
+            Certificate::discounted(proxy_lower, upper, problem.proxy_exact)
         } else {
             let mut certify_config = self.config.certify.clone();
             if certify_config.planner.is_none() {
                 certify_config.planner = Some(self.planner_config());
+            }
+            if certify_config.deadline.is_none() {
+                // The certificate's every phase ends by the check's deadline
+                // (plus a second's grace for the cheap candidates).
+                certify_config.deadline = self
+                    .deadline
+                    .map(|d| d + Duration::from_secs_f64(CERTIFY_GRACE));
             }
             certify(
                 &self.prepared.model,
                 self.prepared.dra.as_ref(),
                 problem,
                 &policy,
-                proxy_lower,
+                (proxy_lower, upper),
                 &certify_config,
             )
         };
+        // The certificate's upper bound is the smaller of the proxy's and φ's own.
+        let upper = certificate.upper;
         debug_assert!(
             certificate.lower <= upper + 1e-9,
             "certified lower {} above upper {upper}",
@@ -346,7 +359,8 @@ fn report(
         upper,
         proxy_lower,
         proxy_exact: certificate.proxy_exact,
-        lower_source: certificate.source.clone(),
+        lower_source: certificate.source.to_string(),
+        upper_source: certificate.upper_source.to_string(),
         chain_states: certificate.chain_states,
         certify_seconds: certificate.seconds,
         gap: upper - lower,

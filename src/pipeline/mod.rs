@@ -31,7 +31,10 @@ pub mod certify;
 pub mod check;
 pub mod evaluate;
 
-pub use certify::{certify, Candidate, Certificate, CertifyConfig, SupportStats};
+pub use certify::{
+    certify, Candidate, CandidateError, Certificate, CertifyConfig, SearchStats, Source,
+    SupportStats, UpperSource,
+};
 pub use check::{Check, CheckProgress, Stage};
 pub use evaluate::{evaluate, EvaluateConfig, EvaluateReport, Evaluated, PolicyKind};
 
@@ -165,7 +168,8 @@ pub struct CheckReport {
     /// A certified lower bound on `Pr^max(b0 ⊨ φ)` (on the discounted value
     /// with [`CheckConfig::discount`]): the value of a named controller.
     pub lower: f64,
-    /// A certified upper bound on `Pr^max(b0 ⊨ φ)` (the proxy's).
+    /// A certified upper bound on `Pr^max(b0 ⊨ φ)`: the smaller of the
+    /// proxy's and φ's own ([`Certificate::upper_source`]).
     pub upper: f64,
     /// The reachability proxy's certified lower bound (a bound on φ only when
     /// `proxy_exact`).
@@ -174,6 +178,8 @@ pub struct CheckReport {
     pub proxy_exact: bool,
     /// Which controller achieved `lower`.
     pub lower_source: String,
+    /// Which bound `upper` is (`proxy`, `safety fixpoint`, `backups on φ`).
+    pub upper_source: String,
     /// States of that controller's Markov chain (0 when none was built).
     pub chain_states: usize,
     /// Seconds spent certifying the lower bound (supports and chains).

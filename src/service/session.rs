@@ -498,11 +498,11 @@ impl Session {
                 .candidates
                 .iter()
                 .map(|c| CandidateReply {
-                    name: c.name.clone(),
+                    name: c.name.to_string(),
                     value: c.value,
                     chain_states: c.chain_states,
                     nodes: c.nodes,
-                    error: c.error.clone(),
+                    error: c.error.as_ref().map(|e| e.to_string()),
                 })
                 .collect(),
             supports_capped: cert

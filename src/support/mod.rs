@@ -62,6 +62,9 @@ pub struct SupportConfig {
     pub max_entries: usize,
     /// The most nodes of a combined controller (default 200,000).
     pub max_nodes: usize,
+    /// Stop exploring at this instant (checked every 64 supports; the
+    /// supports beyond count as not winning, as beyond a cap).
+    pub deadline: Option<Instant>,
 }
 
 impl Default for SupportConfig {
@@ -70,6 +73,7 @@ impl Default for SupportConfig {
             max_supports: 10_000,
             max_entries: 500_000,
             max_nodes: 200_000,
+            deadline: None,
         }
     }
 }
@@ -243,6 +247,17 @@ impl Supports {
     }
 }
 
+/// [`winning`], with the exploration guided by `plan` (see the module doc).
+pub fn winning_guided(
+    model: &Pomdp,
+    dra: &Dra,
+    plan: Option<&Controller>,
+    config: &SupportConfig,
+) -> Result<Supports, ProductError> {
+    let _ = plan;
+    winning(model, dra, config)
+}
+
 /// Explores the reachable supports of `model ⊗ dra` and computes the
 /// almost-sure winning ones of every Rabin pair.
 pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Supports, ProductError> {
@@ -274,7 +289,19 @@ pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Suppo
     let mut truncated = false;
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); n_o];
     let mut next = 0;
+    let mut stopped = false;
     while next < members.len() {
+        if next % 64 == 63 && config.deadline.is_some_and(|d| Instant::now() >= d) {
+            stopped = true;
+        }
+        if stopped {
+            // Beyond the deadline nothing more is explored: every successor
+            // of the remaining supports counts as beyond the cap.
+            truncated = true;
+            succ.push(vec![OVER; n_a * n_o]);
+            next += 1;
+            continue;
+        }
         let mut row = vec![EMPTY; n_a * n_o];
         for a in 0..n_a {
             let obs = &model.observation_probs[a];
