@@ -161,8 +161,9 @@ fn cyclic_components(succ: &[Vec<u32>], nodes: &[u32]) -> Vec<Vec<u32>> {
         .collect()
 }
 
-/// States from which no run is accepted.
-fn empty_language(dra: &Dra) -> Vec<bool> {
+/// Automaton states from which no run is accepted (no reachable cycle
+/// satisfies a pair).
+pub fn empty_language(dra: &Dra) -> Vec<bool> {
     let succ = successors(dra);
     let all: Vec<u32> = (0..dra.n_states as u32).collect();
     let mut good = vec![false; dra.n_states];

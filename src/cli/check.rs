@@ -353,7 +353,7 @@ pub fn cut_line(cert: &Certificate) -> Option<String> {
 /// may then be weaker than it could be: `--max-supports` raises the cap).
 pub fn supports_line(cert: &Certificate) -> Option<String> {
     let s = cert.supports.as_ref()?;
-    if !s.truncated {
+    if !s.truncated || cert.lower >= cert.upper - 1e-9 {
         return None;
     }
     let winning: usize = s.winning.iter().sum();

@@ -37,7 +37,10 @@
 //! plan alone). Each fixpoint round is linear in the pair graph
 //! (`Σ_B |B| · |A| · successors · observations`).
 
+mod explore;
 pub mod plan;
+
+use explore::{Explorer, Guide};
 
 pub use plan::winning_support_problem;
 
@@ -247,105 +250,64 @@ impl Supports {
     }
 }
 
-/// [`winning`], with the exploration guided by `plan` (see the module doc).
+/// Rounds of [`Explorer::repair`] before the breadth-first completion.
+const REPAIRS: usize = 8;
+
+/// [`winning`], with the exploration guided by `plan` ([`explore`]: the
+/// supports the plan visits first, then every support's first safe action,
+/// then breadth first up to the caps).
 pub fn winning_guided(
     model: &Pomdp,
     dra: &Dra,
     plan: Option<&Controller>,
     config: &SupportConfig,
 ) -> Result<Supports, ProductError> {
-    let _ = plan;
-    winning(model, dra, config)
+    let start = Instant::now();
+    let letters = Letters::new(model, &dra.aps, LabelKinds::Both)?;
+    check_model(model)?;
+    let dead = crate::bound::empty_language(dra);
+    let mut e = Explorer::new(model, dra, &letters, config);
+    if let Some(plan) = plan {
+        e.follow_plan(plan);
+    }
+    let guide = Guide::new(model, dra, &dead, config.max_entries);
+    e.safe_closure(&guide);
+    let mut allow = solve_pairs(&e);
+    let initial_wins = |allow: &[Vec<Vec<u32>>]| allow.iter().any(|a| !a[0].is_empty());
+    for _ in 0..REPAIRS {
+        if initial_wins(&allow) || e.truncated || !e.repair(&guide, &allow) {
+            break;
+        }
+        allow = solve_pairs(&e);
+    }
+    if !initial_wins(&allow) && !e.finished() {
+        e.complete();
+        allow = solve_pairs(&e);
+    }
+    let truncated = e.truncated;
+    Ok(Supports {
+        states: e.states,
+        state_index: e.state_index,
+        members: e.members,
+        succ: e.succ,
+        allow,
+        n_actions: model.n_actions(),
+        n_observations: model.n_observations(),
+        truncated,
+        seconds: start.elapsed().as_secs_f64(),
+    })
 }
 
 /// Explores the reachable supports of `model ⊗ dra` and computes the
 /// almost-sure winning ones of every Rabin pair.
 pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Supports, ProductError> {
-    let start = Instant::now();
-    let letters = Letters::new(model, &dra.aps, LabelKinds::Both)?;
-    check_model(model)?;
-    let (n_a, n_o) = (model.n_actions(), model.n_observations());
-    let mut state_index: HashMap<(u32, u32), u32> = HashMap::new();
-    let mut states: Vec<(u32, u32)> = Vec::new();
-    let mut intern_state = |s: u32, q: u32, states: &mut Vec<(u32, u32)>| -> u32 {
-        *state_index.entry((s, q)).or_insert_with(|| {
-            states.push((s, q));
-            states.len() as u32 - 1
-        })
-    };
-    let mut support_index: HashMap<Vec<u32>, u32> = HashMap::new();
-    let mut members: Vec<Vec<u32>> = Vec::new();
-    let mut b0: Vec<u32> = model
-        .initial
-        .iter()
-        .map(|&(s, _)| intern_state(s, letters.start(dra, s), &mut states))
-        .collect();
-    b0.sort_unstable();
-    b0.dedup();
-    support_index.insert(b0.clone(), 0);
-    let mut entries = b0.len();
-    members.push(b0);
-    let mut succ: Vec<Vec<u32>> = Vec::new();
-    let mut truncated = false;
-    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); n_o];
-    let mut next = 0;
-    let mut stopped = false;
-    while next < members.len() {
-        if next % 64 == 63 && config.deadline.is_some_and(|d| Instant::now() >= d) {
-            stopped = true;
-        }
-        if stopped {
-            // Beyond the deadline nothing more is explored: every successor
-            // of the remaining supports counts as beyond the cap.
-            truncated = true;
-            succ.push(vec![OVER; n_a * n_o]);
-            next += 1;
-            continue;
-        }
-        let mut row = vec![EMPTY; n_a * n_o];
-        for a in 0..n_a {
-            let obs = &model.observation_probs[a];
-            for &p in &members[next] {
-                let (s, q) = states[p as usize];
-                for (s2, _) in model.transitions[a].row(s as usize).iter() {
-                    let q2 = letters.after(dra, q, s, a as u32, s2);
-                    let id = intern_state(s2, q2, &mut states);
-                    for (z, _) in obs.row(s2 as usize).iter() {
-                        buckets[z as usize].push(id);
-                    }
-                }
-            }
-            for (z, bucket) in buckets.iter_mut().enumerate() {
-                if bucket.is_empty() {
-                    continue;
-                }
-                bucket.sort_unstable();
-                bucket.dedup();
-                let id = match support_index.get(bucket.as_slice()) {
-                    Some(&id) => id,
-                    None if members.len() < config.max_supports
-                        && entries + bucket.len() <= config.max_entries =>
-                    {
-                        let id = members.len() as u32;
-                        entries += bucket.len();
-                        support_index.insert(bucket.clone(), id);
-                        members.push(bucket.clone());
-                        id
-                    }
-                    None => {
-                        truncated = true;
-                        OVER
-                    }
-                };
-                row[a * n_o + z] = id;
-                bucket.clear();
-            }
-        }
-        succ.push(row);
-        next += 1;
-    }
-    let allow = dra
-        .pairs
+    winning_guided(model, dra, None, config)
+}
+
+/// The fixpoint of every pair on the supports explored so far.
+fn solve_pairs(e: &Explorer<'_>) -> Vec<Vec<Vec<u32>>> {
+    let (model, dra) = (e.model, e.dra);
+    dra.pairs
         .iter()
         .map(|pair| {
             let mut fin = vec![false; dra.n_states];
@@ -355,26 +317,15 @@ pub fn winning(model: &Pomdp, dra: &Dra, config: &SupportConfig) -> Result<Suppo
             let explored = Explored {
                 model,
                 dra,
-                letters: &letters,
-                states: &states,
-                state_index: &state_index,
-                members: &members,
-                succ: &succ,
+                letters: e.letters,
+                states: &e.states,
+                state_index: &e.state_index,
+                members: &e.members,
+                succ: &e.succ,
             };
             fixpoint(&explored, &fin, &inf)
         })
-        .collect();
-    Ok(Supports {
-        states,
-        state_index,
-        members,
-        succ,
-        allow,
-        n_actions: n_a,
-        n_observations: n_o,
-        truncated,
-        seconds: start.elapsed().as_secs_f64(),
-    })
+        .collect()
 }
 
 /// The explored supports, as the fixpoint reads them.
