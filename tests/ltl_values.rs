@@ -156,7 +156,10 @@ fn a_cut_certificate_says_so_and_stays_sound() {
     assert_eq!(c.certificate.cut, Some(Cut::Work), "{:?}", c.certificate);
     assert!(c.report.lower <= c.report.upper);
     assert!(
-        c.certificate.candidates.iter().any(|k| k.name == Source::Uniform),
+        c.certificate
+            .candidates
+            .iter()
+            .any(|k| k.name == Source::Uniform),
         "the uniform strategy is always evaluated"
     );
     let mut late = config();

@@ -78,7 +78,11 @@ pub struct UpperConfig {
     /// Trials without improving the root by more than `1e-12` before the
     /// search stops (default 50).
     pub patience: u64,
-    /// Limits of the product exploration.
+    /// The most belief entries stored (default 4,000,000, ~50 MB): the
+    /// trials stop there.
+    pub max_entries: usize,
+    /// Limits of the product exploration (default 2,000,000 states,
+    /// 512 MiB).
     pub product: ProductConfig,
 }
 
@@ -89,7 +93,12 @@ impl Default for UpperConfig {
             max_depth: 200,
             min_weight: 1e-7,
             patience: 50,
-            product: ProductConfig::default(),
+            max_entries: 4_000_000,
+            product: ProductConfig {
+                max_states: 2_000_000,
+                max_bytes: 1 << 29,
+                ..ProductConfig::default()
+            },
         }
     }
 }
@@ -284,6 +293,7 @@ pub fn objective_upper(
         splitter: Splitter::new(&pomdp),
         pomdp: &pomdp,
         backups: 0,
+        entries: 0,
     };
     budget.spend(pomdp.n_states() as u64);
     let (root, _) = search.store.intern(&pomdp.initial);
@@ -292,6 +302,10 @@ pub fn objective_upper(
     let mut cut = None;
     while best > stop_at + 1e-12 {
         if search.backups >= config.max_backups || idle >= config.patience {
+            break;
+        }
+        if search.entries > config.max_entries {
+            cut = Some(Cut::Work);
             break;
         }
         if budget.exhausted() {
@@ -326,6 +340,8 @@ struct Trials<'a> {
     splitter: Splitter,
     pomdp: &'a Pomdp,
     backups: u64,
+    /// Belief entries stored.
+    entries: usize,
 }
 
 impl Trials<'_> {
@@ -368,7 +384,13 @@ impl Trials<'_> {
         self.backups += 1;
         let children = best_children
             .into_iter()
-            .map(|(post, p, u)| (self.store.intern(&post).0, p, u))
+            .map(|(post, p, u)| {
+                let (id, new) = self.store.intern(&post);
+                if new {
+                    self.entries += post.len();
+                }
+                (id, p, u)
+            })
             .collect();
         (children, work)
     }

@@ -344,9 +344,16 @@ fn controller_dot(checked: &Checked) -> Result<String, CliError> {
 /// best controller proved so far stands).
 pub fn cut_line(cert: &Certificate) -> Option<String> {
     let cut = cert.cut?;
-    Some(format!(
-        "certificate: stopped early ({cut}); the lower bound is the best controller proved by then"
-    ))
+    Some(if cert.proxy_exact {
+        format!(
+            "certificate: stopped early ({cut}); the bounds are the solver's, the plan's \
+             controller was not built"
+        )
+    } else {
+        format!(
+            "certificate: stopped early ({cut}); the lower bound is the best controller proved by then"
+        )
+    })
 }
 
 /// What the support exploration found, when it hit its cap (the certificate

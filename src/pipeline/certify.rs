@@ -366,13 +366,24 @@ pub fn plan_controller(
     model: &Pomdp,
     max_greedy_beliefs: usize,
 ) -> Option<Controller> {
+    plan_until(problem, policy, model, max_greedy_beliefs, None)
+}
+
+/// [`plan_controller`], given up (`None`) once `deadline` passes.
+fn plan_until(
+    problem: &ReachabilityProblem,
+    policy: &AlphaPolicy,
+    model: &Pomdp,
+    max_greedy_beliefs: usize,
+    deadline: Option<Instant>,
+) -> Option<Controller> {
     if policy.vectors.is_empty() {
         return None;
     }
     let (n_a, n_o) = (model.n_actions(), model.n_observations());
     if policy.has_plans() {
         let start = policy.best(&problem.pomdp.initial)?;
-        controller::from_plan(policy, start, n_a, n_o)
+        reachable_plan(policy, start, n_a, n_o, deadline)
     } else {
         Some(controller::greedy(
             &problem.pomdp,
@@ -381,6 +392,53 @@ pub fn plan_controller(
             max_greedy_beliefs,
         ))
     }
+}
+
+/// [`controller::from_plan`] built from the reachable vectors only: the
+/// same controller (nodes in breadth-first order from `start`; an unplayed
+/// action keeps the node), in time linear in what the plan reaches rather
+/// than in all vectors × actions × observations (drone-5-3: seconds and
+/// hundreds of MB for 1,849 observations).
+fn reachable_plan(
+    policy: &AlphaPolicy,
+    start: usize,
+    n_a: usize,
+    n_o: usize,
+    deadline: Option<Instant>,
+) -> Option<Controller> {
+    let mut index: std::collections::HashMap<usize, u32> = Default::default();
+    let mut order = vec![start];
+    index.insert(start, 0);
+    let mut nodes = Vec::new();
+    let mut next = 0;
+    while next < order.len() {
+        if next % 256 == 255 && deadline.is_some_and(|d| Instant::now() >= d) {
+            return None;
+        }
+        let i = order[next];
+        let me = next as u32;
+        next += 1;
+        let a = policy.vectors[i].action;
+        let mut row = vec![me; n_a * n_o];
+        for z in 0..n_o {
+            let j = policy.next(i, z as u32);
+            let id = *index.entry(j).or_insert_with(|| {
+                order.push(j);
+                order.len() as u32 - 1
+            });
+            row[a as usize * n_o + z] = id;
+        }
+        nodes.push(controller::Node {
+            act: vec![(a, 1.0)],
+            next: row,
+        });
+    }
+    Some(Controller {
+        initial: 0,
+        nodes,
+        n_actions: n_a,
+        n_observations: n_o,
+    })
 }
 
 /// The certified bounds for a solved problem (see the module doc). `dra` is
@@ -399,12 +457,25 @@ pub fn certify(
     let exact = problem.proxy_exact || dra.is_none();
     // The plan's controller: always when the α-vectors carry plan links
     // (cheap); a greedy policy's belief exploration only when it is evaluated.
-    let plan = if policy.has_plans() || !exact || config.always_evaluate {
-        plan_controller(problem, policy, model, config.max_greedy_beliefs)
+    let past = || config.deadline.is_some_and(|d| Instant::now() >= d);
+    let plan = if (policy.has_plans() || !exact || config.always_evaluate) && !past() {
+        plan_until(
+            problem,
+            policy,
+            model,
+            config.max_greedy_beliefs,
+            config.deadline,
+        )
     } else {
         None
     };
     let mut cert = Certificate::empty(proxy_lower, proxy_upper, exact);
+    if plan.is_none() && past() {
+        // The plan's controller was not built in time: the bounds stand
+        // (the proxy's plan value is the solver's certified bound when the
+        // proxy is exact), only no controller is named.
+        cert.cut = Some(Cut::Deadline);
+    }
     if exact {
         cert.lower = proxy_lower.max(0.0);
         match &problem.avoid_disabled {
@@ -415,6 +486,7 @@ pub fn certify(
                 cert.source = Source::ProxyPlanEnabled;
                 cert.controller = plan
                     .as_ref()
+                    .filter(|_| !past())
                     .map(|c| controller::avoid_disabled(c, disabled));
             }
             _ => {
@@ -436,10 +508,11 @@ pub fn certify(
         config,
         budget: Budget::new(config.deadline, config.max_work),
         cert,
+        rate: (0.0, 0.0),
     };
     run.candidates(problem, plan.as_ref(), proxy_lower);
     let mut cert = run.cert;
-    cert.cut = run.budget.cut();
+    cert.cut = cert.cut.or(run.budget.cut());
     cert.work = run.budget.spent();
     if exact && proxy_lower > cert.lower {
         // Evaluated for the report only: the proxy's plan value still holds.
@@ -459,6 +532,10 @@ struct Run<'a> {
     config: &'a CertifyConfig,
     budget: Budget,
     cert: Certificate,
+    /// Chain states and transitions built per second so far (for the
+    /// deadline: a chain cannot be stopped once started, so its size is
+    /// capped by what the time left can build).
+    rate: (f64, f64),
 }
 
 impl Run<'_> {
@@ -702,8 +779,24 @@ impl Run<'_> {
                     config.max_states = config
                         .max_states
                         .min(self.budget.left().max(1).min(usize::MAX as u64) as usize);
+                    if let Some(left) = self.budget.seconds_left() {
+                        // What the time left can build at the rate seen so
+                        // far (at least 10⁶ units a second: a guess before
+                        // any chain), a state costing about 4 units.
+                        let (units, seconds) = self.rate;
+                        let rate = if seconds > 0.05 { units / seconds } else { 0.0 };
+                        let states = left * rate.max(1e6) / 4.0;
+                        config.max_states = config.max_states.min(states.max(1.0) as usize);
+                    }
                 }
-                match chain::evaluate(self.model, self.dra, &c, &config) {
+                let started = Instant::now();
+                let result = chain::evaluate(self.model, self.dra, &c, &config);
+                let took = started.elapsed().as_secs_f64();
+                if let Ok((e, _)) = &result {
+                    self.rate.0 += (e.states + e.transitions) as f64;
+                    self.rate.1 += took;
+                }
+                match result {
                     Err(e) => {
                         self.budget.spend(cand.nodes as u64);
                         cand.error = Some(e.into());
@@ -780,4 +873,52 @@ fn adopt(
     cert.lower = lower;
     cert.source = name;
     cert.chain_states = states;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::AlphaVector;
+
+    #[test]
+    fn the_reachable_plan_is_from_plan() {
+        let v = |action| AlphaVector {
+            action,
+            values: vec![0.0],
+        };
+        let policy = AlphaPolicy {
+            vectors: vec![v(0), v(1), v(1), v(0), v(1)],
+            successors: vec![
+                Some(vec![2, 0]),
+                None,
+                Some(vec![0, 1]),
+                Some(vec![3, 3]),
+                Some(vec![4, 2]),
+            ],
+        };
+        for start in 0..5 {
+            assert_eq!(
+                reachable_plan(&policy, start, 2, 2, None),
+                controller::from_plan(&policy, start, 2, 2),
+                "start {start}"
+            );
+        }
+        let past = Some(Instant::now());
+        assert!(
+            reachable_plan(&policy, 0, 2, 2, past).is_some(),
+            "checked every 256 nodes"
+        );
+    }
+
+    #[test]
+    fn sources_keep_their_report_names() {
+        assert_eq!(Source::PlanSupports.to_string(), "plan+supports");
+        assert_eq!(Source::Always("N".into()).to_string(), "always N");
+        assert_eq!(
+            Source::ProxyPlanEnabled.to_string(),
+            "proxy plan, disabled actions replaced"
+        );
+        assert!(Source::ProxyPlanDiscounted.is_plan() && !Source::SupportPlan.is_plan());
+        assert_eq!(UpperSource::Safety.to_string(), "safety fixpoint");
+    }
 }

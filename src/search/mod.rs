@@ -625,11 +625,18 @@ impl Searcher<'_> {
         // Screening precision: the interval iteration is capped at
         // `SCREEN_WORK` edge visits (a capped bracket is still sound, only
         // wider); the best is evaluated again in full at the end.
+        // Under a deadline, no chain larger than the time left can build
+        // (at a conservative 250,000 states a second: a chain cannot be
+        // stopped once started).
+        let by_time = budget
+            .seconds_left()
+            .map_or(usize::MAX, |t| (t * 250_000.0).max(1.0) as usize);
         let config = ChainConfig {
             max_states: self
                 .chain_config
                 .max_states
-                .min(budget.left().max(1) as usize),
+                .min(budget.left().max(1) as usize)
+                .min(by_time),
             max_work: self.chain_config.max_work.min(SCREEN_WORK),
             ..self.chain_config.clone()
         };
