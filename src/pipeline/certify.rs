@@ -726,19 +726,25 @@ impl Run<'_> {
         if let (Some(Ok(sup)), Some(planner)) = (&supports, &self.config.planner) {
             if !sup.initial_wins() && self.cert.lower < proxy_lower - 1e-9 && !self.closed(problem)
             {
-                if self.budget.exhausted() {
-                    let cut = self.budget.cut().unwrap_or(Cut::Work);
+                // Under a deadline the planner gets 40 % of the time left
+                // (its problem's construction and the chain come on top),
+                // and is not started with less than 1.5 s left.
+                let left = self.budget.seconds_left();
+                if self.budget.exhausted() || left.is_some_and(|t| t < 1.5) {
+                    let cut = self.budget.cut().unwrap_or(Cut::Deadline);
+                    self.cert.cut.get_or_insert(cut);
                     self.evaluate(
                         Source::SupportPlan,
                         Err(CandidateError::Cut(cut)),
                         0.0,
-                        false,
+                        true,
                     );
                 } else {
                     let t = Instant::now();
                     let mut planner = planner.clone();
-                    if let Some(left) = self.budget.seconds_left() {
-                        planner.timeout = Some(planner.timeout.map_or(left, |t| t.min(left)));
+                    if let Some(left) = left {
+                        let share = 0.4 * left;
+                        planner.timeout = Some(planner.timeout.map_or(share, |t| t.min(share)));
                     }
                     let c =
                         support_plan(model, dra, sup, &planner, self.config.max_planning_states);
