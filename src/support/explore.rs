@@ -38,8 +38,9 @@ use web_time::Instant;
 use super::{SupportConfig, EMPTY, OVER};
 use crate::automaton::Dra;
 use crate::controller::Controller;
+use crate::letters::Letters;
 use crate::model::Pomdp;
-use crate::product::build::{explore, Letters};
+use crate::product::build::explore;
 use crate::product::ProductConfig;
 
 /// The supports built so far.
