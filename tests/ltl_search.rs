@@ -263,14 +263,15 @@ fn value(m: &Pomdp, shape: &Shape, c: &Small) -> f64 {
             .unwrap();
         a.swap(col, piv);
         let d = a[col][col];
-        for j in col..=k {
-            a[col][j] /= d;
+        for x in &mut a[col][col..] {
+            *x /= d;
         }
-        for i in 0..k {
-            if i != col && a[i][col] != 0.0 {
-                let f = a[i][col];
-                for j in col..=k {
-                    a[i][j] -= f * a[col][j];
+        let pivot = a[col].clone();
+        for (i, row) in a.iter_mut().enumerate() {
+            if i != col && row[col] != 0.0 {
+                let f = row[col];
+                for (x, &y) in row[col..].iter_mut().zip(&pivot[col..]) {
+                    *x -= f * y;
                 }
             }
         }

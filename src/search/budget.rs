@@ -2,7 +2,7 @@
 //! checked between units (one chain, one batch of supports), so a search
 //! that is cut still returns the best it proved.
 //!
-//! One budget is shared by every phase of [`crate::pipeline::certify`]:
+//! One budget is shared by every phase of [`crate::pipeline::certify()`]:
 //! the support exploration, the controller search, the chains and the
 //! support planner's solver run. A unit of work is one transition of a
 //! controller's Markov chain (built and solved) or one product state of a

@@ -258,7 +258,7 @@ pub fn search(
                 .iter()
                 .filter_map(|(from, p)| space.embed(from, p))
                 .collect();
-            starts.extend(projected.iter().map(|act| space.from_actions(act)));
+            starts.extend(projected.iter().map(|act| space.playing(act)));
             if starts.is_empty() {
                 starts.push(space.uniform());
             }
@@ -400,7 +400,7 @@ impl Space {
 
     /// The assignment playing `act[z]` after observation `z` (the last entry
     /// at the start), rounded to the nearest option, memory kept at 0.
-    fn from_actions(&self, act: &[Distribution]) -> Params {
+    fn playing(&self, act: &[Distribution]) -> Params {
         let option_of = |d: &Distribution| -> u16 {
             if d.len() == 1 {
                 d[0].0 as u16
@@ -556,10 +556,10 @@ fn project(c: &Controller) -> Vec<Distribution> {
     for n in c.reachable_nodes() {
         let node = &c.nodes[n as usize];
         for &(a, _) in &node.act {
-            for z in 0..n_z {
+            for (z, row) in counts.iter_mut().enumerate() {
                 let m = node.next[a as usize * n_z + z] as usize;
                 for &(b, p) in &c.nodes[m].act {
-                    counts[z][b as usize] += p;
+                    row[b as usize] += p;
                 }
             }
         }

@@ -349,10 +349,10 @@ impl Guide {
                 let n = p.mdp.n_states();
                 let mut d = vec![u32::MAX; n];
                 let mut queue = VecDeque::new();
-                for x in 0..n {
+                for (x, dx) in d.iter_mut().enumerate() {
                     let q = p.aut_state[x];
                     if pair.inf.contains(&q) && !fin[q as usize] {
-                        d[x] = 0;
+                        *dx = 0;
                         queue.push_back(x as u32);
                     }
                 }
@@ -365,8 +365,8 @@ impl Guide {
                         }
                     }
                 }
-                for x in 0..n {
-                    dist.insert((p.model_state[x], p.aut_state[x]), d[x]);
+                for (x, &dx) in d.iter().enumerate() {
+                    dist.insert((p.model_state[x], p.aut_state[x]), dx);
                 }
             }
             distance.push(dist);

@@ -253,7 +253,7 @@ impl Supports {
 /// Rounds of [`Explorer::repair`] before the breadth-first completion.
 const REPAIRS: usize = 8;
 
-/// [`winning`], with the exploration guided by `plan` ([`explore`]: the
+/// [`winning`], with the exploration guided by `plan` (`explore.rs`: the
 /// supports the plan visits first, then every support's first safe action,
 /// then breadth first up to the caps).
 pub fn winning_guided(
