@@ -788,11 +788,16 @@ impl Run<'_> {
                     if let Some(left) = self.budget.seconds_left() {
                         // What the time left can build at the rate seen so
                         // far (at least 10⁶ units a second: a guess before
-                        // any chain), a state costing about 4 units.
+                        // any chain), a state costing about 4 units, with a
+                        // factor 2 of slack.
                         let (units, seconds) = self.rate;
                         let rate = if seconds > 0.05 { units / seconds } else { 0.0 };
-                        let states = left * rate.max(1e6) / 4.0;
+                        let states = left * rate.max(1e6) / 8.0;
                         config.max_states = config.max_states.min(states.max(1.0) as usize);
+                        // And its interval iteration to what the time left
+                        // can sweep (10⁸ edge visits a second, conservatively):
+                        // a capped bracket is still sound, only wider.
+                        config.max_work = config.max_work.min((left * 1e8).max(1.0) as u64);
                     }
                 }
                 let started = Instant::now();
