@@ -848,12 +848,7 @@ fn support_plan(
     };
     let pomdp = std::sync::Arc::new(problem.pomdp.clone());
     let mut s = solver::create(SolverKind::Sarsop, pomdp, bounds, planner.clone())?;
-    loop {
-        let p = s.step(std::time::Duration::from_millis(250));
-        if p.stop.is_some() {
-            break;
-        }
-    }
+    solver::run_to_end(s.as_mut(), std::time::Duration::from_millis(250));
     let policy = s.policy();
     let plan = plan_controller(&problem, &policy, model, 10_000).ok_or(CandidateError::NoPolicy)?;
     sup.combine(&plan, usize::MAX)
