@@ -62,8 +62,9 @@ use crate::product::success::success_states;
 use crate::product::{ProductConfig, ProductError};
 use crate::search::{Budget, Cut};
 use crate::solver::belief::{BeliefId, BeliefStore, Splitter};
-use crate::solver::rounding::{l1_up, Magnitudes};
+use crate::solver::rounding::Magnitudes;
 use crate::solver::upper::UpperBound;
+use crate::util::rounding::l1_up;
 
 /// Limits of the upper-bound search.
 #[derive(Clone, Debug, PartialEq)]
