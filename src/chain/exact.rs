@@ -47,10 +47,13 @@ fn gcd(mut a: i128, mut b: i128) -> i128 {
 }
 
 impl Fraction {
-    const ZERO: Fraction = Fraction { num: 0, den: 1 };
-    const ONE: Fraction = Fraction { num: 1, den: 1 };
+    /// 0.
+    pub const ZERO: Fraction = Fraction { num: 0, den: 1 };
+    /// 1.
+    pub const ONE: Fraction = Fraction { num: 1, den: 1 };
 
-    fn new(num: i128, den: i128) -> Option<Fraction> {
+    /// `num / den` in lowest terms; `None` when `den` is 0.
+    pub fn new(num: i128, den: i128) -> Option<Fraction> {
         if den == 0 {
             return None;
         }
@@ -62,7 +65,8 @@ impl Fraction {
         })
     }
 
-    fn add(self, o: Fraction) -> Option<Fraction> {
+    /// `self + o`, `None` on overflow.
+    pub fn checked_add(self, o: Fraction) -> Option<Fraction> {
         let g = gcd(self.den, o.den).max(1);
         let l = (self.den / g).checked_mul(o.den)?;
         let a = self.num.checked_mul(l / self.den)?;
@@ -77,7 +81,8 @@ impl Fraction {
         }
     }
 
-    fn mul(self, o: Fraction) -> Option<Fraction> {
+    /// `self · o`, `None` on overflow.
+    pub fn checked_mul(self, o: Fraction) -> Option<Fraction> {
         let g1 = gcd(self.num, o.den).max(1);
         let g2 = gcd(o.num, self.den).max(1);
         let n = (self.num / g1).checked_mul(o.num / g2)?;
@@ -85,11 +90,12 @@ impl Fraction {
         Fraction::new(n, d)
     }
 
-    fn div(self, o: Fraction) -> Option<Fraction> {
+    /// `self / o`, `None` on overflow or when `o` is 0.
+    pub fn checked_div(self, o: Fraction) -> Option<Fraction> {
         if o.num == 0 {
             return None;
         }
-        self.mul(Fraction {
+        self.checked_mul(Fraction {
             num: o.den,
             den: o.num,
         })
@@ -136,6 +142,21 @@ pub fn rationalize(x: f64) -> Option<Fraction> {
 /// initial distribution, when the chain is small and its numbers are
 /// fractions (see the module doc).
 pub fn exact_value(chain: &Chain) -> Option<Fraction> {
+    let values = exact_state_values(chain)?;
+    let mut value = Fraction::ZERO;
+    let mut mass = Fraction::ZERO;
+    for &(s, p) in &chain.initial {
+        let f = rationalize(p)?;
+        mass = mass.checked_add(f)?;
+        value = value.checked_add(f.checked_mul(values[s as usize])?)?;
+    }
+    (mass == Fraction::ONE).then_some(value)
+}
+
+/// The exact value of every chain state (the probability of reaching an
+/// accepting BSCC from it), under the same conditions as [`exact_value`]:
+/// `None` when the chain is too large or its numbers are not fractions.
+pub fn exact_state_values(chain: &Chain) -> Option<Vec<Fraction>> {
     let mdp: &Mdp = &chain.mdp;
     let n = mdp.n_states();
     // Which states can reach an accepting state at all.
@@ -169,12 +190,12 @@ pub fn exact_value(chain: &Chain) -> Option<Fraction> {
         for c in mdp.choices(s) {
             for (&t, &p) in mdp.successors(c).iter().zip(mdp.probabilities(c)) {
                 let f = rationalize(p)?;
-                sum = sum.add(f)?;
+                sum = sum.checked_add(f)?;
                 let t = t as usize;
                 if chain.accepting[t] {
-                    m[i][u] = m[i][u].add(f)?;
+                    m[i][u] = m[i][u].checked_add(f)?;
                 } else if col[t] != usize::MAX {
-                    m[i][col[t]] = m[i][col[t]].add(f.neg())?;
+                    m[i][col[t]] = m[i][col[t]].checked_add(f.neg())?;
                 }
             }
         }
@@ -188,7 +209,7 @@ pub fn exact_value(chain: &Chain) -> Option<Fraction> {
         m.swap(k, p);
         let pivot = m[k][k];
         for x in m[k][k..=u].iter_mut() {
-            *x = x.div(pivot)?;
+            *x = x.checked_div(pivot)?;
         }
         let pivot_row = m[k].clone();
         for (r, row) in m.iter_mut().enumerate() {
@@ -197,26 +218,23 @@ pub fn exact_value(chain: &Chain) -> Option<Fraction> {
             }
             let f = row[k];
             for (x, &y) in row[k..=u].iter_mut().zip(&pivot_row[k..=u]) {
-                *x = x.add(f.mul(y)?.neg())?;
+                *x = x.checked_add(f.checked_mul(y)?.neg())?;
             }
         }
     }
-    let mut value = Fraction::ZERO;
-    let mut mass = Fraction::ZERO;
-    for &(s, p) in &chain.initial {
-        let f = rationalize(p)?;
-        mass = mass.add(f)?;
-        let s = s as usize;
-        let x = if chain.accepting[s] {
-            Fraction::ONE
-        } else if col[s] != usize::MAX {
-            m[col[s]][u]
-        } else {
-            Fraction::ZERO
-        };
-        value = value.add(f.mul(x)?)?;
-    }
-    (mass == Fraction::ONE).then_some(value)
+    Some(
+        (0..n)
+            .map(|s| {
+                if chain.accepting[s] {
+                    Fraction::ONE
+                } else if col[s] != usize::MAX {
+                    m[col[s]][u]
+                } else {
+                    Fraction::ZERO
+                }
+            })
+            .collect(),
+    )
 }
 
 #[cfg(test)]
@@ -233,7 +251,7 @@ mod tests {
         assert_eq!(rationalize(0.0), Fraction::new(0, 1));
         assert_eq!(rationalize(std::f64::consts::PI / 4.0), None);
         let a = Fraction::new(1, 3).unwrap();
-        assert_eq!(a.add(a).unwrap().add(a).unwrap(), Fraction::ONE);
+        assert_eq!(a.checked_add(a).unwrap().checked_add(a).unwrap(), Fraction::ONE);
         assert_eq!(format!("{}", Fraction::new(2, 4).unwrap()), "1/2");
     }
 }

@@ -48,7 +48,7 @@
 pub mod exact;
 mod topological;
 
-pub use exact::{exact_value, Fraction};
+pub use exact::{exact_state_values, exact_value, Fraction};
 
 use std::collections::HashMap;
 
@@ -363,6 +363,38 @@ pub fn solve(chain: &Chain, config: &ChainConfig) -> Evaluation {
         converged: bounds.converged,
         exact: exact_value(chain),
         seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// Certified brackets on every chain state's own value: the probability of
+/// reaching an accepting BSCC from that state (the same interval iteration
+/// as [`solve`], whose answer is their expectation under the initial
+/// distribution). A read-only view for callers that start the controller
+/// elsewhere than at `b0` (the page's Play mode: "play `a`, then run the
+/// controller from node `n`").
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateValues {
+    /// Per chain state, a certified lower bound on its value.
+    pub lower: Vec<f64>,
+    /// Per chain state, a certified upper bound on its value.
+    pub upper: Vec<f64>,
+    /// Whether every bracket reached the precision.
+    pub converged: bool,
+}
+
+/// The per-state brackets of `chain` (see [`StateValues`]).
+pub fn state_values(chain: &Chain, config: &ChainConfig) -> StateValues {
+    let b = topological::reach_bounds(
+        &chain.mdp,
+        &chain.accepting,
+        config.interval.epsilon,
+        config.interval.max_iterations,
+        config.max_work,
+    );
+    StateValues {
+        lower: b.lower,
+        upper: b.upper,
+        converged: b.converged,
     }
 }
 

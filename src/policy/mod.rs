@@ -123,7 +123,7 @@ pub struct MonteCarlo {
 
 /// Samples an index from a sparse distribution with a uniform draw `u ∈ [0, 1)`.
 /// Falls back to the last entry when rounding leaves the sum below `u`.
-fn sample(entries: impl Iterator<Item = (u32, f64)>, u: f64) -> Option<u32> {
+pub(crate) fn sample(entries: impl Iterator<Item = (u32, f64)>, u: f64) -> Option<u32> {
     let mut acc = 0.0;
     let mut last = None;
     for (i, p) in entries {

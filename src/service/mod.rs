@@ -14,6 +14,9 @@
 //! *Alternative rejected*: the session inside the wasm adapter (what it was): every protocol
 //! test then needed a browser, and the adapter held pipeline logic of its own.
 
+mod grading;
+pub mod outward;
+pub mod play;
 pub mod protocol;
 pub mod rollout;
 mod session;

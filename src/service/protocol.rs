@@ -11,8 +11,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::play::PlayReply;
 use super::rollout::{Episode, MonteCarlo};
 use crate::automaton::view::AutomatonView;
+use crate::controller::table::TablePage;
+use crate::pipeline::evaluate::{GradeRow, GradeSummary};
 
 /// One request from the page.
 #[derive(Clone, Debug, Deserialize)]
@@ -122,10 +125,62 @@ pub enum Request {
         max_steps: usize,
     },
     /// A file for download: `hoa`, `dot`, `product`, `policy_json`, `policy_xml`, `result_json`,
-    /// and after `certify` or `evaluate` `controller_fsc` and `controller_dot`.
+    /// after `certify` or `evaluate` `controller_fsc` (as evaluated), `controller_fsc_merged`
+    /// (its equivalent nodes merged: what is drawn) and `controller_dot`, and after `grade`
+    /// `grades_csv` and `grades_json`.
     Export {
         /// Which file.
         what: String,
+    },
+    /// Plays the agent on the last check (its certificate done): replays the episode of `seed`
+    /// with `actions` (the student's moves, by name), then lets the certified controller make
+    /// up to `controller_moves` moves, and answers the steps, how the episode ended, and at its
+    /// last step every action's certified bounds ([`super::play`]).
+    Play {
+        /// The episode's seed.
+        seed: u64,
+        /// The actions played, by name, in order.
+        #[serde(default)]
+        actions: Vec<String>,
+        /// Moves the controller makes after them (1: "the controller's move"; many: "let the
+        /// controller finish").
+        #[serde(default)]
+        controller_moves: usize,
+        /// The episode length limit (at most 10,000).
+        #[serde(default = "default_play_steps")]
+        max_steps: usize,
+    },
+    /// Starts grading submissions on the loaded model for a formula (the command line's
+    /// `evaluate --policy A B … --threshold θ`): the formula is translated once; `grade` then
+    /// grades one file at a time. The threshold must lie in [0, 1].
+    GradeStart {
+        /// The formula, Spot syntax.
+        formula: String,
+        /// The bar to pass (none: no verdicts, the values only).
+        #[serde(default)]
+        threshold: Option<f64>,
+    },
+    /// Grades one submission (`pomcheck-fsc/1`, Pomcheck's policy JSON or a SARSOP `.policy`):
+    /// one row, a broken file a row with its error. Exports `grades_csv` and `grades_json` write
+    /// every row since `grade_start`.
+    Grade {
+        /// The file's name as the rows show it (a folder's files: `folder/path/inside`).
+        name: String,
+        /// The file's text.
+        text: String,
+    },
+    /// One page of the table of the controller shown (merged): rows matching `search`, from
+    /// `offset`, at most `limit` ([`crate::controller::table`]).
+    ControllerTable {
+        /// Search terms (action or observation names, node numbers).
+        #[serde(default)]
+        search: String,
+        /// Matching rows to skip.
+        #[serde(default)]
+        offset: usize,
+        /// The most rows (at most 1,000).
+        #[serde(default = "default_table_rows")]
+        limit: usize,
     },
     /// Test hook: panics deliberately, so the tests can check that a crash reaches the page and a
     /// fresh worker takes over. Not reachable from the page's controls.
@@ -150,6 +205,12 @@ fn default_timeout_ms() -> u64 {
 }
 fn default_max_steps() -> usize {
     10_000
+}
+fn default_play_steps() -> usize {
+    1_000
+}
+fn default_table_rows() -> usize {
+    50
 }
 
 /// Where a model comes from.
@@ -497,6 +558,19 @@ pub struct ControllerReply {
     /// Whether the drawn edges are the moves the exact evaluation saw with positive probability
     /// (`false`: every move of a played action).
     pub exact_edges: bool,
+    /// Reachable nodes of the controller as evaluated, before its equivalent nodes were merged
+    /// (the drawing, the table and the `controller_fsc_merged` export are of the merged one; same
+    /// value; `controller_fsc` exports the controller as evaluated, as `pomcheck check
+    /// --controller-out` writes it).
+    pub unmerged_nodes: usize,
+    /// How the drawn nodes were chosen: `reach` (most visited first) or `breadth first` (the
+    /// chain over model states and nodes was too large to compute the visits).
+    pub order: String,
+    /// The probability that a run ever visits a node that is not drawn (0 when all are drawn;
+    /// `None` in breadth-first order).
+    pub hidden_reach: Option<f64>,
+    /// `hidden_reach` in words (`0.0012`, `1 − 3e-9`).
+    pub hidden_reach_text: Option<String>,
 }
 
 /// One controller the certification evaluated.
@@ -624,6 +698,30 @@ pub struct Started {
     pub timings: CheckTimings,
 }
 
+/// What `grade_start` answers.
+#[derive(Clone, Debug, Serialize)]
+pub struct GradeStarted {
+    /// The formula graded (with `G !"__disabled"` conjoined where the model has the sink).
+    pub formula: String,
+    /// The threshold.
+    pub threshold: Option<f64>,
+}
+
+/// One graded submission.
+#[derive(Clone, Debug, Serialize)]
+pub struct GradeReply {
+    /// Its row, in the command line's schema (`docs/controller-format.md`, "Grading").
+    pub row: GradeRow,
+    /// The row's index since `grade_start`.
+    pub index: usize,
+    /// The certified lower bound rounded down (six decimals), when evaluated.
+    pub lower_text: Option<String>,
+    /// The certified upper bound rounded up, when evaluated.
+    pub upper_text: Option<String>,
+    /// The verdicts so far.
+    pub summary: GradeSummary,
+}
+
 /// Any answer (serialised as the value inside: the page knows what it asked for).
 #[derive(Clone, Debug, Serialize)]
 #[serde(untagged)]
@@ -660,4 +758,12 @@ pub enum Reply {
     Evaluate(Box<EvaluateReply>),
     /// `export`.
     Export(ExportReply),
+    /// `play`.
+    Play(Box<PlayReply>),
+    /// `grade_start`.
+    GradeStarted(GradeStarted),
+    /// `grade`.
+    Grade(Box<GradeReply>),
+    /// `controller_table`.
+    Table(TablePage),
 }

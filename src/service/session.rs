@@ -16,6 +16,9 @@
 use std::sync::Arc;
 use std::time::Duration;
 
+use super::grading::Grading;
+use super::play::PlayContext;
+use super::protocol::GradeStarted;
 use super::protocol::{
     AutomatonReply, CandidateReply, CatalogEntry, CertifyReply, CheckTimings, ControllerReply,
     ErrorReply, EvaluateReply, ExportReply, GridView, LabelledCell, LoadTimings, ModelInfo,
@@ -25,6 +28,9 @@ use super::protocol::{
 use super::rollout;
 use crate::automaton::{self, view::AutomatonView, Dra};
 use crate::chain::ChainConfig;
+use crate::controller::merge::{merge, Merged};
+use crate::controller::occupation::{occupation, Occupation, OccupationConfig};
+use crate::controller::table::{ControllerTable, TableQuery};
 use crate::controller::{self, alpha_file, fsc, Controller};
 use crate::ltl::{self, Formula};
 use crate::model::{
@@ -49,6 +55,10 @@ pub struct Session {
     check: Option<Check>,
     /// The last controller shown: the certified one of the last check, or an evaluated file's.
     controller: Option<Shown>,
+    /// What playing the last check needs (built on the first `play` after it).
+    play: Option<PlayContext>,
+    /// The grading in progress (`grade_start`, then `grade`).
+    grading: Option<Grading>,
 }
 
 /// A prepared problem and what the page draws of it.
@@ -65,13 +75,51 @@ struct PreparedEntry {
 /// A controller the page shows, with what its drawing and export need.
 struct Shown {
     controller: Controller,
-    /// The moves its exact evaluation saw (empty: none was built).
-    used: Vec<(u32, u32, u32)>,
     /// Whether this controller certifies the last check's lower bound on a chain (the proxy is
     /// not exact): the Monte Carlo estimate then runs it on the model.
     on_model: bool,
     /// Its chain, built on the first rollout (it decides when an episode's verdict is known).
     chain: Option<crate::chain::Chain>,
+    /// The controller with its equivalent nodes merged: what is drawn, tabulated and exported
+    /// as `controller_fsc_merged` (its value is the same, exactly: [`crate::controller::merge`]).
+    merged: Merged,
+    /// The moves its exact evaluation saw (empty: none was built), on the merged nodes.
+    merged_used: Vec<(u32, u32, u32)>,
+    /// How often a run visits each merged node (`None`: its chain was too large).
+    occupation: Option<Occupation>,
+    /// The merged controller's table, built on the first `controller_table`.
+    table: Option<ControllerTable>,
+}
+
+impl Shown {
+    /// A controller to show on `model`, merged (see the fields).
+    fn new(
+        controller: Controller,
+        used: Vec<(u32, u32, u32)>,
+        on_model: bool,
+        model: &Pomdp,
+    ) -> Shown {
+        let merged = merge(&controller);
+        let mut merged_used: Vec<(u32, u32, u32)> = used
+            .iter()
+            .filter_map(|&(n, a, z)| {
+                let m = *merged.class.get(n as usize)?;
+                (m != u32::MAX).then_some((m, a, z))
+            })
+            .collect();
+        merged_used.sort_unstable();
+        merged_used.dedup();
+        let occupation = occupation(&merged.controller, model, &OccupationConfig::default()).ok();
+        Shown {
+            controller,
+            on_model,
+            chain: None,
+            merged,
+            merged_used,
+            occupation,
+            table: None,
+        }
+    }
 }
 
 /// The most controller nodes drawn on the page: Graphviz lays out a hundred boxes in about a
@@ -110,17 +158,27 @@ fn check_config(
     Ok(config)
 }
 
-/// A controller's drawing, of at most `max_nodes` nodes.
+/// A controller's drawing (merged), of at most `max_nodes` nodes, most visited first.
 fn controller_reply(shown: &Shown, model: &Pomdp, max_nodes: usize) -> ControllerReply {
-    let used = (!shown.used.is_empty()).then_some(shown.used.as_slice());
-    let v = controller::view(&shown.controller, model, used, max_nodes);
+    let used = (!shown.merged_used.is_empty()).then_some(shown.merged_used.as_slice());
+    let v = controller::view::view_with(
+        &shown.merged.controller,
+        model,
+        used,
+        shown.occupation.as_ref(),
+        max_nodes,
+    );
     ControllerReply {
         dot: controller::view::to_dot(&v, None),
         drawn_nodes: v.nodes.len(),
         reachable_nodes: v.reachable_nodes,
         hidden_nodes: v.hidden_nodes,
-        total_nodes: shown.controller.nodes.len(),
-        exact_edges: used.is_some(),
+        total_nodes: shown.merged.controller.nodes.len(),
+        exact_edges: used.is_some() || shown.occupation.is_some(),
+        unmerged_nodes: shown.merged.nodes_before,
+        order: v.order.name().to_string(),
+        hidden_reach: v.hidden_reach,
+        hidden_reach_text: v.hidden_reach.map(controller::view::format_probability),
     }
 }
 
@@ -169,6 +227,13 @@ fn no_model() -> ErrorReply {
 
 fn no_check() -> ErrorReply {
     ErrorReply::new("check", "no check has run yet")
+}
+
+fn no_controller() -> ErrorReply {
+    ErrorReply::new(
+        "export",
+        "no controller yet: check a formula (and wait for its certificate) or evaluate a policy",
+    )
 }
 
 impl Session {
@@ -307,7 +372,57 @@ impl Session {
                 policy,
                 name,
             } => self.evaluate(&formula, &policy, name.as_deref()),
+            Request::Play {
+                seed,
+                actions,
+                controller_moves,
+                max_steps,
+            } => self.play(
+                seed,
+                &actions,
+                controller_moves.min(10_000),
+                max_steps.min(10_000),
+            ),
+            Request::GradeStart { formula, threshold } => self.grade_start(&formula, threshold),
+            Request::Grade { name, text } => {
+                let model = self.model.as_ref().ok_or_else(no_model)?;
+                let grading = self.grading.as_mut().ok_or_else(|| {
+                    ErrorReply::new("grade", "no grading started (grade_start first)")
+                })?;
+                Ok(Reply::Grade(Box::new(grading.grade(
+                    &model.pomdp,
+                    &name,
+                    &text,
+                ))))
+            }
+            Request::ControllerTable {
+                search,
+                offset,
+                limit,
+            } => {
+                let model = self.model.as_ref().ok_or_else(no_model)?;
+                let shown = self.controller.as_mut().ok_or_else(no_controller)?;
+                if shown.table.is_none() {
+                    let used =
+                        (!shown.merged_used.is_empty()).then_some(shown.merged_used.as_slice());
+                    shown.table = Some(controller::table::table(
+                        &shown.merged.controller,
+                        &model.pomdp,
+                        used,
+                        shown.occupation.as_ref(),
+                    ));
+                }
+                let table = shown.table.as_ref().expect("built above");
+                Ok(Reply::Table(table.page(&TableQuery {
+                    search,
+                    offset,
+                    limit: limit.min(1_000),
+                })))
+            }
             Request::Export { what } => {
+                if what.starts_with("grades_") {
+                    return Ok(Reply::Export(self.export_grades(&what)?));
+                }
                 if what.starts_with("controller_") {
                     return Ok(Reply::Export(self.export_controller(&what)?));
                 }
@@ -320,6 +435,8 @@ impl Session {
     fn load_model(&mut self, source: &ModelSource) -> Result<Reply, ErrorReply> {
         self.check = None;
         self.controller = None;
+        self.play = None;
+        self.grading = None;
         let same = |m: &LoadedModel| match source {
             ModelSource::Builtin { spec } => m.spec.as_deref() == Some(spec.as_str()),
             _ => false,
@@ -344,6 +461,7 @@ impl Session {
     fn start_check(&mut self, asked: &str, config: &CheckConfig) -> Result<Reply, ErrorReply> {
         self.check = None;
         self.controller = None;
+        self.play = None;
         let model = self.model.as_ref().ok_or_else(no_model)?;
         let formula = props::formula_query(asked, &model.pomdp).ltl;
         if formula != asked {
@@ -422,6 +540,13 @@ impl Session {
                     max_steps,
                 )
                 .map_err(|e| ErrorReply::new("simulate", e))?;
+                // The drawing shows the merged controller: its node numbers.
+                let mut ep = ep;
+                for step in &mut ep.steps {
+                    step.node = step
+                        .node
+                        .and_then(|n| shown.merged.class.get(n as usize).copied());
+                }
                 Ok(Reply::Episode(ep))
             }
             _ => Ok(Reply::Episode(rollout::simulate(
@@ -478,11 +603,13 @@ impl Session {
         }
         let report = check.report().ok_or_else(no_check)?;
         let cert: &Certificate = check.certificate().ok_or_else(no_check)?;
-        self.controller = cert.controller.clone().map(|controller| Shown {
-            controller,
-            used: cert.used.clone(),
-            on_model: !cert.proxy_exact && cert.chain_states > 0,
-            chain: None,
+        self.controller = cert.controller.clone().map(|controller| {
+            Shown::new(
+                controller,
+                cert.used.clone(),
+                !cert.proxy_exact && cert.chain_states > 0,
+                &model.pomdp,
+            )
         });
         let upper = report.upper;
         let reply = CertifyReply {
@@ -539,12 +666,7 @@ impl Session {
             }
         })?;
         // The moves the chain visits are drawn.
-        let shown = Shown {
-            used: e.chain.used.clone(),
-            controller: e.controller,
-            on_model: false,
-            chain: None,
-        };
+        let shown = Shown::new(e.controller, e.chain.used.clone(), false, &model.pomdp);
         let r = e.report;
         let reply = EvaluateReply {
             lower: r.lower,
@@ -560,6 +682,101 @@ impl Session {
         };
         self.controller = Some(shown);
         Ok(Reply::Evaluate(Box::new(reply)))
+    }
+
+    /// Plays the agent on the last check (see [`Request::Play`]).
+    fn play(
+        &mut self,
+        seed: u64,
+        actions: &[String],
+        controller_moves: usize,
+        max_steps: usize,
+    ) -> Result<Reply, ErrorReply> {
+        let check = self.check.as_ref().ok_or_else(no_check)?;
+        let entry = self.prepared.as_ref().ok_or_else(no_check)?;
+        if check.stage() != Stage::Done {
+            return Err(ErrorReply::new(
+                "play",
+                "the check is not over: play once its certificate is done",
+            ));
+        }
+        let model = &check.prepared().model;
+        let moves = actions
+            .iter()
+            .map(|name| {
+                model
+                    .actions
+                    .iter()
+                    .position(|a| a == name)
+                    .map(|a| a as u32)
+                    .ok_or_else(|| {
+                        ErrorReply::new(
+                            "play",
+                            format!(
+                                "unknown action `{name}` (the model's actions: {})",
+                                quoted(&model.actions)
+                            ),
+                        )
+                    })
+            })
+            .collect::<Result<Vec<u32>, ErrorReply>>()?;
+        if self.play.is_none() {
+            let cert = check.certificate().ok_or_else(no_check)?;
+            let source = cert.source.to_string();
+            let controller = cert.controller.as_ref().map(|c| (source.as_str(), c));
+            let ctx = PlayContext::new(check, &entry.dra, controller, &chain_config())
+                .map_err(|e| ErrorReply::new("play", e))?;
+            self.play = Some(ctx);
+        }
+        let ctx = self.play.as_ref().expect("built above");
+        Ok(Reply::Play(Box::new(ctx.play(
+            check,
+            seed,
+            &moves,
+            controller_moves,
+            max_steps,
+        ))))
+    }
+
+    /// Starts grading (see [`Request::GradeStart`]).
+    fn grade_start(&mut self, formula: &str, threshold: Option<f64>) -> Result<Reply, ErrorReply> {
+        self.grading = None;
+        let model = self.model.as_ref().ok_or_else(no_model)?;
+        let checked = props::formula_query(formula, &model.pomdp).ltl;
+        if checked != formula {
+            parse_formula(formula)?;
+        }
+        let config = EvaluateConfig {
+            chain: chain_config(),
+            ..EvaluateConfig::default()
+        };
+        let (grading, started): (Grading, GradeStarted) =
+            Grading::new(&model.pomdp, &model.name, &checked, threshold, &config)?;
+        self.grading = Some(grading);
+        Ok(Reply::GradeStarted(started))
+    }
+
+    /// `grades_csv` or `grades_json`: every row since `grade_start`, in the command line's schema.
+    fn export_grades(&self, what: &str) -> Result<ExportReply, ErrorReply> {
+        let grading = self
+            .grading
+            .as_ref()
+            .ok_or_else(|| ErrorReply::new("export", "no grades yet: grade some files first"))?;
+        let (filename, mime, text) = match what {
+            "grades_csv" => ("grades.csv", "text/csv", grading.csv()),
+            "grades_json" => ("grades.json", "application/json", grading.json()),
+            other => {
+                return Err(ErrorReply::new(
+                    "export",
+                    format!("unknown export `{other}` (expected grades_csv or grades_json)"),
+                ))
+            }
+        };
+        Ok(ExportReply {
+            filename: filename.to_string(),
+            mime: mime.to_string(),
+            text,
+        })
     }
 
     /// A file of the last check for download (see [`Request::Export`]).
@@ -598,12 +815,7 @@ impl Session {
     /// `controller_dot` of the controller shown.
     fn export_controller(&self, what: &str) -> Result<ExportReply, ErrorReply> {
         let model = self.model.as_ref().ok_or_else(no_model)?;
-        let shown = self.controller.as_ref().ok_or_else(|| {
-            ErrorReply::new(
-                "export",
-                "no controller yet: check a formula (and wait for its certificate) or evaluate a policy",
-            )
-        })?;
+        let shown = self.controller.as_ref().ok_or_else(no_controller)?;
         let file = |filename: &str, mime: &str, text: String| ExportReply {
             filename: filename.to_string(),
             mime: mime.to_string(),
@@ -615,6 +827,11 @@ impl Session {
                 "application/json",
                 fsc::write(&shown.controller, &model.pomdp),
             )),
+            "controller_fsc_merged" => Ok(file(
+                "controller-merged.fsc.json",
+                "application/json",
+                fsc::write(&shown.merged.controller, &model.pomdp),
+            )),
             "controller_dot" => Ok(file(
                 "controller.dot",
                 "text/vnd.graphviz",
@@ -622,7 +839,7 @@ impl Session {
             )),
             other => Err(ErrorReply::new(
                 "export",
-                format!("unknown export `{other}` (expected controller_fsc or controller_dot)"),
+                format!("unknown export `{other}` (expected controller_fsc, controller_fsc_merged or controller_dot)"),
             )),
         }
     }
@@ -824,6 +1041,15 @@ fn model_constants(
             e.column,
         )
     })
+}
+
+/// `` `a`, `b`, `c` ``.
+fn quoted(names: &[String]) -> String {
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn aps_of(m: &Pomdp) -> Vec<String> {

@@ -569,3 +569,335 @@ fn a_reachability_formula_is_solved_as_the_command_line_does_and_rollouts_show_a
         assert!(q < n_q, "{step}");
     }
 }
+
+/// The "guess" model of `ltl-semantics.md` §5: `G p` is worth exactly 1/2, the proxy says 1.
+const GUESS: &str = include_str!("../data/ltl/guess.json");
+
+/// Loads `text` as a model file, checks `formula` at a work budget, certifies; the certificate.
+fn checked(s: &mut Session, name: &str, text: &str, formula: &str) -> Value {
+    ask(
+        s,
+        json!({"kind": "load_model", "source": {"kind": "file", "name": name, "text": text}}),
+    )
+    .unwrap();
+    ask(
+        s,
+        json!({"kind": "check", "formula": formula, "precision": 1e-6, "max_backups": 1000, "timeout_ms": 600000}),
+    )
+    .unwrap();
+    solve(s);
+    ask(s, json!({"kind": "certify"})).unwrap()
+}
+
+fn option<'a>(reply: &'a Value, action: &str) -> &'a Value {
+    reply["options"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["name"] == action)
+        .unwrap_or_else(|| panic!("no option {action}: {reply}"))
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn playing_guess_both_first_actions_are_worth_exactly_one_half_and_the_controller_decides() {
+    let mut s = Session::new();
+    let cert = checked(&mut s, "guess.json", GUESS, "G p");
+    assert_eq!(cert["proxy_exact"], false, "{cert}");
+    let first = ask(&mut s, json!({"kind": "play", "seed": 1})).unwrap();
+    assert_eq!(first["mode"], "controller", "{first}");
+    assert_eq!(first["steps"].as_array().unwrap().len(), 1);
+    assert_eq!(first["ending"], Value::Null, "{first}");
+    for a in ["a", "b"] {
+        let o = option(&first, a);
+        assert_eq!(o["lower_exact"], "1/2", "{o}");
+        let (lo, hi) = (o["lower"].as_f64().unwrap(), o["upper"].as_f64().unwrap());
+        assert!(lo <= 0.5 && (0.5..=1.0).contains(&hi), "{o}");
+        assert!(lo > 0.5 - 1e-9, "{o}");
+        // Rounded outward: never above the bound computed.
+        assert!(
+            o["lower_text"].as_str().unwrap().parse::<f64>().unwrap() <= lo,
+            "{o}"
+        );
+        assert!(
+            o["upper_text"].as_str().unwrap().parse::<f64>().unwrap() >= hi,
+            "{o}"
+        );
+    }
+    assert_eq!(first["value_exact"], "1/2", "{first}");
+    assert!(
+        first["lower_means"].as_str().unwrap().contains("always a"),
+        "{first}"
+    );
+    assert_eq!(first["controller_choice"], json!([["a", 1.0]]), "{first}");
+    // From {x: ½, y: ½}, `a` keeps x and loses y; `b` the other way round; a second step
+    // is worth ½ either way, and at most ½ (y → bad: an automaton state that accepts nothing).
+    let mut decided = 0;
+    for seed in 0..12u64 {
+        let run = ask(
+            &mut s,
+            json!({"kind": "play", "seed": seed, "controller_moves": 50}),
+        )
+        .unwrap();
+        let ending = &run["ending"];
+        let steps = run["steps"].as_array().unwrap();
+        // "Always a": from x the run stays in x forever (accepting), from y it goes to bad.
+        let satisfied = steps[1]["model_state"] == 1;
+        assert_eq!(ending["satisfied"], satisfied, "{run}");
+        let kind = ending["kind"].as_str().unwrap();
+        assert!(
+            if satisfied {
+                kind == "accepting_bscc"
+            } else {
+                kind == "sink" || kind == "rejecting_bscc"
+            },
+            "{run}"
+        );
+        decided += usize::from(satisfied);
+        // Seed and actions replay it.
+        let again = ask(
+            &mut s,
+            json!({"kind": "play", "seed": seed, "actions": run["actions"]}),
+        )
+        .unwrap();
+        let trace = |r: &Value| -> Vec<(Value, Value, Value)> {
+            r["steps"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|st| {
+                    (
+                        st["model_state"].clone(),
+                        st["action"].clone(),
+                        st["belief"].clone(),
+                    )
+                })
+                .collect()
+        };
+        assert_eq!(trace(&again), trace(&run), "seed {seed}");
+        assert_eq!(again["ending"], run["ending"], "seed {seed}");
+    }
+    assert!(
+        decided > 0 && decided < 12,
+        "both outcomes occur: {decided}"
+    );
+    // After `b` and observation o the belief is {x: ½, y: ½} again, or the run is in x.
+    let after_b = ask(&mut s, json!({"kind": "play", "seed": 3, "actions": ["b"]})).unwrap();
+    let steps = after_b["steps"].as_array().unwrap();
+    assert_eq!(steps[0]["by"], "you");
+    if after_b["ending"].is_null() {
+        let a = option(&after_b, "a");
+        assert_eq!(a["lower_exact"], "1/2", "{after_b}");
+        assert!(a["upper"].as_f64().unwrap() >= 0.5, "{after_b}");
+    }
+    let err = ask(
+        &mut s,
+        json!({"kind": "play", "seed": 1, "actions": ["jump"]}),
+    )
+    .unwrap_err();
+    assert_eq!(err["stage"], "play");
+    assert!(
+        err["message"].as_str().unwrap().contains("`a`, `b`"),
+        "{err}"
+    );
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn playing_with_an_exact_proxy_bounds_like_the_check_and_ends_at_success_or_a_sink() {
+    let mut s = Session::new();
+    ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "builtin", "spec": "rocksample:4:2"}}),
+    )
+    .unwrap();
+    ask(
+        &mut s,
+        json!({"kind": "check", "formula": "F good & F exit & G !bad", "precision": 1e-6, "max_backups": 1000, "timeout_ms": 600000}),
+    )
+    .unwrap();
+    let last = solve(&mut s);
+    let cert = ask(&mut s, json!({"kind": "certify"})).unwrap();
+    assert_eq!(cert["proxy_exact"], true, "{cert}");
+    let (lower, upper) = (
+        cert["lower"].as_f64().unwrap(),
+        last["upper"].as_f64().unwrap(),
+    );
+    let first = ask(&mut s, json!({"kind": "play", "seed": 2})).unwrap();
+    assert_eq!(first["mode"], "plan", "{first}");
+    let options = first["options"].as_array().unwrap();
+    assert_eq!(options.len(), 7);
+    let best_lower = options
+        .iter()
+        .map(|o| o["lower"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    let best_upper = options
+        .iter()
+        .map(|o| o["upper"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    for o in options {
+        assert!(
+            o["lower"].as_f64().unwrap() <= o["upper"].as_f64().unwrap(),
+            "{o}"
+        );
+    }
+    // One step of the plan behind the check's lower bound is among the options; no option
+    // is worth more than the check's upper bound allows.
+    assert!(best_lower >= lower - 1e-9, "{best_lower} < {lower}");
+    assert!(
+        best_lower <= upper + 1e-9 && best_upper >= upper - 1e-9,
+        "{first}"
+    );
+    for seed in 0..4u64 {
+        let run = ask(
+            &mut s,
+            json!({"kind": "play", "seed": seed, "controller_moves": 300}),
+        )
+        .unwrap();
+        let ending = &run["ending"];
+        let kind = ending["kind"].as_str().unwrap_or("none");
+        assert!(matches!(kind, "success" | "sink"), "{run}");
+        assert_eq!(ending["satisfied"], kind == "success", "{run}");
+        assert!(run["steps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|st| st["node"].is_null()));
+    }
+}
+
+const ALWAYS_A: &str =
+    r#"{"format": "pomcheck-fsc/1", "nodes": [{"act": {"a": 1}, "next": {"*": {"*": 0}}}]}"#;
+const UNIFORM: &str = r#"{"format": "pomcheck-fsc/1", "nodes": [{"act": {"a": 0.5, "b": 0.5}, "next": {"*": {"*": 0}}}]}"#;
+const FOREIGN: &str = r#"{"format": "pomcheck-fsc/1", "nodes": [{"act": {"hover": 1}, "next": {"*": {"NE": 0, "*": 0}}}]}"#;
+
+#[wasm_bindgen_test(unsupported = test)]
+fn grading_gives_the_command_line_rows_and_refuses_bad_thresholds() {
+    let mut s = Session::new();
+    ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "file", "name": "guess.json", "text": GUESS}}),
+    )
+    .unwrap();
+    for bad in [1.5, -0.1] {
+        let err = ask(
+            &mut s,
+            json!({"kind": "grade_start", "formula": "G p", "threshold": bad}),
+        )
+        .unwrap_err();
+        assert_eq!(err["stage"], "threshold", "{err}");
+        assert!(err["message"].as_str().unwrap().contains("[0, 1]"), "{err}");
+    }
+    let err = ask(&mut s, json!({"kind": "grade_start", "formula": "G (p"})).unwrap_err();
+    assert_eq!(err["stage"], "formula", "{err}");
+    let started = ask(
+        &mut s,
+        json!({"kind": "grade_start", "formula": "G p", "threshold": 0.5}),
+    )
+    .unwrap();
+    assert_eq!(started["formula"], "G p");
+    let grade = |s: &mut Session, name: &str, text: &str| {
+        ask(s, json!({"kind": "grade", "name": name, "text": text})).unwrap()
+    };
+    let a = grade(&mut s, "subs/always-a.json", ALWAYS_A);
+    assert_eq!(a["row"]["verdict"], "pass", "{a}");
+    assert_eq!(a["row"]["exact"], "1/2", "{a}");
+    assert_eq!(a["row"]["kind"], "fsc");
+    assert_eq!(a["lower_text"].as_str().unwrap().len(), 8, "{a}");
+    let u = grade(&mut s, "subs/uniform.json", UNIFORM);
+    assert_eq!(u["row"]["verdict"], "fail", "{u}");
+    let f = grade(&mut s, "subs/foreign.json", FOREIGN);
+    assert_eq!(f["row"]["verdict"], "error", "{f}");
+    let why = f["row"]["error"].as_str().unwrap();
+    assert!(
+        why.contains("`hover`") && why.contains("another model"),
+        "{why}"
+    );
+    let broken = grade(
+        &mut s,
+        "subs/broken.json",
+        "{\"format\": \"pomcheck-fsc/1\", \"nodes\": [",
+    );
+    assert_eq!(broken["row"]["verdict"], "error", "{broken}");
+    assert_eq!(broken["summary"]["total"], 4, "{broken}");
+    assert_eq!(broken["summary"]["pass"], 1);
+    assert_eq!(broken["summary"]["error"], 2);
+    let csv = ask(&mut s, json!({"kind": "export", "what": "grades_csv"})).unwrap();
+    let lines: Vec<&str> = csv["text"].as_str().unwrap().lines().collect();
+    assert_eq!(
+        lines[0],
+        "file,verdict,lower,upper,exact,kind,nodes,chain_states,chain_transitions,error"
+    );
+    assert_eq!(lines.len(), 5, "{csv}");
+    assert!(lines[1].starts_with("subs/always-a.json,pass,"), "{csv}");
+    let doc = ask(&mut s, json!({"kind": "export", "what": "grades_json"})).unwrap();
+    let doc: Value = serde_json::from_str(doc["text"].as_str().unwrap()).unwrap();
+    assert_eq!(doc["format"], "pomcheck-grades/1");
+    assert_eq!(doc["threshold"], 0.5);
+    assert_eq!(doc["rows"].as_array().unwrap().len(), 4);
+    // Without a threshold: the values, no verdicts.
+    ask(&mut s, json!({"kind": "grade_start", "formula": "G p"})).unwrap();
+    let v = grade(&mut s, "a.json", ALWAYS_A);
+    assert_eq!(v["row"]["verdict"], Value::Null, "{v}");
+    assert_eq!(v["index"], 0);
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn the_controller_is_drawn_merged_by_reach_and_paged_as_a_table_with_the_same_value() {
+    let mut s = Session::new();
+    ask(
+        &mut s,
+        json!({"kind": "load_model", "source": {"kind": "builtin", "spec": "rocksample:4:2"}}),
+    )
+    .unwrap();
+    ask(
+        &mut s,
+        json!({"kind": "check", "formula": "F good & F exit & G !bad", "precision": 1e-6, "max_backups": 1000, "timeout_ms": 600000}),
+    )
+    .unwrap();
+    solve(&mut s);
+    let cert = ask(&mut s, json!({"kind": "certify"})).unwrap();
+    let c = &cert["controller"];
+    assert_eq!(c["order"], "reach", "{c}");
+    let reachable = c["reachable_nodes"].as_u64().unwrap();
+    assert!(c["unmerged_nodes"].as_u64().unwrap() >= reachable, "{c}");
+    if c["hidden_nodes"] == 0 {
+        assert_eq!(c["hidden_reach"], 0.0, "{c}");
+    }
+    let page = ask(&mut s, json!({"kind": "controller_table", "limit": 2})).unwrap();
+    assert_eq!(page["total"].as_u64(), Some(reachable), "{page}");
+    let rows = page["rows"].as_array().unwrap();
+    assert_eq!(rows.len() as u64, reachable.min(2));
+    assert_eq!(
+        rows[0]["initial"], true,
+        "the initial node is visited surely: {page}"
+    );
+    let action = rows[0]["act"][0][0].as_str().unwrap().to_string();
+    let found = ask(
+        &mut s,
+        json!({"kind": "controller_table", "search": action, "limit": 1000}),
+    )
+    .unwrap();
+    let matching = found["matching"].as_u64().unwrap();
+    assert!(matching >= 1 && matching <= reachable, "{found}");
+    let none = ask(
+        &mut s,
+        json!({"kind": "controller_table", "search": "no-such-name"}),
+    )
+    .unwrap();
+    assert_eq!(none["matching"], 0);
+    // The merged controller (drawn and exported) and the unmerged one: the same value.
+    let mut values = Vec::new();
+    for what in ["controller_fsc_merged", "controller_fsc"] {
+        let file = ask(&mut s, json!({"kind": "export", "what": what})).unwrap();
+        let e = ask(
+            &mut s,
+            json!({"kind": "evaluate", "formula": "F good & F exit & G !bad", "policy": file["text"]}),
+        )
+        .unwrap();
+        values.push((e["lower"].as_f64().unwrap(), e["upper"].as_f64().unwrap()));
+    }
+    let ((l1, u1), (l2, u2)) = (values[0], values[1]);
+    assert!(
+        l1 <= u2 + 1e-12 && l2 <= u1 + 1e-12 && (l1 - l2).abs() < 1e-9,
+        "{values:?}"
+    );
+}
