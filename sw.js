@@ -3,12 +3,12 @@
 // without a Service-Worker-Allowed header, which a plain static file server does not send).
 // Strategy: network first, falling back to the cache, so a redeployed site is picked up at once
 // when online and the last copy is served offline; the whole site is precached on install.
-const CACHE = 'pomcheck-v3';
+const CACHE = 'pomcheck-v4';
 const SITE = [
   './', './index.html', './www/style.css', './www/main.js', './www/api.js', './www/worker.js',
-  './www/draw-worker.js', './www/hash.js', './www/format.js', './www/files.js', './www/batch.js',
+  './www/draw-worker.js', './www/hash.js', './www/format.js', './www/files.js', './www/batch.js', './www/teach.js',
   './www/views/automaton.js', './www/views/plots.js', './www/views/rollout.js', './www/views/batch.js',
-  './www/views/controller.js', './www/pkg/pomcheck.js', './www/pkg/pomcheck_bg.wasm',
+  './www/views/controller.js', './www/views/play.js', './www/pkg/pomcheck.js', './www/pkg/pomcheck_bg.wasm',
   './www/models/index.json', './www/models/tiger.pomdp', './www/models/tiger.labels.json',
   './www/models/hallway.pomdp', './www/models/hallway.labels.json',
   './www/models/refuel-06.prism', './www/models/refuel-06.props', './www/models/grid-10.prism', './www/models/grid-10.props',

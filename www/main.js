@@ -11,8 +11,10 @@ import { floorTo, ceilTo, download } from './format.js';
 import { groupFiles, kindOf, refuseModel, sizeText, formulaLines, SHOW_TEXT_BYTES, LINK_MODEL_BYTES } from './files.js';
 import { Batch, defaultWorkers, toCsv, toJson } from './batch.js';
 import { BatchTable } from './views/batch.js';
-import { renderController } from './views/controller.js';
+import { renderController, ControllerTable } from './views/controller.js';
 import { constantsSpec, missingConstants, parseConstantsSpec, renderConstants } from './constants.js';
+import { renderPlay } from './views/play.js';
+import { readTask, taskFields, parseThreshold, describeTask, gradeFiles, GRADE_COLUMNS } from './teach.js';
 
 const $ = (id) => document.getElementById(id);
 const ui = {
@@ -34,7 +36,25 @@ const ui = {
   controllerExports: $('controller-exports'), policyFile: $('policy-file'), policyEvaluate: $('policy-evaluate'),
   policyResult: $('policy-result'), ownConstants: $('own-constants'), ownConstantsFields: $('own-constants-fields'),
   propsRefused: $('props-refused'), pmin: $('pmin-bounds'),
+  playNew: $('play-new'), playSeed: $('play-seed'), playLink: $('play-link'), playError: $('play-error'),
+  playBody: $('play-body'), playHint: $('play-hint'), playController: $('play-controller'), playFinish: $('play-finish'),
+  playUndo: $('play-undo'),
+  gradeFolder: $('grade-folder'), gradeFiles: $('grade-files'), gradeThreshold: $('grade-threshold'), gradeRun: $('grade-run'),
+  gradeSummary: $('grade-summary'), gradeCsv: $('grade-csv'), gradeJson: $('grade-json'), gradeError: $('grade-error'),
+  gradeTable: $('grade-table'),
+  composeTheta: $('compose-theta'), composeShow: $('compose-show'), composeText: $('compose-text'), composeMake: $('compose-make'),
+  composeLink: $('compose-link'), composeError: $('compose-error'),
+  task: $('task'), taskText: $('task-text'), taskFacts: $('task-facts'), taskError: $('task-error'), taskDrop: $('task-drop'),
+  taskFile: $('task-file'), taskPaste: $('task-paste'), taskSubmit: $('task-submit'), taskFileNote: $('task-file-note'),
+  taskVerdict: $('task-verdict'),
 };
+const playUi = {
+  canvas: $('play-view'), status: $('play-status'), options: $('play-options'), value: $('play-value'),
+  ending: $('play-ending'), history: $('play-history'), means: $('play-means'), hintText: $('play-hint-text'),
+};
+const controllerTable = new ControllerTable({
+  table: $('controller-table'), search: $('table-search'), prev: $('table-prev'), next: $('table-next'), note: $('table-note'),
+}, (kind, fields) => request(kind, fields));
 
 const state = {
   catalog: [], model: null, running: false, result: null, episode: null, t: 0, timer: null,
@@ -44,6 +64,10 @@ const state = {
   ownFile: null, ownName: '', properties: [], batch: null, batchFiles: [], controllerSerial: 0,
   // A PRISM program's undefined constants (`[{ name, type, line }]`) and the values typed for them.
   constants: [], constantValues: {},
+  // Play: the episode's seed and the actions played, the last reply; whether the hint is shown.
+  play: null, playBusy: false,
+  // Grading: the files picked, whether a grading runs; the assignment (task) of the link.
+  gradeList: [], grading: false, task: null, taskText: null,
 };
 const plots = new BoundPlots($('bound-plot'), $('gap-plot'));
 const mcPlot = new MonteCarloPlot($('mc-plot'));
@@ -61,6 +85,8 @@ onRestart((error) => {
   state.result = null;
   state.episode = null;
   state.automatonSvg = null;
+  state.certificate = null;
+  state.play = null;
   stopPlaying();
   showError(error);
   setRunning(state.running);
@@ -88,6 +114,18 @@ function setRunning(running) {
   ui.mcRun.disabled = !haveResult;
   ui.play.disabled = !state.episode || running;
   ui.step.disabled = !state.episode || running;
+  const canPlay = haveResult && !!state.certificate;
+  ui.playNew.disabled = !canPlay || state.playBusy;
+  for (const b of [ui.playHint, ui.playController, ui.playFinish, ui.playUndo]) b.disabled = !canPlay || !state.play || state.playBusy;
+  if (state.play) {
+    const ended = state.play.reply?.ending !== null;
+    ui.playController.disabled ||= ended;
+    ui.playFinish.disabled ||= ended;
+    ui.playHint.disabled ||= ended;
+    ui.playUndo.disabled ||= state.play.actions.length === 0;
+  }
+  ui.gradeRun.disabled = running || batching || state.grading || !state.model || state.gradeList.length === 0;
+  ui.taskSubmit.disabled = running || state.grading || !state.model || !(state.taskText?.text);
   for (const b of ui.controllerExports.querySelectorAll('button')) b.disabled = running || !state.controllerSvg;
   ui.policyEvaluate.disabled = running || batching || !state.model || !ui.policyFile.files?.length;
   for (const b of ui.exports.querySelectorAll('button')) {
@@ -502,7 +540,8 @@ async function check() {
     showError({ stage: 'settings', message: 'precision must be a number ≥ 0, the timeout a number of seconds > 0, backups empty or a whole number > 0' });
     return;
   }
-  if (spec !== 'custom') writeHash({ model: spec, formula, ...config });
+  const task = state.task ? taskFields(state.task) : {};
+  if (spec !== 'custom') writeHash({ model: spec, formula, ...config, ...task });
   else {
     // The pasted model (with its labels and properties) goes into the link when it is small
     // enough to share that way.
@@ -511,7 +550,7 @@ async function check() {
     const constants = constantsSpec(state.constants, state.constantValues);
     const own = text === null ? null : await encodeOwn({ text, labels: ui.ownLabels.value.trim(), props: ui.ownProps.value, name: state.ownName, constants }).catch(() => null);
     const fits = own !== null && own.length <= OWN_LIMIT;
-    writeHash({ model: 'custom', own: fits ? own : undefined, formula, ...config });
+    writeHash({ model: 'custom', own: fits ? own : undefined, formula, ...config, ...task });
     ui.share.title = fits ? '' : 'the model is too large for a link: the link has the formula and settings only';
   }
   ui.share.href = location.href;
@@ -521,6 +560,9 @@ async function check() {
   state.certificate = null;
   state.checkedProperty = state.properties.find((p) => p.negated && p.ltl === formula) ?? null;
   showPmin(null, 1);
+  state.play = null;
+  ui.playBody.hidden = true;
+  ui.playLink.hidden = true;
   clearController('the controller behind the lower bound appears here once the check is over');
   ui.certificate.textContent = '';
   stopPlaying();
@@ -592,6 +634,7 @@ function clearController(text) {
   state.controllerSvg = null;
   ui.controller.innerHTML = `<p class="muted">${text}</p>`;
   ui.controllerCaption.textContent = '';
+  controllerTable.clear('');
 }
 
 /**
@@ -648,6 +691,14 @@ async function certify(progress, proxyExact) {
     // Drawn in the background: the result is usable before Graphviz is done.
     if (cert.controller) drawController(cert.controller, `The controller “${cert.source}”`);
     else clearController('no controller is behind the lower bound (nothing was certified)');
+    setRunning(state.running);
+    // A link to a played episode: replay it now that the check is certified.
+    if (state.pendingPlay) {
+      const { seed, actions } = state.pendingPlay;
+      state.pendingPlay = null;
+      ui.playSeed.value = String(seed);
+      startPlay(seed, actions, 0);
+    }
   } catch (e) {
     // Stopped (the worker was replaced) or failed: only what is certified without the certificate
     // stays in the headline.
@@ -665,6 +716,7 @@ async function certify(progress, proxyExact) {
 async function drawController(reply, what) {
   const serial = ++state.controllerSerial;
   ui.controllerCaption.textContent = 'drawing the controller…';
+  controllerTable.reset();
   try {
     const svg = await renderController(ui.controller, ui.controllerCaption, reply, what);
     if (serial !== state.controllerSerial) return;
@@ -864,6 +916,277 @@ ui.batchStop.addEventListener('click', () => { ui.batchStop.disabled = true; sta
 ui.batchCsv.addEventListener('click', () => download('pomcheck-batch.csv', 'text/csv', toCsv(lastBatchRows)));
 ui.batchJson.addEventListener('click', () => download('pomcheck-batch.json', 'application/json', toJson(lastBatchRows)));
 
+// ---- play the agent -------------------------------------------------------------------------
+
+function showPlayError(e) {
+  ui.playError.textContent = e ? `${e.stage ? `${e.stage}: ` : ''}${e.message ?? String(e)}` : '';
+  ui.playError.hidden = !e;
+}
+
+/** The link that replays the episode: the page's link with the seed and the actions played. */
+function playLink(seed, actions) {
+  const params = new URLSearchParams(location.hash.replace(/^#/, ''));
+  params.set('play', String(seed));
+  params.set('moves', actions.map(encodeURIComponent).join(','));
+  return `${location.pathname}${location.search}#${params.toString().replace(/\+/g, '%20')}`;
+}
+
+/** Replays the episode of `seed` with `actions`, then `controllerMoves` moves of the controller. */
+async function startPlay(seed, actions, controllerMoves = 0) {
+  if (state.playBusy) return;
+  state.playBusy = true;
+  setRunning(state.running);
+  showPlayError(null);
+  try {
+    const reply = await request('play', { seed, actions, controller_moves: controllerMoves });
+    const hint = state.play?.seed === seed && state.play?.hint && reply.actions.length === (state.play?.actions.length ?? -1);
+    state.play = { seed, actions: reply.actions, reply, hint };
+    drawPlay();
+    ui.playBody.hidden = false;
+    ui.playLink.hidden = false;
+    ui.playLink.href = playLink(seed, reply.actions);
+  } catch (e) {
+    showPlayError(e);
+  } finally {
+    state.playBusy = false;
+    setRunning(state.running);
+  }
+}
+
+function drawPlay() {
+  const p = state.play;
+  if (!p) return;
+  renderPlay(playUi, p.reply, {
+    names: names(),
+    layout: state.model?.layout ?? null,
+    reveal: false,
+    hint: p.hint,
+    onAction: (a) => { if (!state.playBusy) startPlay(p.seed, [...p.actions, a]); },
+  });
+  for (const b of playUi.options.querySelectorAll('button')) b.disabled = state.playBusy;
+  const last = p.reply.steps[p.reply.steps.length - 1];
+  highlightState(ui.automaton, p.reply.ending ? last.automaton_state : null);
+}
+
+ui.playNew.addEventListener('click', () => {
+  const seed = Math.abs(Math.round(Number(ui.playSeed.value))) || 0;
+  ui.playSeed.value = String(seed);
+  state.play = null;
+  startPlay(seed, []);
+});
+ui.playHint.addEventListener('click', () => { if (state.play) { state.play.hint = true; drawPlay(); } });
+ui.playController.addEventListener('click', () => { const p = state.play; if (p) startPlay(p.seed, p.actions, 1); });
+ui.playFinish.addEventListener('click', () => { const p = state.play; if (p) startPlay(p.seed, p.actions, p.reply.max_steps); });
+ui.playUndo.addEventListener('click', () => { const p = state.play; if (p && p.actions.length) startPlay(p.seed, p.actions.slice(0, -1)); });
+
+// ---- grading --------------------------------------------------------------------------------
+
+function showGradeError(e) {
+  ui.gradeError.textContent = e ? `${e.stage ? `${e.stage}: ` : ''}${e.message ?? String(e)}` : '';
+  ui.gradeError.hidden = !e;
+}
+
+const gradeHead = ui.gradeTable.tHead ?? ui.gradeTable.createTHead();
+gradeHead.innerHTML = `<tr>${GRADE_COLUMNS.map((c) => `<th>${c}</th>`).join('')}</tr>`;
+
+function takeGradeFiles(files) {
+  state.gradeList = gradeFiles(files);
+  ui.gradeSummary.textContent = state.gradeList.length ? `${state.gradeList.length} files to grade` : 'no files (hidden files are skipped)';
+  setRunning(state.running);
+}
+ui.gradeFolder.addEventListener('change', () => takeGradeFiles(ui.gradeFolder.files));
+ui.gradeFiles.addEventListener('change', () => takeGradeFiles(ui.gradeFiles.files));
+
+/** One row of the grades table, the command line's columns (bounds rounded outward by the core). */
+function gradeRow(reply) {
+  const r = reply.row;
+  const tr = document.createElement('tr');
+  tr.className = r.verdict ?? 'none';
+  tr.dataset.verdict = r.verdict ?? '';
+  const cells = {
+    file: r.file, verdict: r.verdict ?? '–', lower: reply.lower_text ?? '', upper: reply.upper_text ?? '',
+    exact: r.exact ?? '', kind: r.kind ?? '', nodes: r.nodes ?? '', chain_states: r.chain_states ?? '',
+    chain_transitions: r.chain_transitions ?? '', error: r.error ?? '',
+  };
+  for (const c of GRADE_COLUMNS) tr.insertCell().textContent = String(cells[c]);
+  if (r.lower !== null) tr.cells[2].title = String(r.lower);
+  if (r.upper !== null) tr.cells[3].title = String(r.upper);
+  return tr;
+}
+
+async function runGrading() {
+  if (state.grading || !state.model) return;
+  showGradeError(null);
+  const t = parseThreshold(ui.gradeThreshold.value);
+  if (t.error) { showGradeError({ stage: 'threshold', message: t.error }); return; }
+  state.grading = true;
+  ui.gradeCsv.disabled = true;
+  ui.gradeJson.disabled = true;
+  setRunning(state.running);
+  const body = ui.gradeTable.tBodies[0] ?? ui.gradeTable.createTBody();
+  body.replaceChildren();
+  ui.gradeTable.dataset.rows = '0';
+  let graded = 0;
+  try {
+    await request('grade_start', { formula: ui.formula.value, threshold: t.theta ?? undefined });
+    for (const { name, file } of state.gradeList) {
+      const reply = await request('grade', { name, file });
+      body.append(gradeRow(reply));
+      graded += 1;
+      ui.gradeTable.dataset.rows = String(graded);
+      const s = reply.summary;
+      ui.gradeSummary.textContent = `${graded} of ${state.gradeList.length} graded`
+        + (t.theta === null ? `: ${s.total - s.error} evaluated, ${s.error} error` : `, threshold ${t.theta}: ${s.pass} pass, ${s.fail} fail, ${s.undecided} undecided, ${s.error} error`);
+    }
+    ui.gradeCsv.disabled = false;
+    ui.gradeJson.disabled = false;
+  } catch (e) {
+    if (e.stage === 'formula') { ui.formulaError.textContent = e.caret ?? e.message; ui.formulaError.hidden = false; }
+    showGradeError(e);
+  } finally {
+    state.grading = false;
+    ui.gradeTable.dataset.done = 'true';
+    setRunning(state.running);
+  }
+}
+ui.gradeRun.addEventListener('click', runGrading);
+for (const [b, what] of [[ui.gradeCsv, 'grades_csv'], [ui.gradeJson, 'grades_json']]) {
+  b.addEventListener('click', async () => {
+    try {
+      const out = await request('export', { what });
+      download(out.filename, out.mime, out.text);
+    } catch (e) { showGradeError(e); }
+  });
+}
+
+// ---- assignments ----------------------------------------------------------------------------
+
+function showComposeError(text) {
+  ui.composeError.textContent = text ?? '';
+  ui.composeError.hidden = !text;
+}
+
+ui.composeMake.addEventListener('click', async () => {
+  showComposeError(null);
+  const kind = document.querySelector('input[name="task-kind"]:checked')?.value ?? 'threshold';
+  let theta = null;
+  if (kind === 'threshold') {
+    const t = parseThreshold(ui.composeTheta.value);
+    if (t.error || t.theta === null) { showComposeError(t.error ?? 'give the threshold θ, a number in [0, 1]'); return; }
+    theta = t.theta;
+  }
+  if (!state.model) { showComposeError('load a model first: the assignment is about the model on the left'); return; }
+  const parsed = await parseFormula();
+  if (!parsed) { showComposeError('the formula on the left does not parse: fix it first'); return; }
+  const task = { kind, theta, show: ui.composeShow.checked, note: ui.composeText.value.trim() };
+  const spec = ui.model.value;
+  const fields = { model: spec, formula: ui.formula.value, ...settings(), ...taskFields(task) };
+  if (spec === 'custom') {
+    const file = state.ownFile;
+    const text = file ? (file.size <= LINK_MODEL_BYTES ? await file.text() : null) : ui.ownText.value;
+    const own = text === null ? null : await encodeOwn({ text, labels: ui.ownLabels.value.trim(), props: ui.ownProps.value, name: state.ownName }).catch(() => null);
+    if (own === null || own.length > OWN_LIMIT) { showComposeError('the model is too large to travel in a link'); return; }
+    fields.own = own;
+  }
+  const params = new URLSearchParams();
+  for (const [k, v] of Object.entries(fields)) if (v !== undefined) params.set(k, String(v));
+  const href = `${location.pathname}${location.search}#${params.toString().replace(/\+/g, '%20')}`;
+  ui.composeLink.href = href;
+  ui.composeLink.textContent = 'the assignment (open, copy or send this link)';
+  ui.composeLink.hidden = false;
+});
+
+function showTaskError(e) {
+  ui.taskError.textContent = e ? `${e.stage ? `${e.stage}: ` : ''}${e.message ?? String(e)}` : '';
+  ui.taskError.hidden = !e;
+}
+
+/** Shows the link's task at the top of the page (the model and formula are the link's). */
+function showTask(task, formula) {
+  state.task = task;
+  state.taskFormula = formula;
+  ui.task.hidden = false;
+  const modelName = state.model?.name ?? (ui.model.value === 'custom' ? (state.ownName || 'the model in the link') : ui.model.value);
+  ui.taskText.textContent = describeTask(task, formula, modelName);
+  ui.taskFacts.innerHTML = '';
+  const fact = (k, v) => { const d = document.createElement('div'); d.innerHTML = '<dt></dt><dd></dd>'; d.firstChild.textContent = k; d.lastChild.textContent = v; ui.taskFacts.append(d); };
+  fact('model', modelName);
+  fact('formula φ', formula);
+  fact('question', task.kind === 'threshold' ? `worth ≥ θ = ${task.theta}` : 'the best you can');
+  fact('optimum shown', task.show ? 'yes' : 'no');
+  if (task.error) showTaskError({ stage: 'link', message: `${task.error}; the submission is evaluated, but no verdict can be given` });
+  // The optimum's bounds are the teacher's choice: hidden, the check and its results are too.
+  for (const id of ['result-panel']) $(id).hidden = !task.show;
+  ui.check.hidden = !task.show;
+}
+
+function takeTaskFile(file) {
+  if (!file) return;
+  file.text().then((text) => {
+    state.taskText = { name: file.name, text };
+    ui.taskPaste.value = text.length <= 200_000 ? text : '';
+    ui.taskFileNote.textContent = `${file.name} (${text.length} characters)`;
+    setRunning(state.running);
+  });
+}
+ui.taskFile.addEventListener('change', () => { takeTaskFile(ui.taskFile.files?.[0]); ui.taskFile.value = ''; });
+ui.taskPaste.addEventListener('input', () => {
+  state.taskText = { name: 'pasted controller', text: ui.taskPaste.value };
+  ui.taskFileNote.textContent = '';
+  setRunning(state.running);
+});
+ui.taskDrop.addEventListener('dragover', (e) => { e.preventDefault(); ui.taskDrop.classList.add('over'); });
+ui.taskDrop.addEventListener('dragleave', () => ui.taskDrop.classList.remove('over'));
+ui.taskDrop.addEventListener('drop', (e) => {
+  ui.taskDrop.classList.remove('over');
+  const file = e.dataTransfer?.files?.[0];
+  if (!file) return;
+  e.preventDefault();
+  e.stopPropagation();
+  takeTaskFile(file);
+});
+
+ui.taskSubmit.addEventListener('click', async () => {
+  const sub = state.taskText;
+  const task = state.task;
+  if (!sub || !task || !state.model) return;
+  showTaskError(task.error ? { stage: 'link', message: task.error } : null);
+  state.grading = true;
+  setRunning(state.running);
+  ui.taskVerdict.hidden = false;
+  ui.taskVerdict.className = 'verdict';
+  ui.taskVerdict.textContent = 'evaluating your controller exactly…';
+  try {
+    const threshold = task.kind === 'threshold' && !task.error ? task.theta : undefined;
+    await request('grade_start', { formula: state.taskFormula, threshold });
+    const { row, lower_text: lo, upper_text: hi } = await request('grade', { name: sub.name, text: sub.text });
+    const verdict = row.verdict ?? 'none';
+    ui.taskVerdict.className = `verdict ${verdict}`;
+    ui.taskVerdict.dataset.verdict = verdict;
+    ui.taskVerdict.dataset.lower = row.lower === null ? '' : String(row.lower);
+    const head = { pass: 'Pass', fail: 'Fail', undecided: 'Undecided', error: 'Not evaluated', none: 'Evaluated' }[verdict];
+    const strong = document.createElement('strong');
+    strong.textContent = head;
+    let text;
+    if (row.error) {
+      text = `${sub.name}: ${row.error}`;
+    } else {
+      const value = row.exact ? `exactly ${row.exact} (certified in [${lo}, ${hi}])` : `in [${lo}, ${hi}] (certified)`;
+      const bar = threshold === undefined ? '' : verdict === 'pass' ? ` ≥ θ = ${threshold}`
+        : verdict === 'fail' ? ` < θ = ${threshold}` : `; the interval contains θ = ${threshold}, so no verdict is given`;
+      text = `${sub.name} (${row.kind}, ${row.nodes} node${row.nodes === 1 ? '' : 's'}) satisfies φ with probability ${value}${bar}. `
+        + `Evaluated on its Markov chain with the model: ${row.chain_states} states, ${row.chain_transitions} transitions.`;
+    }
+    ui.taskVerdict.replaceChildren(strong, document.createTextNode(text));
+  } catch (e) {
+    ui.taskVerdict.hidden = true;
+    showTaskError(e);
+  } finally {
+    state.grading = false;
+    setRunning(state.running);
+  }
+});
+
 // ---- start ----------------------------------------------------------------------------------
 
 async function start() {
@@ -889,6 +1212,13 @@ async function start() {
         state.constantValues = parseConstantsSpec(own.constants);
       }
     }
+    const task = readTask();
+    const playParams = new URLSearchParams(location.hash.replace(/^#/, ''));
+    if (playParams.has('play')) {
+      const seed = Math.abs(Math.round(Number(playParams.get('play')))) || 0;
+      const moves = (playParams.get('moves') ?? '').split(',').filter(Boolean).map(decodeURIComponent);
+      state.pendingPlay = { seed, actions: moves };
+    }
     const known = hash.model && (catalogEntry(hash.model) || (hash.model === 'custom' && own));
     const spec = known ? hash.model : state.catalog[0]?.spec ?? 'custom';
     if (hash.model && !known && hash.model !== 'custom') linkError = { stage: 'link', message: `unknown model '${hash.model}' in the link` };
@@ -898,13 +1228,18 @@ async function start() {
     if (spec === 'custom' && own) { await loadOwn(); pickProperty(hash.formula !== undefined); parseFormula(); }
     // Shown once the start-up's own model loading (which clears errors) is over.
     if (linkError) showError(linkError);
+    if (task) {
+      showTask(task, hash.formula ?? ui.formula.value);
+      if (linkError) showTaskError(linkError);
+      else if (!state.model) showTaskError({ stage: 'model', message: `the model of this assignment does not load (${ui.modelError.textContent || ui.error.textContent || 'see the message on the left'}); the task is kept here, and the model's text is on the left` });
+    }
     setRunning(false);
     // Warm both workers up now the page is usable: Graphviz compiles, and the core runs a few
     // short checks so that its hot code is optimised before the first real one (a check cancels
     // it). `?nowarm` in the URL skips the core's warm-up (the benchmark measures both).
     const coreWarmUp = warmUpCore();
     await warmUp();
-    if (hash.formula !== undefined && known) check();
+    if (hash.formula !== undefined && known && (!task || task.show || state.pendingPlay)) check();
     state.warmUp = await coreWarmUp;
     ui.status.dataset.ready = 'true';
   } catch (e) {

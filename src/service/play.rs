@@ -99,6 +99,9 @@ pub struct PlayStep {
     /// The agent's belief over model states (the marginal of its belief over model and
     /// automaton states), sparse.
     pub belief: Vec<(u32, f64)>,
+    /// The agent's belief over automaton states (what it knows of the automaton's run: the
+    /// automaton reads labels of states it may not see).
+    pub automaton_belief: Vec<(u32, f64)>,
     /// The certified controller's node here (proxy not exact).
     pub node: Option<u32>,
 }
@@ -840,8 +843,11 @@ impl PlayContext {
     /// The step record of `(s, q)` with belief `b`.
     fn step(&self, s: u32, q: u32, z: Option<u32>, b: &[Entry], node: Option<u32>) -> PlayStep {
         let mut m: std::collections::BTreeMap<u32, f64> = Default::default();
+        let mut a: std::collections::BTreeMap<u32, f64> = Default::default();
         for e in b {
-            *m.entry(e.s).or_insert(0.0) += e.exact.map_or((e.lo + e.hi) / 2.0, Fraction::to_f64);
+            let p = e.exact.map_or((e.lo + e.hi) / 2.0, Fraction::to_f64);
+            *m.entry(e.s).or_insert(0.0) += p;
+            *a.entry(e.q).or_insert(0.0) += p;
         }
         PlayStep {
             model_state: s,
@@ -850,6 +856,7 @@ impl PlayContext {
             action: None,
             by: None,
             belief: m.into_iter().filter(|&(_, p)| p > 1e-9).collect(),
+            automaton_belief: a.into_iter().filter(|&(_, p)| p > 1e-9).collect(),
             node,
         }
     }

@@ -60,7 +60,8 @@ test('RockSample [4,4] φ3: the drawn controller is the part of the exported one
   assert.match(certificate, /certified on φ/);
   assert.equal(await page.getByTestId('certificate').getAttribute('data-source'), 'proxy plan');
   const drawn = await page.locator('[data-testid="controller-svg"] g.node').count();
-  const fscText = await saved(page, page.locator('[data-cexport="controller_fsc"]'));
+  // The merged controller is the one drawn (the same value as the one evaluated).
+  const fscText = await saved(page, page.locator('[data-cexport="controller_fsc_merged"]'));
   const fsc = JSON.parse(fscText);
   assert.equal(fsc.format, 'pomcheck-fsc/1');
   const reachable = reachableNodes(fsc);
