@@ -694,10 +694,10 @@ async function certify(progress, proxyExact) {
     setRunning(state.running);
     // A link to a played episode: replay it now that the check is certified.
     if (state.pendingPlay) {
-      const { seed, actions } = state.pendingPlay;
+      const { seed, actions, by } = state.pendingPlay;
       state.pendingPlay = null;
       ui.playSeed.value = String(seed);
-      startPlay(seed, actions, 0);
+      startPlay(seed, actions, 0, by);
     }
   } catch (e) {
     // Stopped (the worker was replaced) or failed: only what is certified without the certificate
@@ -923,16 +923,32 @@ function showPlayError(e) {
   ui.playError.hidden = !e;
 }
 
-/** The link that replays the episode: the page's link with the seed and the actions played. */
-function playLink(seed, actions) {
+/**
+ * The link that replays the episode: the page's link with the seed and the moves, each an
+ * action's name (URI-encoded, so it never starts with `:`), `:` before it when the controller
+ * chose it (the core replays every move as given; who chose it is the page's to say).
+ */
+function playLink(seed, actions, by) {
   const params = new URLSearchParams(location.hash.replace(/^#/, ''));
   params.set('play', String(seed));
-  params.set('moves', actions.map(encodeURIComponent).join(','));
+  params.set('moves', actions.map((a, i) => `${by[i] === 'controller' ? ':' : ''}${encodeURIComponent(a)}`).join(','));
   return `${location.pathname}${location.search}#${params.toString().replace(/\+/g, '%20')}`;
 }
 
-/** Replays the episode of `seed` with `actions`, then `controllerMoves` moves of the controller. */
-async function startPlay(seed, actions, controllerMoves = 0) {
+/** The link's `moves` → `{actions, by}`. */
+function readMoves(text) {
+  const moves = (text ?? '').split(',').filter(Boolean);
+  return {
+    actions: moves.map((m) => decodeURIComponent(m.replace(/^:/, ''))),
+    by: moves.map((m) => (m.startsWith(':') ? 'controller' : 'you')),
+  };
+}
+
+/**
+ * Replays the episode of `seed` with `actions` (`by[i]`: who chose action i, when known), then
+ * `controllerMoves` moves of the controller.
+ */
+async function startPlay(seed, actions, controllerMoves = 0, by = state.play?.by ?? []) {
   if (state.playBusy) return;
   state.playBusy = true;
   setRunning(state.running);
@@ -940,11 +956,15 @@ async function startPlay(seed, actions, controllerMoves = 0) {
   try {
     const reply = await request('play', { seed, actions, controller_moves: controllerMoves });
     const hint = state.play?.seed === seed && state.play?.hint && reply.actions.length === (state.play?.actions.length ?? -1);
-    state.play = { seed, actions: reply.actions, reply, hint };
+    // The core marks the moves it was given as the student's: the earlier controller moves stay
+    // the controller's.
+    const who = reply.actions.map((_, i) => (i < actions.length ? (by[i] ?? 'you') : reply.steps[i].by));
+    reply.steps.forEach((st, i) => { if (i < who.length) st.by = who[i]; });
+    state.play = { seed, actions: reply.actions, by: who, reply, hint };
     drawPlay();
     ui.playBody.hidden = false;
     ui.playLink.hidden = false;
-    ui.playLink.href = playLink(seed, reply.actions);
+    ui.playLink.href = playLink(seed, reply.actions, who);
   } catch (e) {
     showPlayError(e);
   } finally {
@@ -972,7 +992,7 @@ ui.playNew.addEventListener('click', () => {
   const seed = Math.abs(Math.round(Number(ui.playSeed.value))) || 0;
   ui.playSeed.value = String(seed);
   state.play = null;
-  startPlay(seed, []);
+  startPlay(seed, [], 0, []);
 });
 ui.playHint.addEventListener('click', () => { if (state.play) { state.play.hint = true; drawPlay(); } });
 ui.playController.addEventListener('click', () => { const p = state.play; if (p) startPlay(p.seed, p.actions, 1); });
@@ -1155,6 +1175,8 @@ ui.taskSubmit.addEventListener('click', async () => {
   setRunning(state.running);
   ui.taskVerdict.hidden = false;
   ui.taskVerdict.className = 'verdict';
+  ui.taskVerdict.dataset.done = 'false';
+  ui.taskVerdict.dataset.verdict = '';
   ui.taskVerdict.textContent = 'evaluating your controller exactly…';
   try {
     const threshold = task.kind === 'threshold' && !task.error ? task.theta : undefined;
@@ -1183,6 +1205,7 @@ ui.taskSubmit.addEventListener('click', async () => {
     showTaskError(e);
   } finally {
     state.grading = false;
+    ui.taskVerdict.dataset.done = 'true';
     setRunning(state.running);
   }
 });
@@ -1216,8 +1239,7 @@ async function start() {
     const playParams = new URLSearchParams(location.hash.replace(/^#/, ''));
     if (playParams.has('play')) {
       const seed = Math.abs(Math.round(Number(playParams.get('play')))) || 0;
-      const moves = (playParams.get('moves') ?? '').split(',').filter(Boolean).map(decodeURIComponent);
-      state.pendingPlay = { seed, actions: moves };
+      state.pendingPlay = { seed, ...readMoves(playParams.get('moves')) };
     }
     const known = hash.model && (catalogEntry(hash.model) || (hash.model === 'custom' && own));
     const spec = known ? hash.model : state.catalog[0]?.spec ?? 'custom';

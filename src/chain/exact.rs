@@ -251,7 +251,10 @@ mod tests {
         assert_eq!(rationalize(0.0), Fraction::new(0, 1));
         assert_eq!(rationalize(std::f64::consts::PI / 4.0), None);
         let a = Fraction::new(1, 3).unwrap();
-        assert_eq!(a.checked_add(a).unwrap().checked_add(a).unwrap(), Fraction::ONE);
+        assert_eq!(
+            a.checked_add(a).unwrap().checked_add(a).unwrap(),
+            Fraction::ONE
+        );
         assert_eq!(format!("{}", Fraction::new(2, 4).unwrap()), "1/2");
     }
 }

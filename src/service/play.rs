@@ -942,7 +942,9 @@ fn best_node(cv: &ControllerValues, group: &[Entry]) -> (f64, Option<Fraction>, 
             let v = cv.lower[c as usize].max(0.0);
             let x = acc.entry(n).or_insert((0.0, Some(Fraction::ZERO)));
             x.0 = down(x.0 + down(e.lo * v));
-            x.1 = (|| x.1?.checked_add(e.exact?.checked_mul(cv.exact.as_ref()?[c as usize])?))();
+            x.1 = (|| {
+                x.1?.checked_add(e.exact?.checked_mul(cv.exact.as_ref()?[c as usize])?)
+            })();
         }
     }
     let mut best: Option<(u32, f64)> = None;

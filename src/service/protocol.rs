@@ -571,6 +571,9 @@ pub struct ControllerReply {
     pub hidden_reach: Option<f64>,
     /// `hidden_reach` in words (`0.0012`, `1 − 3e-9`).
     pub hidden_reach_text: Option<String>,
+    /// The drawing's budget, `(nodes, edges)`: the most visited nodes are drawn while both
+    /// hold (Graphviz's time grows with the edges; a denser picture is not read either).
+    pub budget: (usize, usize),
 }
 
 /// One controller the certification evaluated.

@@ -127,6 +127,11 @@ impl Shown {
 /// picture is not read anyway. The page says how many were cut; the DOT export draws up to
 /// [`MAX_EXPORTED_NODES`] (the CLI's `--controller-dot` limit), the pomcheck-fsc/1 export has all.
 const MAX_DRAWN_NODES: usize = 100;
+/// The most edges drawn on the page (dashed edges to the cut included): Graphviz's cost grows with
+/// the edges more than with the boxes — the hundred most visited nodes of the drone [5,5]
+/// controller, merged, have 718 edges and took 263 s to lay out (viz.js under Node), its first 40
+/// (214 edges) 3 s, its first 30 (143 edges) 1.2 s — and a denser picture is not read either.
+const MAX_DRAWN_EDGES: usize = 150;
 /// The most controller nodes in the DOT export.
 const MAX_EXPORTED_NODES: usize = 500;
 
@@ -158,16 +163,42 @@ fn check_config(
     Ok(config)
 }
 
-/// A controller's drawing (merged), of at most `max_nodes` nodes, most visited first.
-fn controller_reply(shown: &Shown, model: &Pomdp, max_nodes: usize) -> ControllerReply {
+/// A controller's drawing (merged), most visited first: the longest prefix of at most
+/// `max_nodes` nodes whose drawing has at most `max_edges` edges (at least one node).
+fn controller_reply(
+    shown: &Shown,
+    model: &Pomdp,
+    max_nodes: usize,
+    max_edges: usize,
+) -> ControllerReply {
     let used = (!shown.merged_used.is_empty()).then_some(shown.merged_used.as_slice());
-    let v = controller::view::view_with(
-        &shown.merged.controller,
-        model,
-        used,
-        shown.occupation.as_ref(),
-        max_nodes,
-    );
+    let view = |k: usize| {
+        controller::view::view_with(
+            &shown.merged.controller,
+            model,
+            used,
+            shown.occupation.as_ref(),
+            k,
+        )
+    };
+    let edges = |v: &controller::view::ControllerView| v.edges.len() + v.cut_from.len();
+    let mut v = view(max_nodes);
+    if edges(&v) > max_edges && v.nodes.len() > 1 {
+        // Binary search for the longest prefix within the budget: `lo` fits (or is 1), `hi` not.
+        let (mut lo, mut hi) = (1, v.nodes.len());
+        let mut best = view(1);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            let m = view(mid);
+            if edges(&m) <= max_edges {
+                lo = mid;
+                best = m;
+            } else {
+                hi = mid;
+            }
+        }
+        v = best;
+    }
     ControllerReply {
         dot: controller::view::to_dot(&v, None),
         drawn_nodes: v.nodes.len(),
@@ -179,6 +210,7 @@ fn controller_reply(shown: &Shown, model: &Pomdp, max_nodes: usize) -> Controlle
         order: v.order.name().to_string(),
         hidden_reach: v.hidden_reach,
         hidden_reach_text: v.hidden_reach.map(controller::view::format_probability),
+        budget: (max_nodes, max_edges),
     }
 }
 
@@ -640,7 +672,7 @@ impl Session {
             controller: self
                 .controller
                 .as_ref()
-                .map(|s| controller_reply(s, &model.pomdp, MAX_DRAWN_NODES)),
+                .map(|s| controller_reply(s, &model.pomdp, MAX_DRAWN_NODES, MAX_DRAWN_EDGES)),
         };
         Ok(Reply::Certify(Box::new(reply)))
     }
@@ -678,7 +710,7 @@ impl Session {
             automaton_states: r.automaton_states,
             converged: r.converged,
             seconds: r.seconds,
-            controller: controller_reply(&shown, &model.pomdp, MAX_DRAWN_NODES),
+            controller: controller_reply(&shown, &model.pomdp, MAX_DRAWN_NODES, MAX_DRAWN_EDGES),
         };
         self.controller = Some(shown);
         Ok(Reply::Evaluate(Box::new(reply)))
@@ -835,7 +867,7 @@ impl Session {
             "controller_dot" => Ok(file(
                 "controller.dot",
                 "text/vnd.graphviz",
-                controller_reply(shown, &model.pomdp, MAX_EXPORTED_NODES).dot,
+                controller_reply(shown, &model.pomdp, MAX_EXPORTED_NODES, usize::MAX).dot,
             )),
             other => Err(ErrorReply::new(
                 "export",

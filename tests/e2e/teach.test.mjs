@@ -158,10 +158,7 @@ async function submit(page, how, text) {
   }
   await page.waitForFunction(() => !document.getElementById('task-submit').disabled, null, { timeout: 30000 });
   await page.getByTestId('task-submit').click();
-  await page.waitForFunction(() => {
-    const v = document.getElementById('task-verdict');
-    return (!v.hidden && v.dataset.verdict) || !document.getElementById('task-error').hidden;
-  }, null, { timeout: 60000 });
+  await page.waitForFunction(() => document.getElementById('task-verdict').dataset.done === 'true', null, { timeout: 60000 });
   return page.getByTestId('task-verdict');
 }
 
@@ -286,7 +283,7 @@ function submissions() {
 
 test('grading a folder of 20 submissions on the page gives the command line\'s rows', async () => {
   const { root, dir } = submissions();
-  const expected = execFileSync(cliBinary(), ['evaluate', LISTEN, 'F g', '--policy', 'subs', '--threshold', '0.75', '--csv'],
+  const expected = execFileSync(cliBinary(), ['evaluate', path.resolve(LISTEN), 'F g', '--policy', 'subs', '--threshold', '0.75', '--csv'],
     { cwd: root, encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'] }, ).toString();
   const page = await freshPage();
   await ownModel(page, readFileSync(LISTEN, 'utf8'));

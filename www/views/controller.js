@@ -21,7 +21,7 @@ export function describeController(reply, what) {
   let cut = ` All are drawn, ${order}.`;
   if (reply.hidden_nodes > 0) {
     const p = reply.hidden_reach_text;
-    cut = ` Drawn: the ${reply.drawn_nodes} ${order}; cut: ${plural(reply.hidden_nodes, 'node')}`
+    cut = ` Drawn: the ${reply.drawn_nodes} ${order} (a drawing keeps to ${reply.budget[0]} nodes and ${reply.budget[1]} edges: a denser one is neither read nor laid out in seconds); cut: ${plural(reply.hidden_nodes, 'node')}`
       + (p !== null && p !== undefined ? `, which a run ever visits with probability about ${p}` : '')
       + ' (dashed edges lead to them; the table below lists every node, the DOT export draws up to 500, the pomcheck-fsc/1 exports have all).';
   }
@@ -33,7 +33,7 @@ export function describeController(reply, what) {
 
 /**
  * Draws `reply` ({dot, drawn_nodes, reachable_nodes, hidden_nodes, total_nodes, exact_edges,
- * unmerged_nodes, order, hidden_reach, hidden_reach_text}) into `container` and describes it in
+ * unmerged_nodes, order, hidden_reach, hidden_reach_text, budget}) into `container` and describes it in
  * `caption`; resolves with the SVG text.
  */
 export async function renderController(container, caption, reply, what) {
