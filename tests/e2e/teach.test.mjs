@@ -22,11 +22,11 @@ let session;
 before(async () => { session = await startSession(); });
 after(async () => { await session?.close(); });
 
-function cli(args) {
+function cli(args, cwd = undefined) {
   const bin = cliBinary();
   assert.ok(existsSync(bin), `${bin} is missing: cargo build --release --bin pomcheck`);
   try {
-    return execFileSync(bin, args, { encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'], timeout: 300000 });
+    return execFileSync(bin, args, { cwd, encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'], timeout: 300000 });
   } catch (e) {
     // `evaluate` exits 1 when a row did not pass; its output is still the answer.
     if (e.status === 1 && e.stdout) return e.stdout;
@@ -283,8 +283,8 @@ function submissions() {
 
 test('grading a folder of 20 submissions on the page gives the command line\'s rows', async () => {
   const { root, dir } = submissions();
-  const expected = execFileSync(cliBinary(), ['evaluate', path.resolve(LISTEN), 'F g', '--policy', 'subs', '--threshold', '0.75', '--csv'],
-    { cwd: root, encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'] }, ).toString();
+  // Run from the folder's parent, so that its rows name the files as the folder picker does.
+  const expected = cli(['evaluate', path.resolve(LISTEN), 'F g', '--policy', 'subs', '--threshold', '0.75', '--csv'], root);
   const page = await freshPage();
   await ownModel(page, readFileSync(LISTEN, 'utf8'));
   await page.getByTestId('formula-input').fill('F g');
