@@ -6,7 +6,7 @@
 const CACHE = 'pomcheck-v4';
 const SITE = [
   './', './index.html', './www/style.css', './www/main.js', './www/api.js', './www/worker.js',
-  './www/draw-worker.js', './www/hash.js', './www/format.js', './www/files.js', './www/batch.js', './www/teach.js',
+  './www/draw-worker.js', './www/hash.js', './www/format.js', './www/files.js', './www/batch.js', './www/teach.js', './www/constants.js',
   './www/views/automaton.js', './www/views/plots.js', './www/views/rollout.js', './www/views/batch.js',
   './www/views/controller.js', './www/views/play.js', './www/pkg/pomcheck.js', './www/pkg/pomcheck_bg.wasm',
   './www/models/index.json', './www/models/tiger.pomdp', './www/models/tiger.labels.json',

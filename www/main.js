@@ -1104,7 +1104,8 @@ ui.composeMake.addEventListener('click', async () => {
   if (spec === 'custom') {
     const file = state.ownFile;
     const text = file ? (file.size <= LINK_MODEL_BYTES ? await file.text() : null) : ui.ownText.value;
-    const own = text === null ? null : await encodeOwn({ text, labels: ui.ownLabels.value.trim(), props: ui.ownProps.value, name: state.ownName }).catch(() => null);
+    const constants = constantsSpec(state.constants, state.constantValues);
+    const own = text === null ? null : await encodeOwn({ text, labels: ui.ownLabels.value.trim(), props: ui.ownProps.value, name: state.ownName, constants }).catch(() => null);
     if (own === null || own.length > OWN_LIMIT) { showComposeError('the model is too large to travel in a link'); return; }
     fields.own = own;
   }
