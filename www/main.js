@@ -1088,6 +1088,7 @@ function showComposeError(text) {
 
 ui.composeMake.addEventListener('click', async () => {
   showComposeError(null);
+  ui.composeLink.hidden = true;
   const kind = document.querySelector('input[name="task-kind"]:checked')?.value ?? 'threshold';
   let theta = null;
   if (kind === 'threshold') {

@@ -180,7 +180,7 @@ test('a batch of three models, one broken, gives three rows; CSV and JSON export
   assert.ok(nrp.lower <= 0.125 + 1e-9 && nrp.upper >= 0.125 - 1e-9 && nrp.converged === true, JSON.stringify(nrp));
   assert.equal(nrp.states, 126);
   const broken = json.find((r) => r.model === 'broken.prism');
-  assert.ok(broken.lower === null && /rewards blocks/.test(broken.error), JSON.stringify(broken));
+  assert.ok(broken.lower === null && /system…endsystem blocks/.test(broken.error), JSON.stringify(broken));
   const csv = (await saved('batch-csv')).trim().split(/\r\n/);
   assert.equal(csv[0], ['model', 'formula', ...benchKeys.slice(1)].join(','));
   assert.equal(csv.length, 4);

@@ -169,11 +169,13 @@ test('an assignment link: composed, opened in a fresh page, a passing and a fail
   // A threshold outside [0, 1] makes no link.
   await teacher.getByTestId('compose-theta').fill('1.5');
   await teacher.getByTestId('compose-make').click();
-  assert.match(await teacher.getByTestId('compose-error').textContent(), /not in \[0, 1\]/);
+  await teacher.getByTestId('compose-error').filter({ hasText: 'not in [0, 1]' }).waitFor({ timeout: 10000 });
   assert.equal(await teacher.getByTestId('compose-link').isHidden(), true);
   await teacher.getByTestId('compose-theta').fill('0.5');
   await teacher.getByTestId('compose-text').fill('Stay where p holds for ever.');
   await teacher.getByTestId('compose-make').click();
+  // The link is made once the formula has been parsed in the worker.
+  await teacher.getByTestId('compose-link').waitFor({ timeout: 30000 });
   const link = await teacher.getByTestId('compose-link').getAttribute('href');
   assert.match(link, /task=threshold/);
   assert.match(link, /own=/);

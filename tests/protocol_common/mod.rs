@@ -628,7 +628,11 @@ fn playing_guess_both_first_actions_are_worth_exactly_one_half_and_the_controlle
         first["lower_means"].as_str().unwrap().contains("always a"),
         "{first}"
     );
-    assert_eq!(first["controller_choice"], json!([["a", 1.0]]), "{first}");
+    // (Compared as numbers: through JavaScript, 1.0 comes back as the integer 1.)
+    let choice = &first["controller_choice"];
+    assert_eq!(choice.as_array().map(Vec::len), Some(1), "{first}");
+    assert_eq!(choice[0][0], "a", "{first}");
+    assert_eq!(choice[0][1].as_f64(), Some(1.0), "{first}");
     // From {x: ½, y: ½}, `a` keeps x and loses y; `b` the other way round; a second step
     // is worth ½ either way, and at most ½ (y → bad: an automaton state that accepts nothing).
     let mut decided = 0;
