@@ -50,8 +50,11 @@ const SLICE_MS = 40;
 const WARM_SLICE_MS = 8;
 // Short checks on two of the paper's domains (not the benchmark's RockSample), each stopped by
 // its timeout: together they run the translator, the product, the guide and SARSOP's backups.
+// The grid is the small one: SARSOP's creation (its initial bounds, capped by work, and the
+// memoryless plan's evaluation) is one call that no slice interrupts, and on gridworld:10 at
+// this precision it took ~10 s in a cold tab, during which the page's requests waited.
 const WARM_UP = [
-  { spec: 'gridworld:10', formula: '!C U A & !C U B', timeout_ms: 60 },
+  { spec: 'gridworld:3', formula: '!C U A & !C U B', timeout_ms: 60 },
   { spec: 'drone:5', formula: '!det U b', timeout_ms: 60 },
 ];
 const queue = [];

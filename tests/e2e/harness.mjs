@@ -111,9 +111,14 @@ export async function waitIdle(page, ms = 180000) {
     && !/solving|loading|certifying/.test(document.getElementById('run-state').textContent), null, { timeout: ms });
 }
 
-/** A new page of `session` at `path` whose core has started (its status names the version). */
+/**
+ * A new page of `session` at `path` whose start-up is over: the core has started (its status names
+ * the version) and the page's own start-up (the model of the link or the default one, the
+ * warm-up) is done, so what the test does next is not undone by it.
+ */
 export async function corePage(session, path = '') {
   const page = await openPage(session, path);
   await page.getByTestId('core-status').filter({ hasText: 'pomcheck' }).waitFor({ timeout: 30000 });
+  await page.locator('[data-testid="core-status"][data-ready]').waitFor({ timeout: 60000 });
   return page;
 }
