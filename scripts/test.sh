@@ -11,6 +11,13 @@ step() {
   printf '[test] %s: ok in %ds\n' "$name" $((SECONDS - t0))
 }
 
+# The whole run writes about 3 GB under target/ (debug test binaries, the wasm32 builds, the release CLI).
+free_kb=$(df -Pk . | awk 'NR == 2 { print $4 }')
+printf '[test] disk: %d MiB free here\n' $((free_kb / 1024))
+if [ "$free_kb" -lt $((3 * 1024 * 1024)) ]; then
+  printf '[test] warning: under 3 GiB free; the builds may fail with "No space left on device"\n' >&2
+fi
+
 step fmt cargo fmt --check
 step clippy cargo clippy --all-targets -- -D warnings
 step doc env RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
