@@ -107,3 +107,30 @@ fn a_backup_budget_through_the_pipeline_is_reproducible() {
     assert_eq!((a.lower, a.upper, a.backups), (b.lower, b.upper, b.backups));
     assert!(a.backups >= 2000 && a.lower <= a.upper);
 }
+
+/// Creating SARSOP at discount 1 is short: the memoryless plan's evaluation
+/// (3 s on `gridworld:10` at precision 1e-9 when it ran inside `create`)
+/// goes on over the first units of work, so a deadline or a stop cuts it
+/// like any other unit. Its family arrives before the first trial.
+#[test]
+fn the_memoryless_plan_is_evaluated_in_units_of_work() {
+    let (pomdp, bounds) = problem("gridworld:6", "!C U A & !C U B");
+    let config = SolverConfig {
+        precision: 1e-9,
+        seed: 7,
+        ..SolverConfig::default()
+    };
+    let mut s = solver::create(SolverKind::Sarsop, pomdp, bounds, config).unwrap();
+    let first = s.step(Duration::ZERO);
+    let mut units = 1;
+    let mut p = first.clone();
+    while p.backups == 0 && p.stop.is_none() {
+        p = s.step(Duration::ZERO);
+        units += 1;
+    }
+    eprintln!(
+        "units before the first trial: {units}, lower {} -> {}",
+        first.lower, p.lower
+    );
+    assert!(units > 2, "{units} units before the first backup");
+}

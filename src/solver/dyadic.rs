@@ -19,6 +19,7 @@
 //! for three operations, and rationals (with gcds) are slower than dyadics,
 //! which never need a division here.
 
+use num_bigint::BigUint;
 use std::cmp::Ordering;
 
 /// A non-negative dyadic rational `Σ limbs[i] · 2^(64 i) · 2^exp`.
@@ -226,6 +227,8 @@ impl Dyadic {
 /// the product of the loop's probabilities). Exact: a GCD and exact
 /// divisions on integers.
 pub(crate) fn reduce_common(weights: &mut [(u32, Dyadic)]) {
+    use num_integer::Integer;
+    use num_traits::{One, Zero};
     let Some(exp) = weights
         .iter()
         .filter(|w| !w.1.is_zero())
@@ -234,162 +237,58 @@ pub(crate) fn reduce_common(weights: &mut [(u32, Dyadic)]) {
     else {
         return;
     };
-    let ints: Vec<Vec<u64>> = weights
+    let ints: Vec<BigUint> = weights
         .iter()
         .map(|w| {
-            let mut v = if w.1.is_zero() {
-                Vec::new()
+            if w.1.is_zero() {
+                BigUint::zero()
             } else {
-                w.1.shifted((w.1.exp - exp) as u64)
-            };
-            big::trim(&mut v);
-            v
+                big_of(&w.1.shifted((w.1.exp - exp) as u64))
+            }
         })
         .collect();
-    let mut g: Vec<u64> = Vec::new();
+    let mut g = BigUint::zero();
     for v in &ints {
-        g = big::gcd(&g, v);
+        // `gcd(g, v) = gcd(g, v mod g)`: once `g` is the common factor, each
+        // further entry costs one division, not a GCD of full-size numbers.
+        g = if g.is_zero() {
+            v.clone()
+        } else {
+            let r = v % &g;
+            if r.is_zero() {
+                continue;
+            }
+            g.gcd(&r)
+        };
+        if g.is_one() {
+            // Coprime: nothing divides out (most paths end here after a
+            // few entries).
+            break;
+        }
     }
-    if g.is_empty() {
+    if g.is_zero() {
         return;
     }
+    let one = g.is_one();
     for (w, v) in weights.iter_mut().zip(ints) {
-        let mut q = big::div_exact(&v, &g);
-        big::trim(&mut q);
-        w.1 = Dyadic { limbs: q, exp: 0 };
+        let q = if one { v } else { v / &g };
+        w.1 = Dyadic {
+            limbs: q.to_u64_digits(),
+            exp: 0,
+        };
         w.1.trim();
     }
 }
 
-/// Unsigned integers as little-endian 64-bit limbs (no leading zero limbs
-/// after [`big::trim`]), with the few operations [`reduce_common`] needs.
-mod big {
-    use std::cmp::Ordering;
-
-    pub fn trim(v: &mut Vec<u64>) {
-        while v.last() == Some(&0) {
-            v.pop();
-        }
-    }
-
-    fn cmp(a: &[u64], b: &[u64]) -> Ordering {
-        a.len()
-            .cmp(&b.len())
-            .then_with(|| a.iter().rev().cmp(b.iter().rev()))
-    }
-
-    /// `a -= b` for `a ≥ b`.
-    fn sub(a: &mut Vec<u64>, b: &[u64]) {
-        let mut borrow = 0u64;
-        for (i, x) in a.iter_mut().enumerate() {
-            let y = b.get(i).copied().unwrap_or(0);
-            let (d1, b1) = x.overflowing_sub(y);
-            let (d2, b2) = d1.overflowing_sub(borrow);
-            *x = d2;
-            borrow = (b1 as u64) + (b2 as u64);
-        }
-        debug_assert_eq!(borrow, 0, "a ≥ b");
-        trim(a);
-    }
-
-    fn trailing_zeros(a: &[u64]) -> u64 {
-        let mut n = 0;
-        for &x in a {
-            if x == 0 {
-                n += 64;
-            } else {
-                return n + x.trailing_zeros() as u64;
-            }
-        }
-        n
-    }
-
-    fn shr(a: &mut Vec<u64>, bits: u64) {
-        let (words, rem) = ((bits / 64) as usize, (bits % 64) as u32);
-        if words >= a.len() {
-            a.clear();
-            return;
-        }
-        a.drain(..words);
-        if rem > 0 {
-            for i in 0..a.len() {
-                let hi = a.get(i + 1).copied().unwrap_or(0);
-                a[i] = (a[i] >> rem) | (hi << (64 - rem));
-            }
-        }
-        trim(a);
-    }
-
-    fn shl(a: &[u64], bits: u64) -> Vec<u64> {
-        let (words, rem) = ((bits / 64) as usize, (bits % 64) as u32);
-        let mut out = vec![0u64; words + a.len() + 1];
-        for (i, &l) in a.iter().enumerate() {
-            out[words + i] |= l << rem;
-            if rem > 0 {
-                out[words + i + 1] |= l >> (64 - rem);
-            }
-        }
-        trim(&mut out);
-        out
-    }
-
-    /// Stein's binary GCD; `gcd(0, b) = b`.
-    pub fn gcd(a: &[u64], b: &[u64]) -> Vec<u64> {
-        let (mut a, mut b) = (a.to_vec(), b.to_vec());
-        trim(&mut a);
-        trim(&mut b);
-        if a.is_empty() {
-            return b;
-        }
-        if b.is_empty() {
-            return a;
-        }
-        let za = trailing_zeros(&a);
-        let zb = trailing_zeros(&b);
-        let k = za.min(zb);
-        shr(&mut a, za);
-        shr(&mut b, zb);
-        loop {
-            // Both odd here.
-            match cmp(&a, &b) {
-                Ordering::Equal => break,
-                Ordering::Greater => {
-                    sub(&mut a, &b);
-                    let z = trailing_zeros(&a);
-                    shr(&mut a, z);
-                }
-                Ordering::Less => {
-                    sub(&mut b, &a);
-                    let z = trailing_zeros(&b);
-                    shr(&mut b, z);
-                }
-            }
-        }
-        shl(&a, k)
-    }
-
-    /// `a / d` for a `d` that divides `a` (shift and subtract).
-    pub fn div_exact(a: &[u64], d: &[u64]) -> Vec<u64> {
-        let bits = 64 * a.len() as u64;
-        let mut q = vec![0u64; a.len()];
-        let mut r: Vec<u64> = Vec::new();
-        for bit in (0..bits).rev() {
-            r = shl(&r, 1);
-            if (a[(bit / 64) as usize] >> (bit % 64)) & 1 == 1 {
-                if r.is_empty() {
-                    r.push(1);
-                } else {
-                    r[0] |= 1;
-                }
-            }
-            if cmp(&r, d) != Ordering::Less {
-                sub(&mut r, d);
-                q[(bit / 64) as usize] |= 1 << (bit % 64);
-            }
-        }
-        debug_assert!(r.is_empty(), "d divides a");
-        q
-    }
+/// Little-endian 64-bit limbs as a `num_bigint` integer (its GCD and
+/// division: the first, hand-written, shift-and-subtract versions were 89%
+/// of rock [7,7]'s run).
+fn big_of(limbs: &[u64]) -> BigUint {
+    let digits: Vec<u32> = limbs
+        .iter()
+        .flat_map(|&l| [l as u32, (l >> 32) as u32])
+        .collect();
+    BigUint::new(digits)
 }
 
 #[cfg(test)]
@@ -452,5 +351,15 @@ mod tests {
         reduce_common(&mut v);
         assert_eq!(v[0].1.compare(&Dyadic::of(3.0)), Ordering::Equal);
         assert_eq!(v[1].1.compare(&Dyadic::of(2.0)), Ordering::Equal);
+        // A one-limb common factor (3^30) of coprime numbers of two limbs
+        // (5^40 and 7^40): the limb-by-limb division.
+        let power = |x: f64, k: usize| (0..k).fold(Dyadic::of(1.0), |p, _| p.mul(&Dyadic::of(x)));
+        let g = power(3.0, 30);
+        let (a, b) = (power(5.0, 40), power(7.0, 40));
+        assert!(a.limbs() >= 2 && b.limbs() >= 2);
+        let mut u = vec![(0, a.mul(&g)), (1, b.mul(&g))];
+        reduce_common(&mut u);
+        assert_eq!(u[0].1.compare(&a), Ordering::Equal);
+        assert_eq!(u[1].1.compare(&b), Ordering::Equal);
     }
 }

@@ -12,7 +12,7 @@
 //! trials go. This is the "explored graph's own policy, evaluated exactly"
 //! that Storm's under-approximation uses.
 //!
-//! **Why it is sound.** [`evaluate`] computes the controller's value on the
+//! **Why it is sound.** [`Evaluation`] computes the controller's value on the
 //! model itself, per (member, state), by Jacobi iteration from 0: the `k`-th
 //! iterate is (up to its rounding, bounded as for every α-vector) the value
 //! of the controller cut after `k` member steps, with the leaves' plans
@@ -122,8 +122,8 @@ enum Target {
     Anchor,
 }
 
-/// An evaluation of a controller in progress (see [`evaluate`]): Jacobi
-/// sweeps that may stop after any member and go on at the next call, so
+/// An evaluation of a controller in progress: the Jacobi sweeps of the module doc,
+/// which may stop after any member and go on at the next call, so
 /// that a large controller is evaluated over several units of work. The
 /// set's vectors must keep their positions meanwhile (no pruning).
 #[derive(Clone, Debug)]
@@ -274,6 +274,14 @@ impl Evaluation {
 
     /// The values (the last complete sweep) and their error bound.
     pub fn finish(self) -> (Vec<Vec<f64>>, f64) {
+        if std::env::var_os("PC_DEBUG_EVAL").is_some() {
+            eprintln!(
+                "evaluation: {} members, work {}, done {}",
+                self.x.len(),
+                self.work,
+                self.change
+            );
+        }
         (self.x, self.err)
     }
 }
@@ -283,6 +291,7 @@ impl Evaluation {
 /// values; see the module doc. Stops when a sweep changes no entry by more
 /// than `tolerance`, or after `max_work` term evaluations (any iterate is
 /// sound).
+#[cfg(test)]
 pub fn evaluate(
     pomdp: &Pomdp,
     mags: &Magnitudes,

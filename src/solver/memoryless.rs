@@ -4,7 +4,7 @@
 //! **What it is.** `policy[z]` is the action after observation `z`; vector
 //! `z` is the plan "do `policy[z]`, then continue with vector `o` after
 //! observing `o`", forever. It is a controller with one member per
-//! observation, evaluated by [`graph_plan::evaluate`], and it goes into the
+//! observation, evaluated by [`graph_plan::Evaluation`], and it goes into the
 //! set as one linked family.
 //!
 //! **Why it is sound.** Jacobi value iteration from 0: the `k`-th iterate
@@ -71,8 +71,10 @@ pub fn entries(pomdp: &Pomdp, lower: &LowerBound, policy: &[Option<u32>]) -> usi
 
 /// The values of the memoryless policy `policy` (see the module doc) as
 /// entries for [`LowerBound::push_family`], with their links and error
-/// bound. Returns `None` when the policy has no action for an observation
-/// that can follow one of its actions (then its links would not close).
+/// bound, evaluated in one call. Returns `None` when the policy has no
+/// action for an observation that can follow one of its actions (then its
+/// links would not close).
+#[cfg(test)]
 pub fn memoryless(
     pomdp: &Pomdp,
     mags: &Magnitudes,
@@ -81,7 +83,96 @@ pub fn memoryless(
     tolerance: f64,
     max_work: u64,
 ) -> Option<Family> {
-    debug_assert!(pomdp.discount >= 1.0);
+    let mut pending = Pending::start(pomdp, lower, policy, tolerance, max_work)?;
+    while !pending.run(pomdp, mags, lower, u64::MAX) {}
+    Some(pending.finish(pomdp, lower))
+}
+
+/// A memoryless family whose evaluation is under way: the solver goes on
+/// with it over several units of work ([`Pending::run`] in chunks), so that
+/// creating a solver is never one long call that no deadline or stop can cut
+/// (on `gridworld:10` at precision 1e-9 the evaluation took 3 s).
+#[derive(Clone, Debug)]
+pub struct Pending {
+    policy: Vec<Option<u32>>,
+    members: Vec<Member>,
+    evaluation: graph_plan::Evaluation,
+}
+
+impl Pending {
+    /// The members of `policy`'s plan, ready to evaluate; `None` when its
+    /// links would not close (an observation that can follow one of its actions has none).
+    pub fn start(
+        pomdp: &Pomdp,
+        lower: &LowerBound,
+        policy: &[Option<u32>],
+        tolerance: f64,
+        max_work: u64,
+    ) -> Option<Pending> {
+        debug_assert!(pomdp.discount >= 1.0);
+        let members = members(pomdp, policy)?;
+        let evaluation = graph_plan::Evaluation::new(pomdp, lower, &members, tolerance, max_work);
+        Some(Pending {
+            policy: policy.to_vec(),
+            members,
+            evaluation,
+        })
+    }
+
+    /// Goes on for about `chunk` term evaluations; whether it is done. The
+    /// vectors of `lower` must keep their positions meanwhile.
+    pub fn run(
+        &mut self,
+        pomdp: &Pomdp,
+        mags: &Magnitudes,
+        lower: &LowerBound,
+        chunk: u64,
+    ) -> bool {
+        self.evaluation
+            .run(pomdp, mags, lower, &self.members, chunk)
+    }
+
+    /// Adds the family to `lower` and makes its members the anchors: a plan
+    /// continues with the memoryless policy after an observation it did not
+    /// plan for.
+    pub fn install(self, pomdp: &Pomdp, lower: &mut LowerBound) {
+        let policy = self.policy.clone();
+        let mut ids = self.finish(pomdp, lower).push(lower).into_iter();
+        let first = lower.vectors()[0].id;
+        let anchors = policy
+            .iter()
+            .map(|a| a.and_then(|_| ids.next()).unwrap_or(first))
+            .collect();
+        lower.set_anchors(anchors);
+    }
+
+    /// The family, valued by the last complete sweep (any sweep is sound).
+    pub fn finish(self, pomdp: &Pomdp, lower: &LowerBound) -> Family {
+        let (values, err) = self.evaluation.finish();
+        let n = pomdp.n_states();
+        let entries = self
+            .members
+            .iter()
+            .zip(&values)
+            .map(|(m, x)| lower.entries_on(&m.support, x, n))
+            .collect();
+        Family {
+            actions: self.members.iter().map(|m| m.action).collect(),
+            links: self
+                .members
+                .into_iter()
+                .map(|m| (m.default, m.links))
+                .collect(),
+            entries,
+            err,
+        }
+    }
+}
+
+/// One member per observation that has an action, each linked to the
+/// member of the observation that follows; `None` when the policy has no
+/// action for an observation that can follow one of its actions.
+fn members(pomdp: &Pomdp, policy: &[Option<u32>]) -> Option<Vec<Member>> {
     let n = pomdp.n_states();
     let seen = observable_states(pomdp);
     // Closed links: every observation after a policy action has an action.
@@ -97,8 +188,6 @@ pub fn memoryless(
             }
         }
     }
-    // One member per observation that has an action, each linked to the
-    // member of the observation that follows.
     let member: Vec<Option<u32>> = policy
         .iter()
         .scan(0u32, |next, a| {
@@ -108,7 +197,7 @@ pub fn memoryless(
             }))
         })
         .collect();
-    let members: Vec<Member> = policy
+    let members = policy
         .iter()
         .zip(seen)
         .filter_map(|(a, support)| {
@@ -139,18 +228,7 @@ pub fn memoryless(
             })
         })
         .collect();
-    let (values, err) = graph_plan::evaluate(pomdp, mags, lower, &members, tolerance, max_work);
-    let entries = members
-        .iter()
-        .zip(&values)
-        .map(|(m, x)| lower.entries_on(&m.support, x, n))
-        .collect();
-    Some(Family {
-        actions: members.iter().map(|m| m.action).collect(),
-        links: members.into_iter().map(|m| (m.default, m.links)).collect(),
-        entries,
-        err,
-    })
+    Some(members)
 }
 
 /// A family of plans ready for [`LowerBound::push_family`].

@@ -220,6 +220,9 @@ pub struct Sarsop {
     /// Whether the last frontier was empty (cleared when a trial finds new
     /// beliefs).
     frontier_dry: bool,
+    /// The memoryless family under evaluation (γ = 1): the first units of
+    /// work go on with it, before any trial.
+    pending_memoryless: Option<memoryless::Pending>,
 }
 
 /// Bytes held by a solver's growing structures, by part.
@@ -419,7 +422,7 @@ impl Sarsop {
         let mut store = BeliefStore::new(prep.config.belief_tolerance);
         store.intern(&pomdp.initial);
         let upper = UpperBound::new(prep.corners.clone(), prep.fib.clone(), prep.mags);
-        let mut lower = prep.lower.clone();
+        let lower = prep.lower.clone();
         let n_o = pomdp.n_observations();
         let n_a = pomdp.n_actions();
         let guide = (pomdp.discount >= 1.0).then(|| {
@@ -429,9 +432,9 @@ impl Sarsop {
             };
             Guide::new(&pomdp, config)
         });
-        if let Some(guide) = &guide {
-            add_memoryless(&pomdp, &prep, guide, &mut lower);
-        }
+        let pending_memoryless = guide
+            .as_ref()
+            .and_then(|g| start_memoryless(&pomdp, &prep, g, &lower));
         let n_states = pomdp.n_states();
         let mut s = Sarsop {
             store,
@@ -482,6 +485,7 @@ impl Sarsop {
             final_pass: false,
             frontier: Vec::new(),
             frontier_dry: false,
+            pending_memoryless,
             prep,
         };
         s.refresh(0);
@@ -1264,6 +1268,22 @@ impl Sarsop {
         }
     }
 
+    /// One chunk of the memoryless family's evaluation; once it is done the
+    /// family goes into the set (before any trial, so the run's units are
+    /// the same as if it had been evaluated at creation).
+    fn memoryless_step(&mut self) {
+        let Some(pending) = self.pending_memoryless.as_mut() else {
+            return;
+        };
+        let pomdp = self.prep.pomdp.clone();
+        if pending.run(&pomdp, &self.prep.mags, &self.lower, GRAPH_PLAN_EVAL_CHUNK) {
+            let pending = self.pending_memoryless.take().expect("under way");
+            pending.install(&pomdp, &mut self.lower);
+            self.alpha_after_prune = self.lower.len();
+            self.refresh(0);
+        }
+    }
+
     /// After [`FRONTIER_IDLE`] idle trials (γ = 1): one trial from the next
     /// belief of the frontier ([`super::frontier`]), computed afresh when
     /// the last one is used up. Returns `false` when the frontier is empty
@@ -1593,13 +1613,19 @@ impl View for Sarsop {
 const MEMORYLESS_ENTRIES: usize = 4_000_000;
 const MEMORYLESS_WORK: u64 = 200_000_000;
 
-/// At γ = 1, adds the plan of the memoryless observation policy that the
+/// At γ = 1, starts the plan of the memoryless observation policy that the
 /// guidance prefers (after observation `z`, the action with the highest
-/// mean `Q_h` over the states where `z` can be seen) to the lower bound:
-/// a plan of unbounded depth, which backups then build on (see
-/// [`super::memoryless`]). Skipped when its entries would exceed
-/// [`MEMORYLESS_ENTRIES`].
-fn add_memoryless(pomdp: &Pomdp, prep: &Prepared, guide: &Guide, lower: &mut LowerBound) {
+/// mean `Q_h` over the states where `z` can be seen): a plan of unbounded
+/// depth, which backups then build on (see [`super::memoryless`]). Its
+/// evaluation goes on in the first units of work
+/// ([`Sarsop::memoryless_step`]). `None` when its entries would exceed
+/// [`MEMORYLESS_ENTRIES`] or its links do not close.
+fn start_memoryless(
+    pomdp: &Pomdp,
+    prep: &Prepared,
+    guide: &Guide,
+    lower: &LowerBound,
+) -> Option<memoryless::Pending> {
     let policy: Vec<Option<u32>> = memoryless::observable_states(pomdp)
         .iter()
         .map(|states| {
@@ -1614,27 +1640,10 @@ fn add_memoryless(pomdp: &Pomdp, prep: &Prepared, guide: &Guide, lower: &mut Low
         })
         .collect();
     if memoryless::entries(pomdp, lower, &policy) > MEMORYLESS_ENTRIES {
-        return;
+        return None;
     }
     let tolerance = problem::init_tolerance(prep.config.precision);
-    if let Some(family) = memoryless::memoryless(
-        pomdp,
-        &prep.mags,
-        lower,
-        &policy,
-        tolerance,
-        MEMORYLESS_WORK,
-    ) {
-        // The family's members become the anchors: a plan continues with
-        // the memoryless policy after an observation it did not plan for.
-        let mut ids = family.push(lower).into_iter();
-        let first = lower.vectors()[0].id;
-        let anchors = policy
-            .iter()
-            .map(|a| a.and_then(|_| ids.next()).unwrap_or(first))
-            .collect();
-        lower.set_anchors(anchors);
-    }
+    memoryless::Pending::start(pomdp, lower, &policy, tolerance, MEMORYLESS_WORK)
 }
 
 impl Method for Sarsop {
@@ -1649,6 +1658,10 @@ impl Method for Sarsop {
     /// One trial with its backups, then the upkeep (deeper trials, the
     /// fixpoint pass and the upper sweep at γ = 1; pruning).
     fn work(&mut self) -> Work {
+        if self.pending_memoryless.is_some() {
+            self.memoryless_step();
+            return Work::Continue;
+        }
         let idle_limit = if self.gamma() < 1.0 {
             IDLE_LIMIT.0
         } else {
