@@ -581,14 +581,22 @@ fn stop_is_honoured() {
 
 #[test]
 fn a_zero_budget_step_does_one_unit_of_work() {
-    // The clock is read only between units of work (SARSOP trials), so a
-    // step with no budget does exactly one: it advances, and never stops
+    // The clock is read only between units of work (SARSOP trials, and at
+    // discount 1 first the chunks of the memoryless plan's evaluation), so
+    // a step with no budget does exactly one: it advances, and never stops
     // by itself before its budget says so.
     let (pomdp, _) = grid();
     let bounds = reach_upper(&pomdp, &[10, 11]);
     for (p, b) in [(tiger(), StateBounds::default()), (pomdp, bounds)] {
         let mut s =
             solver::create(SolverKind::Sarsop, Arc::new(p), b, budget(0.0, 1_000_000)).unwrap();
+        let mut first = 0;
+        while s.progress().backups == 0 {
+            let p = s.step(Duration::ZERO);
+            assert!(p.stop.is_none(), "{p:?}");
+            first += 1;
+            assert!(first < 100, "the evaluation's chunks end: {p:?}");
+        }
         let mut last = s.progress().backups;
         for _ in 0..5 {
             let p = s.step(Duration::ZERO);

@@ -111,26 +111,37 @@ fn a_backup_budget_through_the_pipeline_is_reproducible() {
 /// Creating SARSOP at discount 1 is short: the memoryless plan's evaluation
 /// (3 s on `gridworld:10` at precision 1e-9 when it ran inside `create`)
 /// goes on over the first units of work, so a deadline or a stop cuts it
-/// like any other unit. Its family arrives before the first trial.
+/// like any other unit. On `gridworld:10` its chain has too many pairs for
+/// the direct solve, so the sweeps take several units; on `gridworld:6` one
+/// direct solve, whose family is in the set before any trial.
 #[test]
 fn the_memoryless_plan_is_evaluated_in_units_of_work() {
-    let (pomdp, bounds) = problem("gridworld:6", "!C U A & !C U B");
     let config = SolverConfig {
         precision: 1e-9,
         seed: 7,
         ..SolverConfig::default()
     };
-    let mut s = solver::create(SolverKind::Sarsop, pomdp, bounds, config).unwrap();
-    let first = s.step(Duration::ZERO);
-    let mut units = 1;
-    let mut p = first.clone();
-    while p.backups == 0 && p.stop.is_none() {
-        p = s.step(Duration::ZERO);
+    let create = |spec| {
+        let (pomdp, bounds) = problem(spec, "!C U A & !C U B");
+        solver::create(SolverKind::Sarsop, pomdp, bounds, config.clone()).unwrap()
+    };
+    let mut s = create("gridworld:10");
+    let mut units = 0;
+    loop {
+        let p = s.step(Duration::ZERO);
         units += 1;
+        assert!(p.stop.is_none(), "{p:?}");
+        if p.backups > 0 {
+            break;
+        }
     }
-    eprintln!(
-        "units before the first trial: {units}, lower {} -> {}",
-        first.lower, p.lower
-    );
     assert!(units > 2, "{units} units before the first backup");
+    let mut s = create("gridworld:6");
+    let created = s.progress();
+    let first = s.step(Duration::ZERO);
+    assert_eq!(first.backups, 0, "the first unit is the evaluation");
+    assert!(
+        first.alpha_vectors > created.alpha_vectors,
+        "{created:?} then {first:?}"
+    );
 }

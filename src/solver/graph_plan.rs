@@ -25,6 +25,14 @@
 //! belief cannot produce links to any valid vector. The result goes into
 //! the set as one linked family ([`super::lower::LowerBound::push_family`]).
 //!
+//! **A direct solve first.** Where the controller's chain has at most
+//! [`DIRECT_PAIRS`] (member, state) pairs of positive value, its value is
+//! one LU solve of `(I − P) x = c − ε`, then checked pair by pair with
+//! outward rounding (`x ≤ B(x)`, `x` zero where no payoff is reachable):
+//! what passes is below the exact value, with no error term (the proof is
+//! at [`Evaluation`]'s `solve_direct`). Sweeps converge at the rate of the
+//! slowest loop: a memoryless plan on `gridworld:10` took 65 million terms.
+//!
 //! **Cost.** One sweep visits every (member, state, successor, observation);
 //! the caller caps the members ([`MAX_ENTRIES`] dense entries in all) and
 //! the work, and runs a pass at geometrically spaced backup counts, so the
@@ -36,10 +44,17 @@ use std::collections::HashSet;
 use super::lower::{Link, LowerBound};
 use super::rounding::{Magnitudes, UNIT};
 use crate::model::Pomdp;
+use crate::util::rounding::{down, gamma};
 
 /// The most entries (members × states of their supports) one family may
 /// hold.
 pub const MAX_ENTRIES: usize = 4_000_000;
+
+/// The most pairs of positive value a controller may have for its value to
+/// come from one dense linear solve ([`Evaluation::solve_direct`]: a
+/// factorisation of `n³/3` operations, about 0.1 s at this size) instead of
+/// sweeps.
+const DIRECT_PAIRS: usize = 1024;
 
 /// One node of the controller.
 #[derive(Clone, Debug)]
@@ -141,6 +156,8 @@ pub struct Evaluation {
     tolerance: f64,
     max_work: u64,
     done: bool,
+    /// Whether the direct solve ([`Evaluation::solve_direct`]) was tried.
+    tried_direct: bool,
 }
 
 impl Evaluation {
@@ -202,6 +219,7 @@ impl Evaluation {
             tolerance,
             max_work,
             done: members.is_empty(),
+            tried_direct: false,
         }
     }
 
@@ -223,6 +241,16 @@ impl Evaluation {
         members: &[Member],
         chunk: u64,
     ) -> bool {
+        if !self.tried_direct {
+            self.tried_direct = true;
+            if let Some((x, cost)) = self.solve_direct(pomdp, lower, members) {
+                self.x = x;
+                self.err = 0.0;
+                self.work += cost;
+                self.done = true;
+                return true;
+            }
+        }
         let until = self.work.saturating_add(chunk);
         while !self.done && self.work < until {
             let k = self.next;
@@ -270,6 +298,171 @@ impl Evaluation {
             }
         }
         self.done
+    }
+
+    /// The controller's values by one linear solve, verified: `None` when
+    /// its chain has more than [`DIRECT_PAIRS`] pairs of positive value or
+    /// no guess passes the check (then the sweeps go on as before).
+    ///
+    /// The controller's value is the least fixpoint of `B(x) = c + P x` on
+    /// the (member, state) pairs, `c` the rewards plus the leaves' payoffs
+    /// (their vectors' entries less their error bound: below the leaves'
+    /// plans' values). Any `x ≥ 0` that is 0 on the pairs that reach no
+    /// positive `c` and satisfies `x ≤ B(x)` is below that fixpoint: `x ≤
+    /// Bᵏ(x) = Σ_{j<k} Pʲ c + Pᵏ x`, and `Pᵏ x → 0` from every pair of finite
+    /// value (a run that stays among pairs of positive value for ever would
+    /// collect reward for ever). So the guess, the solution of
+    /// `(I − P) x = c − ε` (a margin `ε` at every pair, for the check's
+    /// rounding) clipped at 0, is checked pair by pair with every sum
+    /// rounded down, and is then a sound value with no error term: the
+    /// exact value the sweeps approach from below, where a slowly mixing
+    /// loop made them take 65 million terms on `gridworld:10`.
+    fn solve_direct(
+        &self,
+        pomdp: &Pomdp,
+        lower: &LowerBound,
+        members: &[Member],
+    ) -> Option<(Vec<Vec<f64>>, u64)> {
+        let mut offset = Vec::with_capacity(members.len() + 1);
+        offset.push(0usize);
+        for m in members {
+            offset.push(offset.last().expect("pushed") + m.support.len());
+        }
+        let n = *offset.last().expect("pushed");
+        if n == 0 || n > 16 * DIRECT_PAIRS {
+            return None;
+        }
+        // Each pair's row: the constant part (reward and leaves, rounded
+        // down) and its successors among the pairs.
+        let mut constant = vec![0.0f64; n];
+        let mut terms = vec![0usize; n];
+        let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+        let leaf = |l: usize, s2: u32| (down(lower.entry(l, s2) - self.leaf_err)).max(0.0);
+        for (k, m) in members.iter().enumerate() {
+            let a = m.action as usize;
+            let (t, obs) = (&pomdp.transitions[a], &pomdp.observation_probs[a]);
+            for (i, &s) in m.support.iter().enumerate() {
+                let id = offset[k] + i;
+                let mut c = pomdp.rewards[a][s as usize];
+                let mut count = 1;
+                for (s2, p) in t.row(s as usize).iter() {
+                    for (o, q) in obs.row(s2 as usize).iter() {
+                        let w = p * q;
+                        if w <= 0.0 {
+                            continue;
+                        }
+                        count += 1;
+                        match self.target(k, o) {
+                            Target::Member(j) => {
+                                if let Ok(i2) = members[j].support.binary_search(&s2) {
+                                    rows[id].push(((offset[j] + i2) as u32, w));
+                                }
+                            }
+                            Target::Leaf(l) => c += w * leaf(l, s2),
+                            Target::Anchor => c += w * leaf(lower.anchor_position(o), s2),
+                        }
+                    }
+                }
+                if !(c >= 0.0 && c.is_finite()) {
+                    return None;
+                }
+                constant[id] = c;
+                terms[id] = count;
+            }
+        }
+        // The pairs that reach a positive constant (the others are 0).
+        let mut preds: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for (i, row) in rows.iter().enumerate() {
+            for &(j, _) in row {
+                preds[j as usize].push(i as u32);
+            }
+        }
+        let mut live = vec![false; n];
+        let mut stack: Vec<u32> = (0..n as u32)
+            .filter(|&i| constant[i as usize] > 0.0)
+            .collect();
+        for &i in &stack {
+            live[i as usize] = true;
+        }
+        while let Some(j) = stack.pop() {
+            for &i in &preds[j as usize] {
+                if !live[i as usize] {
+                    live[i as usize] = true;
+                    stack.push(i);
+                }
+            }
+        }
+        let index: Vec<usize> = {
+            let mut next = 0;
+            live.iter()
+                .map(|&l| {
+                    let i = if l { next } else { usize::MAX };
+                    next += usize::from(l);
+                    i
+                })
+                .collect()
+        };
+        let m = live.iter().filter(|&&l| l).count();
+        if m > DIRECT_PAIRS {
+            return None;
+        }
+        if m == 0 {
+            // No pair reaches a positive payoff: the value is 0.
+            let zeros = members.iter().map(|m| vec![0.0; m.support.len()]).collect();
+            return Some((zeros, n as u64));
+        }
+        let cost = (m as u64).pow(3) / 3 + rows.iter().map(|r| r.len() as u64).sum::<u64>();
+        if cost > self.max_work {
+            return None;
+        }
+        let mut a = nalgebra::DMatrix::<f64>::identity(m, m);
+        for (i, row) in rows.iter().enumerate() {
+            if index[i] == usize::MAX {
+                continue;
+            }
+            for &(j, w) in row {
+                if index[j as usize] != usize::MAX {
+                    a[(index[i], index[j as usize])] -= w;
+                }
+            }
+        }
+        let lu = a.lu();
+        for eps in [1e-12, 1e-10, 1e-8] {
+            let rhs = nalgebra::DVector::from_iterator(
+                m,
+                (0..n).filter(|&i| live[i]).map(|i| constant[i] - eps),
+            );
+            let sol = lu.solve(&rhs)?;
+            let x: Vec<f64> = (0..n)
+                .map(|i| match index[i] {
+                    usize::MAX => 0.0,
+                    k => sol[k].max(0.0),
+                })
+                .collect();
+            if x.iter().any(|v| !v.is_finite()) {
+                return None;
+            }
+            // `x ≤ B(x)` at every pair, `B` rounded down: a sum of
+            // nonnegative terms, each a product of three numbers.
+            let holds = (0..n).all(|i| {
+                if x[i] == 0.0 {
+                    return true;
+                }
+                let sum = rows[i]
+                    .iter()
+                    .fold(constant[i], |acc, &(j, w)| acc + w * x[j as usize]);
+                x[i] <= down(sum * (1.0 - gamma(terms[i] + 4)))
+            });
+            if holds {
+                let values = members
+                    .iter()
+                    .enumerate()
+                    .map(|(k, _)| x[offset[k]..offset[k + 1]].to_vec())
+                    .collect();
+                return Some((values, cost));
+            }
+        }
+        None
     }
 
     /// The values (the last complete sweep) and their error bound.
@@ -333,7 +526,8 @@ mod tests {
             assert!(v[0] <= 1.0 + err && v[0] >= 1.0 - 1e-9, "{x:?}");
             assert_eq!(value_at(m, v, 1), 0.0, "`done` is outside the supports");
         }
-        // Cut short, the value is that of a truncated controller: lower.
+        // Cut short (below the direct solve's cost too), the value is that
+        // of a truncated controller: lower.
         let (y, _) = evaluate(&pomdp, &mags, &set, &members, 0.0, 10);
         assert!(y[0][0] > 0.0 && y[0][0] < 0.9, "{y:?}");
         let actions: Vec<u32> = members.iter().map(|m| m.action).collect();
@@ -355,5 +549,39 @@ mod tests {
         let policy = set.policy();
         assert_eq!(policy.successors[1], Some(vec![2, 0]));
         assert_eq!(policy.successors[3], Some(vec![1, 0]));
+    }
+
+    #[test]
+    fn a_slowly_mixing_loop_is_solved_directly_and_a_fruitless_one_is_zero() {
+        // Retrying succeeds with probability 10⁻⁴ a step (and pays it):
+        // value 1, which sweeps from 0 approach at a rate 1 − 10⁻⁴.
+        let mut pomdp = retry();
+        pomdp.transitions[0] = crate::model::SparseMatrix::from_rows(
+            2,
+            vec![vec![(0, 1.0 - 1e-4), (1, 1e-4)], vec![(1, 1.0)]],
+        );
+        pomdp.rewards[0] = vec![1e-4, 0.0];
+        let mags = Magnitudes::of(&pomdp);
+        let mut set = LowerBound::default().with_layout(std::sync::Arc::new(
+            crate::solver::lower::Layout::dense(2, 2),
+        ));
+        let zero = set.push_blind(1, vec![0.0, 0.0], 0.0);
+        let looping = |action| Member {
+            support: vec![0],
+            action,
+            default: Link::Vector(zero),
+            links: vec![(0, Link::Member(0))],
+        };
+        let (x, err) = evaluate(&pomdp, &mags, &set, &[looping(0)], 1e-12, 40_000);
+        assert_eq!(err, 0.0, "a verified solution has no error term");
+        assert!(x[0][0] <= 1.0 && x[0][0] >= 1.0 - 1e-6, "{x:?}");
+        // The sweeps alone, within the same work, stay far below.
+        let mut sweeps = Evaluation::new(&pomdp, &set, &[looping(0)], 1e-12, 40_000);
+        sweeps.tried_direct = true;
+        while !sweeps.run(&pomdp, &mags, &set, &[looping(0)], u64::MAX) {}
+        assert!(sweeps.finish().0[0][0] < 0.99);
+        // Waiting for ever reaches no payoff: exactly 0.
+        let (y, err) = evaluate(&pomdp, &mags, &set, &[looping(1)], 1e-12, 1_000_000);
+        assert_eq!((y, err), (vec![vec![0.0]], 0.0));
     }
 }

@@ -254,6 +254,17 @@ impl<M: Method> Run<M> {
     }
 }
 
+/// The phase after the main work stopped for `reason`: the wrap-up, but
+/// for a run that converged (its plan meets the precision already; the
+/// wrap-up's last graph-plan pass re-evaluated it, 94% of grid [10,10] φ1's
+/// run) or is over its memory budget (no room).
+fn after(reason: StopReason) -> Phase {
+    match reason {
+        StopReason::Memory | StopReason::Converged => Phase::Done(reason),
+        _ => Phase::WrappingUp(reason),
+    }
+}
+
 impl<M: Method> Solver for Run<M> {
     fn step(&mut self, budget: Duration) -> Progress {
         let until = Instant::now() + budget;
@@ -263,11 +274,7 @@ impl<M: Method> Solver for Run<M> {
                 Phase::Done(_) => break,
                 Phase::Working => {
                     if let Some(reason) = self.must_stop() {
-                        // Over the memory budget: no wrap-up (no room).
-                        self.phase = match reason {
-                            StopReason::Memory => Phase::Done(reason),
-                            _ => Phase::WrappingUp(reason),
-                        };
+                        self.phase = after(reason);
                         continue;
                     }
                     if self.method.work() == Work::Stalled {
@@ -287,10 +294,7 @@ impl<M: Method> Solver for Run<M> {
                 self.update_root();
                 if self.phase == Phase::Working {
                     if let Some(reason) = self.must_stop() {
-                        self.phase = match reason {
-                            StopReason::Memory => Phase::Done(reason),
-                            _ => Phase::WrappingUp(reason),
-                        };
+                        self.phase = after(reason);
                     }
                 }
                 break;
