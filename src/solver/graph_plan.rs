@@ -223,6 +223,12 @@ impl Evaluation {
         }
     }
 
+    /// The same evaluation without the direct solve: sweeps from 0 only.
+    pub fn sweeps_only(mut self) -> Evaluation {
+        self.tried_direct = true;
+        self
+    }
+
     fn target(&self, k: usize, o: u32) -> Target {
         let (default, l) = &self.links[k];
         match l.binary_search_by_key(&o, |e| e.0) {
@@ -576,8 +582,7 @@ mod tests {
         assert_eq!(err, 0.0, "a verified solution has no error term");
         assert!(x[0][0] <= 1.0 && x[0][0] >= 1.0 - 1e-6, "{x:?}");
         // The sweeps alone, within the same work, stay far below.
-        let mut sweeps = Evaluation::new(&pomdp, &set, &[looping(0)], 1e-12, 40_000);
-        sweeps.tried_direct = true;
+        let mut sweeps = Evaluation::new(&pomdp, &set, &[looping(0)], 1e-12, 40_000).sweeps_only();
         while !sweeps.run(&pomdp, &mags, &set, &[looping(0)], u64::MAX) {}
         assert!(sweeps.finish().0[0][0] < 0.99);
         // Waiting for ever reaches no payoff: exactly 0.

@@ -1169,13 +1169,13 @@ impl Sarsop {
         // controller loops, where Jacobi's last changes are small long before
         // it is near its limit; `GRAPH_PLAN_WORK` bounds the cost.
         let tolerance = (self.prep.config.precision * 1e-6).max(1e-13);
-        pass.evaluation = Some(graph_plan::Evaluation::new(
-            &pomdp,
-            &self.lower,
-            members,
-            tolerance,
-            GRAPH_PLAN_WORK,
-        ));
+        // Sweeps only: valued exactly, the passes' families steered the
+        // trials of refuel-08 into a stall at a gap of 0.33 after 3 s (with
+        // sweeps: 0.0035 after 6 s).
+        pass.evaluation = Some(
+            graph_plan::Evaluation::new(&pomdp, &self.lower, members, tolerance, GRAPH_PLAN_WORK)
+                .sweeps_only(),
+        );
     }
 
     /// The end of a graph-plan pass: the family is added where it raises a
