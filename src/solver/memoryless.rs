@@ -7,11 +7,13 @@
 //! observation, evaluated by [`graph_plan::Evaluation`], and it goes into the
 //! set as one linked family.
 //!
-//! **Why it is sound.** Jacobi value iteration from 0: the `k`-th iterate
-//! is exactly (up to its rounding, bounded in `err` as for the blind
-//! vectors) the value of that plan cut after `k` steps, and rewards are ≥ 0
-//! at γ = 1, so it is below the value of the plan itself, which never
-//! stops. Entries are computed only at states where `z` can be observed
+//! **Why it is sound.** Where its chain is small, the verified direct
+//! solve of `graph_plan.rs` (a sub-fixpoint checked with outward rounding,
+//! zero where no payoff is reachable). Otherwise Jacobi value iteration
+//! from 0: the `k`-th iterate is exactly (up to its rounding, bounded in
+//! `err` as for the blind vectors) the value of that plan cut after `k`
+//! steps, and rewards are ≥ 0 at γ = 1, so it is below the value of the
+//! plan itself, which never stops. Entries are computed only at states where `z` can be observed
 //! (any `(s, a)` with `O(z | s, a) > 0`); elsewhere they are 0, below any
 //! plan's value. Every observation that can follow an action of the family
 //! has a vector, so the plan links are closed; a member links only the
