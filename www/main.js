@@ -290,7 +290,10 @@ async function selectModel(spec, keepFormula = false) {
   }
   let source;
   try { source = await sourceOf(spec); } catch (e) { showError(e); return; }
+  const serial = state.loadSerial + 1;
   await loadModel(source.source, source.props);
+  // A model loaded meanwhile (a drop) keeps its own formula.
+  if (serial !== state.loadSerial) return;
   if (!pickProperty(keepFormula) && !keepFormula) {
     const first = catalogEntry(spec)?.formulas?.[0];
     if (first) ui.formula.value = first.text;
@@ -349,6 +352,9 @@ async function takeFiles(files, where) {
   if (!files.length) return;
   const kinds = files.map((f) => kindOf(f.name));
   const models = kinds.filter((k) => k === 'model').length;
+  // A model the person brings wins over the start-up's default (a drop before start() got there
+  // was undone by its selection of the default model).
+  if (where !== 'batch' && models === 1) state.ownChosen = true;
   if (where === 'batch' || models > 1 || (models === 1 && kinds.includes('formulas'))) {
     setBatchFiles(files);
     ui.batchFiles.closest('.panel').scrollIntoView({ behavior: 'smooth', block: 'start' });
@@ -1246,10 +1252,12 @@ async function start() {
     const known = hash.model && (catalogEntry(hash.model) || (hash.model === 'custom' && own));
     const spec = known ? hash.model : state.catalog[0]?.spec ?? 'custom';
     if (hash.model && !known && hash.model !== 'custom') linkError = { stage: 'link', message: `unknown model '${hash.model}' in the link` };
-    ui.model.value = spec;
-    if (hash.formula !== undefined) ui.formula.value = hash.formula;
-    await selectModel(spec, hash.formula !== undefined);
-    if (spec === 'custom' && own) { await loadOwn(); pickProperty(hash.formula !== undefined); parseFormula(); }
+    if (!state.ownChosen) {
+      ui.model.value = spec;
+      if (hash.formula !== undefined) ui.formula.value = hash.formula;
+      await selectModel(spec, hash.formula !== undefined);
+      if (spec === 'custom' && own) { await loadOwn(); pickProperty(hash.formula !== undefined); parseFormula(); }
+    }
     // Shown once the start-up's own model loading (which clears errors) is over.
     if (linkError) showError(linkError);
     if (task) {
