@@ -105,6 +105,8 @@ pub struct Check {
     stage: Stage,
     solved: Option<Solved>,
     certificate: Option<Certificate>,
+    /// The lower-bound policy, once the solver has stopped (the certificate's input).
+    policy: Option<AlphaPolicy>,
     report: Option<CheckReport>,
 }
 
@@ -149,6 +151,7 @@ impl Check {
             stage: Stage::Solving,
             solved: None,
             certificate: None,
+            policy: None,
             report: None,
         })
     }
@@ -255,7 +258,9 @@ impl Check {
     /// Runs the check to its end and returns everything it found.
     pub fn finish(mut self) -> Checked {
         self.run_to_end(Duration::from_millis(250));
-        let policy = self.solver.policy();
+        // The policy the certificate read (extracting it again cost drone-5-3 0.57 s after a 5 s
+        // run, past its deadline: at discount 1 the plan behind the root, its vectors made dense).
+        let policy = self.policy.take().unwrap_or_else(|| self.solver.policy());
         Checked {
             report: self.report.expect("a finished check has its report"),
             certificate: self
@@ -302,6 +307,7 @@ impl Check {
                 &certify_config,
             )
         };
+        self.policy = Some(policy);
         // The certificate's upper bound is the smaller of the proxy's and φ's own.
         let upper = certificate.upper;
         debug_assert!(
