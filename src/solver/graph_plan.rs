@@ -25,9 +25,10 @@
 //! belief cannot produce links to any valid vector. The result goes into
 //! the set as one linked family ([`super::lower::LowerBound::push_family`]).
 //!
-//! **A direct solve first.** Where the controller's chain has at most
-//! [`DIRECT_PAIRS`] (member, state) pairs of positive value, its value is
-//! one LU solve of `(I − P) x = c − ε`, then checked pair by pair with
+//! **A direct solve first.** Where each strongly connected component of the
+//! controller's chain has at most [`DIRECT_PAIRS`] (member, state) pairs of
+//! positive value, its value is one LU solve of `(I − P) x = c − ε` per
+//! component (in reverse topological order), then checked pair by pair with
 //! outward rounding (`x ≤ B(x)`, `x` zero where no payoff is reachable):
 //! what passes is below the exact value, with no error term (the proof is
 //! at [`Evaluation`]'s `solve_direct`). Sweeps converge at the rate of the
@@ -45,15 +46,16 @@ use super::lower::{Link, LowerBound};
 use super::rounding::{Magnitudes, UNIT};
 use crate::model::Pomdp;
 use crate::util::rounding::{down, gamma};
+use crate::util::scc::{strongly_connected_components, Digraph, Sccs};
 
 /// The most entries (members × states of their supports) one family may
 /// hold.
 pub const MAX_ENTRIES: usize = 4_000_000;
 
-/// The most pairs of positive value a controller may have for its value to
-/// come from one dense linear solve ([`Evaluation::solve_direct`]: a
-/// factorisation of `n³/3` operations, about 0.1 s at this size) instead of
-/// sweeps.
+/// The most pairs of positive value one strongly connected component of a
+/// controller's chain may have for its value to come from dense linear
+/// solves, one per component ([`Evaluation::solve_direct`]: a factorisation
+/// of `n³/3` operations, about 0.1 s at this size) instead of sweeps.
 const DIRECT_PAIRS: usize = 1024;
 
 /// One node of the controller.
@@ -306,9 +308,10 @@ impl Evaluation {
         self.done
     }
 
-    /// The controller's values by one linear solve, verified: `None` when
-    /// its chain has more than [`DIRECT_PAIRS`] pairs of positive value or
-    /// no guess passes the check (then the sweeps go on as before).
+    /// The controller's values by linear solves, verified: `None` when a
+    /// strongly connected component of its chain has more than
+    /// [`DIRECT_PAIRS`] pairs of positive value, or no guess passes the check
+    /// (then the sweeps go on as before).
     ///
     /// The controller's value is the least fixpoint of `B(x) = c + P x` on
     /// the (member, state) pairs, `c` the rewards plus the leaves' payoffs
@@ -335,7 +338,7 @@ impl Evaluation {
             offset.push(offset.last().expect("pushed") + m.support.len());
         }
         let n = *offset.last().expect("pushed");
-        if n == 0 || n > 16 * DIRECT_PAIRS {
+        if n == 0 || n > 64 * DIRECT_PAIRS {
             return None;
         }
         // Each pair's row: the constant part (reward and leaves, rounded
@@ -398,53 +401,62 @@ impl Evaluation {
                 }
             }
         }
-        let index: Vec<usize> = {
-            let mut next = 0;
-            live.iter()
-                .map(|&l| {
-                    let i = if l { next } else { usize::MAX };
-                    next += usize::from(l);
-                    i
-                })
-                .collect()
-        };
-        let m = live.iter().filter(|&&l| l).count();
-        if m > DIRECT_PAIRS {
-            return None;
-        }
-        if m == 0 {
+        if !live.iter().any(|&l| l) {
             // No pair reaches a positive payoff: the value is 0.
             let zeros = members.iter().map(|m| vec![0.0; m.support.len()]).collect();
             return Some((zeros, n as u64));
         }
-        let cost = (m as u64).pow(3) / 3 + rows.iter().map(|r| r.len() as u64).sum::<u64>();
+        // One dense solve per strongly connected component of the live pairs, in reverse
+        // topological order (a component's successors outside it are solved before it).
+        let successors: Vec<Vec<u32>> = rows
+            .iter()
+            .map(|r| r.iter().map(|e| e.0).collect())
+            .collect();
+        let sccs = strongly_connected_components(&Digraph::from_adjacency(&successors), &live);
+        let mut components: Vec<Vec<usize>> = vec![Vec::new(); sccs.count];
+        for (i, &c) in sccs.component.iter().enumerate() {
+            if c != Sccs::NONE {
+                components[c as usize].push(i);
+            }
+        }
+        if components.iter().any(|c| c.len() > DIRECT_PAIRS) {
+            return None;
+        }
+        let cost = components
+            .iter()
+            .map(|c| (c.len() as u64).pow(3) / 3)
+            .sum::<u64>()
+            + rows.iter().map(|r| r.len() as u64).sum::<u64>();
         if cost > self.max_work {
             return None;
         }
-        let mut a = nalgebra::DMatrix::<f64>::identity(m, m);
-        for (i, row) in rows.iter().enumerate() {
-            if index[i] == usize::MAX {
-                continue;
-            }
-            for &(j, w) in row {
-                if index[j as usize] != usize::MAX {
-                    a[(index[i], index[j as usize])] -= w;
+        let mut local = vec![usize::MAX; n];
+        for eps in [1e-12, 1e-10, 1e-8] {
+            let mut x = vec![0.0f64; n];
+            for pairs in &components {
+                for (k, &i) in pairs.iter().enumerate() {
+                    local[i] = k;
+                }
+                let size = pairs.len();
+                let mut a = nalgebra::DMatrix::<f64>::identity(size, size);
+                let mut rhs = nalgebra::DVector::<f64>::zeros(size);
+                for (k, &i) in pairs.iter().enumerate() {
+                    let mut b = constant[i] - eps;
+                    for &(j, w) in &rows[i] {
+                        let j = j as usize;
+                        if sccs.component[j] == sccs.component[i] {
+                            a[(k, local[j])] -= w;
+                        } else {
+                            b += w * x[j];
+                        }
+                    }
+                    rhs[k] = b;
+                }
+                let sol = a.lu().solve(&rhs)?;
+                for (k, &i) in pairs.iter().enumerate() {
+                    x[i] = sol[k].max(0.0);
                 }
             }
-        }
-        let lu = a.lu();
-        for eps in [1e-12, 1e-10, 1e-8] {
-            let rhs = nalgebra::DVector::from_iterator(
-                m,
-                (0..n).filter(|&i| live[i]).map(|i| constant[i] - eps),
-            );
-            let sol = lu.solve(&rhs)?;
-            let x: Vec<f64> = (0..n)
-                .map(|i| match index[i] {
-                    usize::MAX => 0.0,
-                    k => sol[k].max(0.0),
-                })
-                .collect();
             if x.iter().any(|v| !v.is_finite()) {
                 return None;
             }
@@ -473,14 +485,6 @@ impl Evaluation {
 
     /// The values (the last complete sweep) and their error bound.
     pub fn finish(self) -> (Vec<Vec<f64>>, f64) {
-        if std::env::var_os("PC_DEBUG_EVAL").is_some() {
-            eprintln!(
-                "evaluation: {} members, work {}, done {}",
-                self.x.len(),
-                self.work,
-                self.change
-            );
-        }
         (self.x, self.err)
     }
 }
