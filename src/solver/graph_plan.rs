@@ -422,16 +422,24 @@ impl Evaluation {
         if components.iter().any(|c| c.len() > DIRECT_PAIRS) {
             return None;
         }
-        let cost = components
+        // One attempt: the factorisations and a pass over the rows. Each
+        // margin ε is one attempt (a component's matrix does not depend on
+        // ε, but keeping every factorisation could hold up to 64 of 8 MB).
+        let attempt = components
             .iter()
             .map(|c| (c.len() as u64).pow(3) / 3)
             .sum::<u64>()
             + rows.iter().map(|r| r.len() as u64).sum::<u64>();
-        if cost > self.max_work {
+        if attempt > self.max_work {
             return None;
         }
         let mut local = vec![usize::MAX; n];
+        let mut cost = 0u64;
         for eps in [1e-12, 1e-10, 1e-8] {
+            if cost + attempt > self.max_work {
+                return None;
+            }
+            cost += attempt;
             let mut x = vec![0.0f64; n];
             for pairs in &components {
                 for (k, &i) in pairs.iter().enumerate() {

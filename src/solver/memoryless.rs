@@ -137,8 +137,8 @@ impl Pending {
     /// Adds the family to `lower` and makes its members the anchors: a plan
     /// continues with the memoryless policy after an observation it did not
     /// plan for.
-    pub fn install(self, pomdp: &Pomdp, lower: &mut LowerBound) {
-        let policy = self.policy.clone();
+    pub fn install(mut self, pomdp: &Pomdp, lower: &mut LowerBound) {
+        let policy = std::mem::take(&mut self.policy);
         let mut ids = self.finish(pomdp, lower).push(lower).into_iter();
         let first = lower.vectors()[0].id;
         let anchors = policy

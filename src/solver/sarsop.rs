@@ -1171,7 +1171,7 @@ impl Sarsop {
         let tolerance = (self.prep.config.precision * 1e-6).max(1e-13);
         // Sweeps only: valued exactly, the passes' families steered the
         // trials of refuel-08 into a stall at a gap of 0.33 after 3 s (with
-        // sweeps: 0.0035 after 6 s).
+        // sweeps in the passes it converges, in 5 s).
         pass.evaluation = Some(
             graph_plan::Evaluation::new(&pomdp, &self.lower, members, tolerance, GRAPH_PLAN_WORK)
                 .sweeps_only(),
@@ -1268,17 +1268,12 @@ impl Sarsop {
         }
     }
 
-    /// One chunk of the memoryless family's evaluation; once it is done the
-    /// family goes into the set (before any trial, so the run's units are
-    /// the same as if it had been evaluated at creation).
-    fn memoryless_step(&mut self) {
-        let Some(pending) = self.pending_memoryless.as_mut() else {
-            return;
-        };
-        let pomdp = self.prep.pomdp.clone();
-        if pending.run(&pomdp, &self.prep.mags, &self.lower, GRAPH_PLAN_EVAL_CHUNK) {
-            let pending = self.pending_memoryless.take().expect("under way");
-            pending.install(&pomdp, &mut self.lower);
+    /// Puts the evaluated memoryless family into the set (before any trial,
+    /// so the run's units are the same as if it had been evaluated at
+    /// creation).
+    fn finish_memoryless(&mut self) {
+        if let Some(pending) = self.pending_memoryless.take() {
+            pending.install(&self.prep.pomdp, &mut self.lower);
             self.alpha_after_prune = self.lower.len();
             self.refresh(0);
         }
@@ -1617,8 +1612,7 @@ const MEMORYLESS_WORK: u64 = 200_000_000;
 /// guidance prefers (after observation `z`, the action with the highest
 /// mean `Q_h` over the states where `z` can be seen): a plan of unbounded
 /// depth, which backups then build on (see [`super::memoryless`]). Its
-/// evaluation goes on in the first units of work
-/// ([`Sarsop::memoryless_step`]). `None` when its entries would exceed
+/// evaluation goes on in the first units of work (`Method::work`). `None` when its entries would exceed
 /// [`MEMORYLESS_ENTRIES`] or its links do not close.
 fn start_memoryless(
     pomdp: &Pomdp,
@@ -1655,11 +1649,16 @@ impl Method for Sarsop {
         self.root_bounds()
     }
 
-    /// One trial with its backups, then the upkeep (deeper trials, the
-    /// fixpoint pass and the upper sweep at γ = 1; pruning).
+    /// At γ = 1, first a chunk of the memoryless plan's evaluation while it
+    /// is under way; then one trial with its backups, then the upkeep
+    /// (deeper trials, the fixpoint pass and the upper sweep at γ = 1;
+    /// pruning).
     fn work(&mut self) -> Work {
-        if self.pending_memoryless.is_some() {
-            self.memoryless_step();
+        if let Some(pending) = self.pending_memoryless.as_mut() {
+            let pomdp = self.prep.pomdp.clone();
+            if pending.run(&pomdp, &self.prep.mags, &self.lower, GRAPH_PLAN_EVAL_CHUNK) {
+                self.finish_memoryless();
+            }
             return Work::Continue;
         }
         let idle_limit = if self.gamma() < 1.0 {
